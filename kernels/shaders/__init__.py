@@ -1,0 +1,1 @@
+"""Built-in black-box shaders, one `@wp.func` per module."""
