@@ -1,1 +1,4 @@
 """warptex."""
+import warp as _wp
+
+_wp.config.quiet = True

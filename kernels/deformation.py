@@ -1,0 +1,329 @@
+"""Per-view deformation grids (paper Sec. 3.4): warp each target onto the rendering, the
+finite-difference grid gradient at screen resolution, its downsampling to the grid, and the
+Laplacian smoothness term with its analytic gradient. Every kernel covers all views in one launch.
+
+Conventions (shared by every kernel and func here and by warptex/reference/deformation.py):
+- Per-pixel arrays are flat [P = V*H*W], p = (v*H + y)*W + x, pixel centres at (x+0.5, y+0.5).
+  The target has the render's resolution.
+- Grids are flat [V*g*g] wp.vec2, node (i, j) of view v at (v*g + i)*g + j, i = row, j = column.
+  Each node holds the offset (dx, dy) in TARGET PIXELS (x right, y down). g >= 1 (g = 1 is one
+  translation per view).
+- Node placement 'align corners': node j sits on the centre of pixel column j*(W-1)/(g-1), node i on
+  pixel row i*(H-1)/(g-1), so the corner nodes sit on the corner pixel centres. Pixel x has grid
+  coordinate gx = x*(g-1)/(W-1) (0 when W = 1); the offset at a pixel is the bilinear interpolation
+  of the 4 surrounding nodes (pixel centres never leave [0, g-1], so no extrapolation exists).
+- Warp: W(I_tgt, G)_p = I_tgt(p + G(p)). The target is sampled bilinearly at continuous pixel
+  coordinate (x + dx, y + dy) in texel-centre units; colour uses clamp-to-edge addressing, the mask
+  uses zero (border) addressing, so a sample fades to mask 0 within one pixel outside the image.
+  Sign: if the content moved by +u (target(q) = render(q - u)), the aligning grid is G = +u.
+"""
+import warp as wp
+
+from .robust import robust_loss
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.func
+def grid_coordinate(pixel: int, size: int, g: int) -> float:
+    """Continuous grid coordinate (node units) of pixel index `pixel` along an axis of `size` pixels."""
+    if size <= 1:
+        return 0.0
+    return float(pixel) * float(g - 1) / float(size - 1)
+
+
+@wp.func
+def lower_node(coordinate: float, g: int) -> int:
+    # Clamped so the pixel centre on the last node still has a valid pair (g-1, g-1) with weight 0
+    # on the second; the gather in grid_downsample relies on the same rule to stay the transpose.
+    return wp.clamp(int(wp.floor(coordinate)), 0, g - 1)
+
+
+@wp.func
+def node_weight_1d(coordinate: float, node: int, g: int) -> float:
+    """1D bilinear weight of `node` for a pixel at grid coordinate `coordinate` (exact transpose)."""
+    n0 = lower_node(coordinate, g)
+    n1 = wp.min(n0 + 1, g - 1)
+    f = coordinate - float(n0)
+    w = 0.0
+    if n0 == node:
+        w += 1.0 - f
+    if n1 == node:
+        w += f
+    return w
+
+
+@wp.func
+def upsample_grid(grids: wp.array(dtype=wp.vec2), view: int, g: int, height: int, width: int, x: int, y: int) -> wp.vec2:
+    """Offset (dx, dy) in target pixels at the centre of integer pixel (x, y) of `view`, bilinear in
+    the view's g x g nodes of `grids` [V*g*g]."""
+    gx = grid_coordinate(x, width, g)
+    gy = grid_coordinate(y, height, g)
+    j0 = lower_node(gx, g)
+    i0 = lower_node(gy, g)
+    j1 = wp.min(j0 + 1, g - 1)
+    i1 = wp.min(i0 + 1, g - 1)
+    fx = gx - float(j0)
+    fy = gy - float(i0)
+    base = view * g * g
+    top = grids[base + i0 * g + j0] * (1.0 - fx) + grids[base + i0 * g + j1] * fx
+    bottom = grids[base + i1 * g + j0] * (1.0 - fx) + grids[base + i1 * g + j1] * fx
+    return top * (1.0 - fy) + bottom * fy
+
+
+@wp.func
+def sample_target_rgb(target_rgb: wp.array(dtype=wp.vec3), view: int, height: int, width: int, sx: float, sy: float) -> wp.vec3:
+    """Bilinear, clamp-to-edge sample of the target at continuous pixel coordinate (sx, sy), texel
+    centres at integers (i.e. sx = x + dx for pixel x shifted by dx)."""
+    x0f = wp.floor(sx)
+    y0f = wp.floor(sy)
+    fx = sx - x0f
+    fy = sy - y0f
+    x0 = wp.clamp(int(x0f), 0, width - 1)
+    x1 = wp.clamp(int(x0f) + 1, 0, width - 1)
+    y0 = wp.clamp(int(y0f), 0, height - 1)
+    y1 = wp.clamp(int(y0f) + 1, 0, height - 1)
+    row0 = (view * height + y0) * width
+    row1 = (view * height + y1) * width
+    top = target_rgb[row0 + x0] * (1.0 - fx) + target_rgb[row0 + x1] * fx
+    bottom = target_rgb[row1 + x0] * (1.0 - fx) + target_rgb[row1 + x1] * fx
+    return top * (1.0 - fy) + bottom * fy
+
+
+@wp.func
+def mask_texel(target_mask: wp.array(dtype=float), view: int, height: int, width: int, x: int, y: int) -> float:
+    if x < 0 or x >= width or y < 0 or y >= height:
+        return 0.0
+    return target_mask[(view * height + y) * width + x]
+
+
+@wp.func
+def sample_target_mask(target_mask: wp.array(dtype=float), view: int, height: int, width: int, sx: float, sy: float) -> float:
+    """Bilinear sample of the mask with zero addressing: outside the image counts as invalid, and
+    the fall-off is continuous so the FD weight in grid_pixel_gradient never jumps."""
+    x0f = wp.floor(sx)
+    y0f = wp.floor(sy)
+    fx = sx - x0f
+    fy = sy - y0f
+    x0 = int(x0f)
+    y0 = int(y0f)
+    top = mask_texel(target_mask, view, height, width, x0, y0) * (1.0 - fx) + mask_texel(target_mask, view, height, width, x0 + 1, y0) * fx
+    bottom = mask_texel(target_mask, view, height, width, x0, y0 + 1) * (1.0 - fx) + mask_texel(target_mask, view, height, width, x0 + 1, y0 + 1) * fx
+    return top * (1.0 - fy) + bottom * fy
+
+
+@wp.kernel(enable_backward=False)
+def warp_targets(
+    target_rgb: wp.array(dtype=wp.vec3),  # [P] linear RGB
+    target_mask: wp.array(dtype=float),  # [P] 1 = valid target pixel, 0 = invalid
+    grids: wp.array(dtype=wp.vec2),  # [V*g*g] offsets in target pixels
+    g: int,
+    height: int,
+    width: int,
+    warped_rgb: wp.array(dtype=wp.vec3),  # [P] out: I_tgt(p + G(p))
+    warped_mask: wp.array(dtype=float),  # [P] out: mask sampled at the same point (0 outside the image)
+):
+    """dim = P. The texture loss should weight each pixel by warped_mask."""
+    p = wp.tid()
+    x = p % width
+    y = (p / width) % height
+    view = p / (width * height)
+    o = upsample_grid(grids, view, g, height, width, x, y)
+    sx = float(x) + o[0]
+    sy = float(y) + o[1]
+    warped_rgb[p] = sample_target_rgb(target_rgb, view, height, width, sx, sy)
+    warped_mask[p] = sample_target_mask(target_mask, view, height, width, sx, sy)
+
+
+@wp.func
+def shifted_loss(
+    rendered: wp.vec3,
+    target_rgb: wp.array(dtype=wp.vec3),
+    view: int,
+    height: int,
+    width: int,
+    sx: float,
+    sy: float,
+    s: float,
+    weights: wp.vec3,
+    ycocg: int,
+    use_uncertainty: int,
+    eps_stab: float,
+) -> float:
+    e = rendered - sample_target_rgb(target_rgb, view, height, width, sx, sy)
+    return robust_loss(e, s, weights, ycocg, use_uncertainty, eps_stab)
+
+
+@wp.kernel(enable_backward=False)
+def grid_pixel_gradient(
+    image: wp.array(dtype=wp.vec4),  # [P] rendering: linear rgb, coverage in .w (0..1)
+    target_rgb: wp.array(dtype=wp.vec3),  # [P] unwarped target
+    target_mask: wp.array(dtype=float),  # [P] 1 = valid
+    log_variance: wp.array(dtype=float),  # [P] s = log sigma^2
+    grids: wp.array(dtype=wp.vec2),  # [V*g*g] offsets in target pixels
+    g: int,
+    height: int,
+    width: int,
+    weights: wp.vec3,  # colour weights of ||Phi(e)||_w^2
+    ycocg: int,  # 1: Phi = RGB -> YCoCg
+    use_uncertainty: int,  # 0: plain L2
+    eps_stab: float,
+    delta: float,  # FD step in target pixels (0.5 by default)
+    pixel_gradient: wp.array(dtype=wp.vec2),  # [P] out: dL_p/d(offset), loss units per target pixel
+):
+    """dim = P. Central differences of the robust loss L_p w.r.t. the offset at pixel p:
+    (L(o + delta e_x) - L(o - delta e_x)) / (2 delta), same in y, times coverage_p * m_p, with m_p
+    the smallest target mask of the four FD samples. 0 where coverage is 0.
+
+    The mask is a confidence weight, not a factor of the loss: a loss multiplied by the sampled mask
+    would fall when the sample slides off the valid area (the data term is >= 0, and with
+    uncertainty the whole loss can be negative), rewarding the grid for looking at invalid target
+    pixels. Weighting by the minimum instead leaves the exact FD gradient wherever all four samples
+    are valid and fades it continuously to 0 as any of them touches invalid pixels."""
+    p = wp.tid()
+    coverage = image[p][3]
+    if coverage <= 0.0:
+        pixel_gradient[p] = wp.vec2(0.0, 0.0)
+        return
+    x = p % width
+    y = (p / width) % height
+    view = p / (width * height)
+    o = upsample_grid(grids, view, g, height, width, x, y)
+    sx = float(x) + o[0]
+    sy = float(y) + o[1]
+    m = wp.min(
+        wp.min(sample_target_mask(target_mask, view, height, width, sx + delta, sy), sample_target_mask(target_mask, view, height, width, sx - delta, sy)),
+        wp.min(sample_target_mask(target_mask, view, height, width, sx, sy + delta), sample_target_mask(target_mask, view, height, width, sx, sy - delta)),
+    )
+    weight = coverage * m
+    if weight <= 0.0:
+        pixel_gradient[p] = wp.vec2(0.0, 0.0)
+        return
+    px = image[p]
+    rendered = wp.vec3(px[0], px[1], px[2])
+    s = log_variance[p]
+    lxp = shifted_loss(rendered, target_rgb, view, height, width, sx + delta, sy, s, weights, ycocg, use_uncertainty, eps_stab)
+    lxm = shifted_loss(rendered, target_rgb, view, height, width, sx - delta, sy, s, weights, ycocg, use_uncertainty, eps_stab)
+    lyp = shifted_loss(rendered, target_rgb, view, height, width, sx, sy + delta, s, weights, ycocg, use_uncertainty, eps_stab)
+    lym = shifted_loss(rendered, target_rgb, view, height, width, sx, sy - delta, s, weights, ycocg, use_uncertainty, eps_stab)
+    scale = weight / (2.0 * delta)
+    pixel_gradient[p] = wp.vec2((lxp - lxm) * scale, (lyp - lym) * scale)
+
+
+@wp.func
+def support_range(node: int, size: int, g: int) -> wp.vec2i:
+    """Inclusive pixel range [lo, hi] that can have a nonzero bilinear weight on `node`; one pixel
+    of slack each side, the exact weights decide."""
+    if g <= 1 or size <= 1:
+        return wp.vec2i(0, size - 1)
+    step = float(size - 1) / float(g - 1)
+    lo = wp.max(int(wp.floor(float(node - 1) * step)), 0)
+    hi = wp.min(int(wp.ceil(float(node + 1) * step)), size - 1)
+    return wp.vec2i(lo, hi)
+
+
+@wp.kernel(enable_backward=False)
+def grid_downsample(
+    pixel_gradient: wp.array(dtype=wp.vec2),  # [P] from grid_pixel_gradient
+    g: int,
+    height: int,
+    width: int,
+    mean: int,  # 1: divide by the node's weight sum (mip-style average), 0: plain transpose (sum)
+    grid_gradient: wp.array(dtype=wp.vec2),  # [V*g*g] out (overwritten)
+    node_weight: wp.array(dtype=float),  # [V*g*g] out: sum over all pixels of the node's bilinear weight
+):
+    """dim = V*g*g. The transpose of upsample_grid: node n receives sum_p w_n(p) grad_p over all
+    pixels of its view (background pixels carry 0), with w_n(p) the bilinear weight upsample_grid
+    gives node n at pixel p. With mean = 1 it is divided by node_weight = sum_p w_n(p) (> 0 for every
+    node when the image has at least g-1 pixels per axis), which keeps the units of the pixel
+    gradient (loss per pixel per target-pixel offset): the optimizer should use mean = 1, so lr and
+    the smoothness weight do not depend on the render resolution.
+
+    A gather (one thread per node, looping over its support) rather than a per-pixel atomic
+    scatter: neighbouring pixels all hit the same few nodes, so atomics serialize (36 views x
+    1024^2 on an H100: gather 0.72 ms at g = 64, 4.9 ms at g = 16; atomic scatter 14 ms, 130 ms),
+    and the gather is deterministic and normalizes in the same launch."""
+    n = wp.tid()
+    j = n % g
+    i = (n / g) % g
+    view = n / (g * g)
+    xr = support_range(j, width, g)
+    yr = support_range(i, height, g)
+    total = wp.vec2(0.0, 0.0)
+    wsum = float(0.0)
+    for y in range(yr[0], yr[1] + 1):
+        wy = node_weight_1d(grid_coordinate(y, height, g), i, g)
+        if wy > 0.0:
+            row = (view * height + y) * width
+            row_total = wp.vec2(0.0, 0.0)
+            row_w = float(0.0)
+            for x in range(xr[0], xr[1] + 1):
+                wx = node_weight_1d(grid_coordinate(x, width, g), j, g)
+                row_total += pixel_gradient[row + x] * wx
+                row_w += wx
+            total += row_total * wy
+            wsum += row_w * wy
+    node_weight[n] = wsum
+    if mean != 0 and wsum > 0.0:
+        total = total / wsum
+    grid_gradient[n] = total
+
+
+@wp.func
+def node_laplacian(grids: wp.array(dtype=wp.vec2), view: int, g: int, i: int, j: int) -> wp.vec2:
+    """4-neighbour Laplacian with replicate (Neumann) boundary: a missing neighbour equals the node
+    itself, so it adds 0 and a constant or linear-along-the-edge field stays unpenalized."""
+    base = view * g * g
+    c = grids[base + i * g + j]
+    lap = wp.vec2(0.0, 0.0)
+    if i > 0:
+        lap += grids[base + (i - 1) * g + j] - c
+    if i < g - 1:
+        lap += grids[base + (i + 1) * g + j] - c
+    if j > 0:
+        lap += grids[base + i * g + j - 1] - c
+    if j < g - 1:
+        lap += grids[base + i * g + j + 1] - c
+    return lap
+
+
+@wp.func
+def laplacian_smoothness_gradient(grids: wp.array(dtype=wp.vec2), view: int, g: int, i: int, j: int) -> wp.vec2:
+    """(L^T L G)_ij = (L (L G))_ij, from the 13-node stencil around (i, j)."""
+    lc = node_laplacian(grids, view, g, i, j)
+    acc = wp.vec2(0.0, 0.0)
+    if i > 0:
+        acc += node_laplacian(grids, view, g, i - 1, j) - lc
+    if i < g - 1:
+        acc += node_laplacian(grids, view, g, i + 1, j) - lc
+    if j > 0:
+        acc += node_laplacian(grids, view, g, i, j - 1) - lc
+    if j < g - 1:
+        acc += node_laplacian(grids, view, g, i, j + 1) - lc
+    return acc
+
+
+@wp.kernel(enable_backward=False)
+def laplacian_smoothness(
+    grids: wp.array(dtype=wp.vec2),  # [V*g*g] offsets in target pixels
+    g: int,
+    lam: float,  # lambda_reg, loss units per px^2
+    grid_gradient: wp.array(dtype=wp.vec2),  # [V*g*g] in/out: += 2 lam L^T L G
+    loss: wp.array(dtype=float),  # [V] in/out: += lam * sum_nodes ||Lap G||^2 (caller zeroes it)
+):
+    """dim = V*g: one thread per grid row (a thread per node would put V*g*g atomics on V
+    addresses: 4 ms at 36 views x 256^2 on an H100, against g per view here).
+
+    L_smooth(G_v) = lam * sum_n ||(L G_v)_n||^2, L the replicate-boundary Laplacian of
+    node_laplacian. L is symmetric (L[n, m] = 1 for each existing neighbour pair, L[n, n] = minus
+    the number of existing neighbours), so the exact gradient 2 lam L^T L G is 2 lam L (L G)."""
+    t = wp.tid()
+    i = t % g
+    view = t / g
+    row_loss = float(0.0)
+    for j in range(g):
+        lc = node_laplacian(grids, view, g, i, j)
+        row_loss += wp.dot(lc, lc)
+        n = (view * g + i) * g + j
+        grid_gradient[n] = grid_gradient[n] + laplacian_smoothness_gradient(grids, view, g, i, j) * (2.0 * lam)
+    wp.atomic_add(loss, view, lam * row_loss)

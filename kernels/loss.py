@@ -1,0 +1,91 @@
+"""Per-pixel robust loss and its finite-difference response along the texture perturbation
+(docs/method.md, "Gradient estimation" step 3), all views of a step in one launch.
+
+The loss is ours, so g_p = dL_p/dI_p is analytic; only the engine's response (I+ - I)/eps is a
+finite difference. d_p = w_p g_p . (I+ - I)/eps is the directional derivative of w_p L_p along
+Z, which kernels/scatter.py turns into a per-texel gradient.
+"""
+import warp as wp
+
+from .robust import robust_loss, robust_loss_grad_e, robust_loss_grad_s
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.kernel(enable_backward=False)
+def pixel_loss(
+    image: wp.array(dtype=wp.vec4),  # [P] render at T: rgb (+ coverage in w, unused here)
+    image_plus: wp.array(dtype=wp.vec4),  # [P] render at T + eps Z
+    image_minus: wp.array(dtype=wp.vec4),  # [P] render at T - eps Z (read only when central = 1)
+    target: wp.array(dtype=wp.vec3),  # [P] warped target W(I_tgt, G)
+    target_weight: wp.array(dtype=float),  # [P] mask * coverage; 0 = pixel counts nothing
+    log_variance: wp.array(dtype=float),  # [P] s = log sigma^2 (read only when use_uncertainty = 1)
+    colour_weights: wp.vec3,  # (w_Y, w_Co, w_Cg) or per-RGB weights
+    ycocg: int,  # 1: Phi = RGB -> YCoCg
+    use_uncertainty: int,  # 0: plain weighted L2
+    eps_stab: float,
+    eps: float,  # the perturbation size used for image_plus / image_minus
+    central: int,  # 1: (I+ - I-) / (2 eps), else (I+ - I) / eps
+    loss: wp.array(dtype=float),  # [P] out: w * L_p
+    response: wp.array(dtype=float),  # [P] out: d_p = w * g_p . dI_p (directional derivative)
+    grad_log_variance: wp.array(dtype=float),  # [P] out: w * dL_p/ds_p (0 when use_uncertainty = 0)
+):
+    """Launch dim = P = V*H*W. Coverage enters only through target_weight (the caller folds the
+    engine's coverage into it), so I.w is ignored and coverage is not counted twice."""
+    p = wp.tid()
+    w = target_weight[p]
+    if w == 0.0:
+        # Background and masked pixels must not touch the texture nor the uncertainty map.
+        loss[p] = 0.0
+        response[p] = 0.0
+        grad_log_variance[p] = 0.0
+        return
+    i = image[p]
+    rgb = wp.vec3(i[0], i[1], i[2])
+    e = rgb - target[p]
+    s = float(0.0)
+    if use_uncertainty != 0:
+        s = log_variance[p]
+    g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
+    ip = image_plus[p]
+    if central != 0:
+        im = image_minus[p]
+        di = (wp.vec3(ip[0], ip[1], ip[2]) - wp.vec3(im[0], im[1], im[2])) / (2.0 * eps)
+    else:
+        di = (wp.vec3(ip[0], ip[1], ip[2]) - rgb) / eps
+    loss[p] = w * robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
+    response[p] = w * wp.dot(g, di)
+    if use_uncertainty != 0:
+        grad_log_variance[p] = w * robust_loss_grad_s(e, s, colour_weights, ycocg, eps_stab)
+    else:
+        grad_log_variance[p] = 0.0
+
+
+@wp.kernel(enable_backward=False)
+def view_sums(
+    loss: wp.array(dtype=float),  # [P] w * L_p from pixel_loss
+    target_weight: wp.array(dtype=float),  # [P]
+    pixels_per_view: int,  # H*W
+    threads_per_view: int,  # T, e.g. 1024
+    view_loss: wp.array(dtype=float),  # [V] out, accumulated: zero it first
+    view_weight: wp.array(dtype=float),  # [V] out, accumulated: zero it first
+):
+    """Per view: sum of w*L_p and of w (mean loss = view_loss / view_weight).
+
+    Launch dim = V * T. Thread j of view v sums pixels j, j + T, j + 2T, ... of its view (adjacent
+    threads read adjacent pixels), then does one atomic per output: V*T atomics instead of P
+    keeps contention on the V addresses low.
+    """
+    tid = wp.tid()
+    v = tid // threads_per_view
+    j = tid - v * threads_per_view
+    base = v * pixels_per_view
+    acc_l = float(0.0)
+    acc_w = float(0.0)
+    k = j
+    while k < pixels_per_view:
+        acc_l += loss[base + k]
+        acc_w += target_weight[base + k]
+        k += threads_per_view
+    wp.atomic_add(view_loss, v, acc_l)
+    wp.atomic_add(view_weight, v, acc_w)

@@ -1,0 +1,152 @@
+"""Mip-mapped texture sampling of the packed maps (docs/architecture.md, "Texture sampling"):
+the `TextureSet` struct, the mip-building kernel and bilinear/trilinear `@wp.func`s, wrap addressing.
+"""
+import warp as wp
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.struct
+class TextureSet:
+    """One map kind with its mip chains, all materials (layout: `warptex.textures.mip_layout`).
+
+    texels: [mip.size] float32, level-major, channel-interleaved; level 0 is the flat MapLayout.
+    level_offset: [M, MAX_MIP_LEVELS] int32, start (floats) of level l of material m, -1 if absent.
+    level_width, level_height: [M, MAX_MIP_LEVELS] int32, 0 if absent.
+    levels: [M] int32, mip level count, 0 = material has no such map.
+    channels: 1 or 3.
+    """
+
+    texels: wp.array(dtype=float)
+    level_offset: wp.array2d(dtype=wp.int32)
+    level_width: wp.array2d(dtype=wp.int32)
+    level_height: wp.array2d(dtype=wp.int32)
+    levels: wp.array(dtype=wp.int32)
+    channels: int
+
+
+@wp.kernel(enable_backward=False)
+def build_mip_level(ts: TextureSet, level: int):
+    """Level `level` of every material from level `level - 1` (2x2 box, child index clamped).
+
+    Launch dim = (M, max over materials of level_width * level_height at `level`); level >= 1.
+    """
+    m, i = wp.tid()
+    if level >= ts.levels[m]:
+        return
+    w = ts.level_width[m, level]
+    if i >= w * ts.level_height[m, level]:
+        return
+    x = i % w
+    y = i // w
+    pw = ts.level_width[m, level - 1]
+    ph = ts.level_height[m, level - 1]
+    # Clamping only matters when the parent is 1 texel wide/high along an axis (the other axis
+    # still halves); odd sizes otherwise drop their last row/column, as sizes round down.
+    x0 = 2 * x
+    x1 = wp.min(2 * x + 1, pw - 1)
+    y0 = 2 * y
+    y1 = wp.min(2 * y + 1, ph - 1)
+    c_count = ts.channels
+    src = ts.level_offset[m, level - 1]
+    dst = ts.level_offset[m, level] + i * c_count
+    for c in range(c_count):
+        s = (
+            ts.texels[src + (y0 * pw + x0) * c_count + c]
+            + ts.texels[src + (y0 * pw + x1) * c_count + c]
+            + ts.texels[src + (y1 * pw + x0) * c_count + c]
+            + ts.texels[src + (y1 * pw + x1) * c_count + c]
+        )
+        ts.texels[dst + c] = 0.25 * s
+
+
+@wp.func
+def fetch_texel(ts: TextureSet, base: int, index: int) -> wp.vec3:
+    """Texel `index` of the level starting at float `base`; a 1-channel value v comes back as (v, v, v)."""
+    if ts.channels == 3:
+        o = base + index * 3
+        return wp.vec3(ts.texels[o], ts.texels[o + 1], ts.texels[o + 2])
+    t = ts.texels[base + index]
+    return wp.vec3(t, t, t)
+
+
+@wp.func
+def sample_bilinear(ts: TextureSet, material: int, level: int, uv: wp.vec2) -> wp.vec3:
+    """Bilinear sample of mip `level` (clamped to the chain) of `material` at glTF `uv`, wrap addressing.
+
+    Returns vec3 (1-channel maps: (v, v, v)); vec3(1.0) when material < 0 or it has no such map,
+    so that the glTF rule value = texture * factor falls back to the factor.
+    """
+    if material < 0:
+        return wp.vec3(1.0)
+    n_levels = ts.levels[material]
+    if n_levels == 0:
+        return wp.vec3(1.0)
+    lv = wp.clamp(level, 0, n_levels - 1)
+    w = ts.level_width[material, lv]
+    h = ts.level_height[material, lv]
+    base = ts.level_offset[material, lv]
+    # Wrapping the uv into [0, 1) first keeps float32 precision for large tiled uvs; after it the
+    # integer coordinate can only fall off the low (-1) or high (w) edge by one texel.
+    u = uv[0] - wp.floor(uv[0])
+    v = uv[1] - wp.floor(uv[1])
+    sx = u * float(w) - 0.5
+    sy = v * float(h) - 0.5
+    fx = wp.floor(sx)
+    fy = wp.floor(sy)
+    tx = sx - fx
+    ty = sy - fy
+    x0 = int(fx)
+    y0 = int(fy)
+    if x0 < 0:
+        x0 = x0 + w
+    if y0 < 0:
+        y0 = y0 + h
+    x1 = x0 + 1
+    y1 = y0 + 1
+    if x1 >= w:
+        x1 = x1 - w
+    if y1 >= h:
+        y1 = y1 - h
+    c00 = fetch_texel(ts, base, y0 * w + x0)
+    c10 = fetch_texel(ts, base, y0 * w + x1)
+    c01 = fetch_texel(ts, base, y1 * w + x0)
+    c11 = fetch_texel(ts, base, y1 * w + x1)
+    top = c00 + (c10 - c00) * tx
+    bottom = c01 + (c11 - c01) * tx
+    return top + (bottom - top) * ty
+
+
+@wp.func
+def mip_lambda(ts: TextureSet, material: int, uv_dx: wp.vec2, uv_dy: wp.vec2) -> float:
+    """GPU level of detail: log2 of the longer pixel footprint axis in level-0 texels, clamped to
+    [0, levels - 1]; 0 for a material without the map."""
+    if material < 0:
+        return 0.0
+    n_levels = ts.levels[material]
+    if n_levels == 0:
+        return 0.0
+    w0 = float(ts.level_width[material, 0])
+    h0 = float(ts.level_height[material, 0])
+    dx = wp.vec2(uv_dx[0] * w0, uv_dx[1] * h0)
+    dy = wp.vec2(uv_dy[0] * w0, uv_dy[1] * h0)
+    rho2 = wp.max(wp.dot(dx, dx), wp.dot(dy, dy))
+    # A zero footprint (magnification limit) must give level 0, not log2(0) = -inf.
+    lam = 0.5 * wp.log2(wp.max(rho2, 1.0e-30))
+    return wp.clamp(lam, 0.0, float(n_levels - 1))
+
+
+@wp.func
+def sample_trilinear(ts: TextureSet, material: int, uv: wp.vec2, uv_dx: wp.vec2, uv_dy: wp.vec2) -> wp.vec3:
+    """Trilinear sample: bilinear on the two mips around `mip_lambda`, blended linearly.
+
+    uv_dx, uv_dy: d uv / d pixel x and y. Same fallback as `sample_bilinear` (vec3(1.0)).
+    """
+    lam = mip_lambda(ts, material, uv_dx, uv_dy)
+    l0 = int(wp.floor(lam))
+    t = lam - float(l0)
+    c0 = sample_bilinear(ts, material, l0, uv)
+    if t > 0.0:
+        c1 = sample_bilinear(ts, material, l0 + 1, uv)
+        return c0 + (c1 - c0) * t
+    return c0

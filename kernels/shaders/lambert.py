@@ -1,0 +1,17 @@
+"""Unity Mobile/Diffuse: Lambert diffuse, albedo * (ambient + sum_i max(n.l_i, 0) * color_i).
+
+Unity's light convention: a white surface lit head-on by a light of color c shows c (no 1/pi).
+"""
+import warp as wp
+
+wp.set_module_options({"enable_backward": False})
+
+from ..shading import LightRig, MaterialSample, SurfaceSample  # noqa: E402
+
+
+@wp.func
+def lambert(surface: SurfaceSample, view_dir: wp.vec3, lights: LightRig, material: MaterialSample) -> wp.vec3:
+    irradiance = lights.ambient
+    for i in range(lights.count):
+        irradiance = irradiance + lights.colors[i] * wp.max(wp.dot(surface.normal, lights.directions[i]), 0.0)
+    return wp.cw_mul(material.base_color, irradiance)

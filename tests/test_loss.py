@@ -1,0 +1,53 @@
+"""kernels/loss.py against warptex/reference/gradient.py (CPU)."""
+import numpy as np
+import pytest
+import warp as wp
+
+from warptex.kernels import loss as K
+from warptex.reference import gradient as R
+
+V, H, W = 3, 5, 7
+P = V * H * W
+
+
+def _inputs(rng):
+    image = rng.uniform(0, 1, (P, 4)).astype(np.float32)
+    image_plus = (image + rng.normal(0, 1e-3, (P, 4))).astype(np.float32)
+    image_minus = (image - rng.normal(0, 1e-3, (P, 4))).astype(np.float32)
+    target = rng.uniform(0, 1, (P, 3)).astype(np.float32)
+    weight = rng.uniform(0, 1, P).astype(np.float32)
+    weight[rng.random(P) < 0.2] = 0.0
+    s = rng.normal(-1, 1, P).astype(np.float32)
+    return image, image_plus, image_minus, target, weight, s
+
+
+@pytest.mark.parametrize("ycocg,colour_w", [(1, (0.1, 1.0, 1.0)), (0, (1.0, 1.0, 1.0))])
+@pytest.mark.parametrize("use_uncertainty", [0, 1])
+@pytest.mark.parametrize("central", [0, 1])
+def test_pixel_loss_matches_reference(ycocg, colour_w, use_uncertainty, central, device, rng):
+    image, image_plus, image_minus, target, weight, s = _inputs(rng)
+    eps, eps_stab = 1e-3, 1e-4
+    arr = lambda a, t: wp.array(a, dtype=t, device=device)  # noqa: E731
+    out = [wp.zeros(P, dtype=float, device=device) for _ in range(3)]
+    wp.launch(K.pixel_loss, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
+                      arr(weight, float), arr(s, float), wp.vec3(*colour_w), ycocg, use_uncertainty, eps_stab, eps,
+                      central], outputs=out)
+    expect = R.pixel_loss(image, image_plus, image_minus, target, weight, s, colour_w, ycocg, use_uncertainty,
+                          eps_stab, eps, central)
+    for got, exp in zip(out, expect):
+        # The response divides an O(1e-3) float32 difference by eps: its error is absolute in I.
+        np.testing.assert_allclose(got.numpy(), exp, rtol=1e-5, atol=1e-5 * np.abs(exp).max())
+    off = weight == 0
+    assert not out[0].numpy()[off].any() and not out[1].numpy()[off].any() and not out[2].numpy()[off].any()
+    if not use_uncertainty:
+        assert not out[2].numpy().any()
+
+    view_loss = wp.zeros(V, dtype=float, device=device)
+    view_weight = wp.zeros(V, dtype=float, device=device)
+    threads = 8  # fewer threads than pixels per view, and not a divisor: exercises the stride loop
+    wp.launch(K.view_sums, dim=V * threads, device=device, inputs=[out[0], arr(weight, float), H * W, threads],
+              outputs=[view_loss, view_weight])
+    rl, rw = R.view_sums(out[0].numpy(), weight, V)
+    np.testing.assert_allclose(view_loss.numpy(), rl, rtol=1e-5)
+    np.testing.assert_allclose(view_weight.numpy(), rw, rtol=1e-5)

@@ -1,0 +1,110 @@
+"""kernels/sampling.py and warptex/texture_set.py against warptex/reference/shading.py (CPU)."""
+import numpy as np
+import pytest
+import warp as wp
+
+from warptex.kernels.sampling import TextureSet, sample_bilinear, sample_trilinear
+from warptex.reference import shading as ref
+from warptex.texture_set import TextureSetBuffer
+from warptex.textures import make_layout
+
+
+@wp.kernel(enable_backward=False)
+def bilinear_kernel(
+    ts: TextureSet,
+    material: wp.array(dtype=wp.int32),
+    level: wp.array(dtype=wp.int32),
+    uv: wp.array(dtype=wp.vec2),
+    out: wp.array(dtype=wp.vec3),
+):
+    i = wp.tid()
+    out[i] = sample_bilinear(ts, material[i], level[i], uv[i])
+
+
+@wp.kernel(enable_backward=False)
+def trilinear_kernel(
+    ts: TextureSet,
+    material: wp.array(dtype=wp.int32),
+    uv: wp.array(dtype=wp.vec2),
+    uv_dx: wp.array(dtype=wp.vec2),
+    uv_dy: wp.array(dtype=wp.vec2),
+    out: wp.array(dtype=wp.vec3),
+):
+    i = wp.tid()
+    out[i] = sample_trilinear(ts, material[i], uv[i], uv_dx[i], uv_dy[i])
+
+
+# Odd and degenerate sizes on purpose: 7x5 (odd both ways), none, 1x6 (clamped child), 8x8.
+SHAPES = [(5, 7), None, (6, 1), (8, 8)]
+
+
+def make_buffer(name, rng, device, shapes=SHAPES):
+    layout = make_layout(name, shapes)
+    flat = rng.random(layout.size).astype(np.float32)
+    buf = TextureSetBuffer(layout, device)
+    buf.upload(flat)
+    return buf, ref.build_mips(flat, layout)
+
+
+@pytest.mark.parametrize("name", ["base_color", "roughness"])
+def test_mips_match_reference(name, device, rng):
+    buf, (chain, mip) = make_buffer(name, rng, device)
+    np.testing.assert_allclose(buf.numpy(), chain, rtol=0, atol=1e-6)
+    assert buf.max_levels == 4 and list(mip.levels) == [3, 0, 3, 4]
+    # Uploading from a device array gives the same chain.
+    buf2 = TextureSetBuffer(buf.layout, device)
+    buf2.upload(wp.array(chain[: buf.layout.size].astype(np.float32), dtype=float, device=device))
+    np.testing.assert_allclose(buf2.numpy(), chain, rtol=0, atol=1e-6)
+
+
+def random_queries(rng, n, mip):
+    material = rng.integers(-1, len(mip.levels), n).astype(np.int32)
+    uv = rng.uniform(-2.0, 3.0, (n, 2)).astype(np.float32)  # wraps several times
+    return material, uv
+
+
+@pytest.mark.parametrize("name", ["base_color", "metallic"])
+def test_bilinear_matches_reference(name, device, rng):
+    buf, (chain, mip) = make_buffer(name, rng, device)
+    n = 400
+    material, uv = random_queries(rng, n, mip)
+    level = rng.integers(0, 5, n).astype(np.int32)  # includes levels past the chain (clamped)
+    out = wp.zeros(n, dtype=wp.vec3, device=device)
+    wp.launch(bilinear_kernel, dim=n, device=device, inputs=[
+        buf.struct, wp.array(material, device=device), wp.array(level, device=device),
+        wp.array(uv, dtype=wp.vec2, device=device), out])
+    expected = ref.sample_bilinear(chain, mip, material, level, uv)
+    np.testing.assert_allclose(out.numpy(), expected, rtol=0, atol=1e-5)
+
+
+@pytest.mark.parametrize("name", ["base_color", "roughness"])
+def test_trilinear_matches_reference(name, device, rng):
+    buf, (chain, mip) = make_buffer(name, rng, device)
+    n = 400
+    material, uv = random_queries(rng, n, mip)
+    # Footprints from far below a texel (level 0) to the whole texture (last level), any direction.
+    scale = 10.0 ** rng.uniform(-1.8, 0.3, (n, 1))
+    uv_dx = (rng.normal(size=(n, 2)) * scale).astype(np.float32)
+    uv_dy = (rng.normal(size=(n, 2)) * scale).astype(np.float32)
+    uv_dx[:5] = 0.0
+    uv_dy[:5] = 0.0
+    out = wp.zeros(n, dtype=wp.vec3, device=device)
+    wp.launch(trilinear_kernel, dim=n, device=device, inputs=[
+        buf.struct, wp.array(material, device=device), wp.array(uv, dtype=wp.vec2, device=device),
+        wp.array(uv_dx, dtype=wp.vec2, device=device), wp.array(uv_dy, dtype=wp.vec2, device=device), out])
+    expected = ref.sample_trilinear(chain, mip, material, uv, uv_dx, uv_dy)
+    np.testing.assert_allclose(out.numpy(), expected, rtol=0, atol=1e-5)
+    lam = ref.mip_lambda(mip, material, uv_dx.astype(np.float64), uv_dy.astype(np.float64))
+    assert (lam % 1 > 0).sum() > n // 6 and (lam == 0).sum() > n // 6  # blends actually exercised
+
+
+def test_empty_layout_gives_valid_struct(device, rng):
+    buf = TextureSetBuffer(make_layout("roughness", [None, None]), device)
+    buf.upload(np.zeros(0, np.float32))
+    assert buf.levels.numpy().tolist() == [0, 0]
+    n = 8
+    out = wp.zeros(n, dtype=wp.vec3, device=device)
+    uv = wp.array(rng.random((n, 2)).astype(np.float32), dtype=wp.vec2, device=device)
+    wp.launch(trilinear_kernel, dim=n, device=device, inputs=[
+        buf.struct, wp.array(np.arange(n, dtype=np.int32) % 2, device=device), uv, uv, uv, out])
+    np.testing.assert_array_equal(out.numpy(), 1.0)

@@ -1,0 +1,276 @@
+"""kernels/scatter.py against warptex/reference/gradient.py (CPU), and the end-to-end check that
+the stochastic texture gradient (perturb -> render -> pixel_loss -> scatter) matches the dense
+finite-difference gradient through the engine's own sampler."""
+import numpy as np
+import pytest
+import warp as wp
+
+from warptex.kernels import loss as L
+from warptex.kernels import perturb as P
+from warptex.kernels import scatter as S
+from warptex.kernels.sampling import TextureSet, sample_trilinear
+from warptex.kernels.sampling import mip_lambda as engine_mip_lambda
+from warptex.reference import gradient as R
+from warptex.reference import robust as RR
+from warptex.texture_set import TextureSetBuffer
+from warptex.textures import make_layout
+
+SEED, MAP_ID = 7, 2
+
+
+def _v(a, dtype, device):
+    a = np.ascontiguousarray(a, np.int32 if dtype is wp.int32 else np.float32)
+    return wp.array(a, dtype=dtype, device=device)
+
+
+def random_pixels(rng, n, shapes, minified_fraction=0.5, max_lambda=3.5):
+    """Pixels on random materials (some -1), uvs across the wrap seam, magnified and minified."""
+    m_count = len(shapes)
+    material = rng.integers(-1, m_count, n).astype(np.int32)
+    uv = rng.uniform(-1.2, 2.2, (n, 2)).astype(np.float32)
+    # Some exactly on the seam and texel-centre-ish values, where the wrap has to kick in.
+    uv[: n // 8] = rng.choice([0.0, 1.0, -1e-7, 0.999999], (n // 8, 2))
+    lam = np.where(rng.random(n) < minified_fraction, rng.uniform(0.0, max_lambda, n), rng.uniform(-4, 0, n))
+    size = np.array([max(s) if s else 1 for s in shapes])[np.maximum(material, 0)]
+    angle = rng.uniform(0, 2 * np.pi, n)
+    r = 2.0**lam / size
+    uv_dx = np.stack([r * np.cos(angle), r * np.sin(angle)], 1).astype(np.float32)
+    uv_dy = (np.stack([-np.sin(angle), np.cos(angle)], 1) * (r * rng.uniform(0.3, 1.0, n))[:, None]).astype(np.float32)
+    weight = rng.uniform(0.2, 1.0, n).astype(np.float32)
+    weight[rng.random(n) < 0.1] = 0.0
+    response = rng.normal(0, 1, n).astype(np.float32)
+    return response, material, uv, uv_dx, uv_dy, weight
+
+
+class Scatter:
+    """Launches scatter_response + perturbation_mip_level + gather_gradient as the optimizer will."""
+
+    def __init__(self, layout, device):
+        self.buf = TextureSetBuffer(layout, device)
+        self.layout, self.device = layout, device
+        mip = self.buf.mip
+        self.pyr_response = wp.zeros(mip.size // layout.channels, dtype=float, device=device)
+        self.pyr_weight = wp.zeros_like(self.pyr_response)
+        self.zbar = wp.zeros(mip.size, dtype=float, device=device)
+        self.grad = wp.zeros(layout.size, dtype=float, device=device)
+        self.grad_weight = wp.zeros(layout.size // layout.channels, dtype=float, device=device)
+        self.tables = [self.buf.level_offset, self.buf.level_width, self.buf.level_height, self.buf.levels]
+        self.rows = self.buf.levels.shape[0]
+
+    def __call__(self, response, material, uv, uv_dx, uv_dy, weight, step, footprint_weighted=0,
+                 min_weight=0.0, accumulate_weight=1):
+        dev, C = self.device, self.layout.channels
+        self.pyr_response.zero_()
+        if accumulate_weight:
+            self.pyr_weight.zero_()
+        wp.launch(S.scatter_response, dim=len(material), device=dev,
+                  inputs=[response, material, uv, uv_dx, uv_dy, weight, *self.tables, C, footprint_weighted,
+                          accumulate_weight],
+                  outputs=[self.pyr_response, self.pyr_weight])
+        for lv in range(1, self.buf.max_levels):
+            wp.launch(S.perturbation_mip_level, dim=(self.rows, self.buf._level_texels[lv]), device=dev,
+                      inputs=[SEED, step, MAP_ID, lv, *self.tables, C], outputs=[self.zbar])
+        wp.launch(S.gather_gradient, dim=(self.rows, self.buf._level_texels[0]), device=dev,
+                  inputs=[self.pyr_response, self.pyr_weight, self.zbar, SEED, step, MAP_ID, *self.tables, C,
+                          footprint_weighted, min_weight],
+                  outputs=[self.grad, self.grad_weight])
+        return self.grad.numpy(), self.grad_weight.numpy()
+
+
+SHAPES = [(8, 8), (5, 6), None, (4, 8)]  # (height, width): square, odd both ways, absent, non-square
+
+
+@pytest.mark.parametrize("name", ["base_color", "roughness"])
+@pytest.mark.parametrize("footprint_weighted", [0, 1])
+def test_scatter_matches_reference(name, footprint_weighted, device, rng):
+    layout = make_layout(name, SHAPES)
+    pix = random_pixels(rng, 300, SHAPES)
+    scatter = Scatter(layout, device)
+    arrs = [_v(pix[0], float, device), _v(pix[1], wp.int32, device), _v(pix[2], wp.vec2, device),
+            _v(pix[3], wp.vec2, device), _v(pix[4], wp.vec2, device), _v(pix[5], float, device)]
+    grad, gw = scatter(*arrs, step=3, footprint_weighted=footprint_weighted, min_weight=0.05)
+    rgrad, rgw = R.scatter_gradient(*pix, layout, SEED, 3, MAP_ID, footprint_weighted, min_weight=0.05)
+    np.testing.assert_allclose(gw, rgw, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(grad, rgrad, rtol=1e-5, atol=1e-5 * np.abs(rgrad).max())
+    # The summed weight is the transpose of the engine's sampling applied to the pixel weights.
+    for m, shape in enumerate(SHAPES):
+        if shape is None:
+            continue
+        s = R.sampling_matrix(pix[2], pix[3], pix[4], pix[1], shape[1], shape[0], m)
+        o = layout.offsets[m] // layout.channels
+        np.testing.assert_allclose(gw[o : o + s.shape[1]], pix[5] @ s, rtol=1e-5, atol=1e-6)
+    # Texels of the material that has no map are never written, the rest is finite.
+    assert np.isfinite(grad).all()
+    # Later steps reuse the static weights without re-accumulating them.
+    grad2, gw2 = scatter(*arrs, step=4, footprint_weighted=footprint_weighted, min_weight=0.05,
+                         accumulate_weight=0)
+    rgrad2, _ = R.scatter_gradient(*pix, layout, SEED, 4, MAP_ID, footprint_weighted, min_weight=0.05)
+    np.testing.assert_allclose(gw2, rgw, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(grad2, rgrad2, rtol=1e-5, atol=1e-5 * np.abs(rgrad2).max())
+
+
+def test_never_hit_texels_get_their_share(device, rng):
+    """A few heavily minified pixels reach every texel through the coarse levels."""
+    layout = make_layout("base_color", [(8, 8)])
+    n = 6
+    uv = rng.random((n, 2)).astype(np.float32)
+    uv_dx = np.tile(np.float32([[2.6 / 8, 0.0]]), (n, 1))  # lambda = log2(2.6 * ...) ~ 1.38 .. 3
+    uv_dx[:3] *= 3.0
+    uv_dy = uv_dx[:, ::-1].copy()
+    response = np.ones(n, np.float32)
+    weight = np.ones(n, np.float32)
+    material = np.zeros(n, np.int32)
+    arrs = [_v(response, float, device), _v(material, wp.int32, device), _v(uv, wp.vec2, device),
+            _v(uv_dx, wp.vec2, device), _v(uv_dy, wp.vec2, device), _v(weight, float, device)]
+    scatter = Scatter(layout, device)
+    reached = np.zeros(layout.size, bool)
+    for step in range(4):  # a coarse Zbar can be exactly 0 in one draw (signs cancel), not in all
+        grad, gw = scatter(*arrs, step=step)
+        assert (gw > 0).all()
+        reached |= grad != 0
+        rgrad, _ = R.scatter_gradient(response, material, uv, uv_dx, uv_dy, weight, layout, SEED, step, MAP_ID)
+        np.testing.assert_allclose(grad, rgrad, rtol=1e-5, atol=1e-6)
+    assert reached.all()
+    # The same pixels magnified would leave most texels untouched.
+    arrs[3] = _v(uv_dx / 16, wp.vec2, device)
+    arrs[4] = _v(uv_dy / 16, wp.vec2, device)
+    _, gw = scatter(*arrs, step=0)
+    assert (gw > 0).sum() <= 4 * n
+
+
+@wp.kernel(enable_backward=False)
+def _lambda_kernel(ts: TextureSet, material: wp.array(dtype=wp.int32), uv_dx: wp.array(dtype=wp.vec2),
+                   uv_dy: wp.array(dtype=wp.vec2), out: wp.array(dtype=float), out_engine: wp.array(dtype=float)):
+    i = wp.tid()
+    m = material[i]
+    out[i] = S.mip_lambda(uv_dx[i], uv_dy[i], ts.level_width[m, 0], ts.level_height[m, 0], ts.levels[m])
+    out_engine[i] = engine_mip_lambda(ts, m, uv_dx[i], uv_dy[i])
+
+
+def test_mip_lambda_is_the_engines(device, rng):
+    layout = make_layout("roughness", SHAPES)
+    _, material, _, uv_dx, uv_dy, _ = random_pixels(rng, 200, SHAPES)
+    material = np.where(material == 2, 0, np.maximum(material, 0)).astype(np.int32)
+    buf = TextureSetBuffer(layout, device)
+    out = [wp.zeros(200, dtype=float, device=device) for _ in range(2)]
+    wp.launch(_lambda_kernel, dim=200, device=device,
+              inputs=[buf.struct, _v(material, wp.int32, device), _v(uv_dx, wp.vec2, device),
+                      _v(uv_dy, wp.vec2, device)], outputs=out)
+    np.testing.assert_array_equal(out[0].numpy(), out[1].numpy())
+    ref = [R.mip_lambda(a, b, SHAPES[m][1], SHAPES[m][0], buf.mip.levels[m]) for a, b, m in zip(uv_dx, uv_dy, material)]
+    np.testing.assert_allclose(out[0].numpy(), ref, rtol=1e-5, atol=1e-5)
+
+
+@wp.kernel(enable_backward=False)
+def _render_kernel(ts: TextureSet, material: wp.array(dtype=wp.int32), uv: wp.array(dtype=wp.vec2),
+                   uv_dx: wp.array(dtype=wp.vec2), uv_dy: wp.array(dtype=wp.vec2), gamma: float,
+                   out: wp.array(dtype=wp.vec4)):
+    """The test's black-box engine: the real trilinear sampler, then a fixed gamma curve."""
+    i = wp.tid()
+    c = sample_trilinear(ts, material[i], uv[i], uv_dx[i], uv_dy[i])
+    out[i] = wp.vec4(wp.pow(c[0], gamma), wp.pow(c[1], gamma), wp.pow(c[2], gamma), 1.0)
+
+
+def test_reference_sampling_matches_engine(device, rng):
+    """The reference's sampling weights (used by the reference scatter) are the engine's."""
+    layout = make_layout("base_color", SHAPES)
+    pix = random_pixels(rng, 200, SHAPES)
+    flat = rng.random(layout.size).astype(np.float32)
+    buf = TextureSetBuffer(layout, device)
+    buf.upload(flat)
+    out = wp.zeros(200, dtype=wp.vec4, device=device)
+    wp.launch(_render_kernel, dim=200, device=device,
+              inputs=[buf.struct, _v(pix[1], wp.int32, device), _v(pix[2], wp.vec2, device),
+                      _v(pix[3], wp.vec2, device), _v(pix[4], wp.vec2, device), 1.0], outputs=[out])
+    got = out.numpy()[:, :3]
+    expect = np.ones((200, 3))
+    for m, shape in enumerate(SHAPES):
+        if shape is None:
+            continue
+        s = R.sampling_matrix(pix[2], pix[3], pix[4], pix[1], shape[1], shape[0], m)
+        o, n = layout.offsets[m], shape[0] * shape[1]
+        sel = pix[1] == m
+        expect[sel] = (s @ flat[o : o + 3 * n].reshape(n, 3))[sel]
+    np.testing.assert_allclose(got, expect, rtol=1e-5, atol=1e-6)
+
+
+def _estimator_vs_dense(device, rng, central, footprint_weighted, steps):
+    """Mean over `steps` Z draws of the normalized estimate, and the dense gradient / W."""
+    shapes = [(8, 8)]
+    layout = make_layout("base_color", shapes)
+    n = 400
+    response, material, uv, uv_dx, uv_dy, weight = random_pixels(rng, n, shapes, 0.4, 3.0)
+    material[:] = 0
+    gamma, eps = 1.0 / 2.2, 1e-3
+    colour_w, eps_stab = (0.1, 1.0, 1.0), 1e-4
+    texels = rng.uniform(0.2, 0.8, layout.size).astype(np.float32)
+    target = rng.uniform(0.0, 1.0, (n, 3)).astype(np.float32)
+    s = rng.normal(-2.0, 0.5, n).astype(np.float32)
+    geo = [_v(material, wp.int32, device), _v(uv, wp.vec2, device), _v(uv_dx, wp.vec2, device),
+           _v(uv_dy, wp.vec2, device)]
+    w_arr, tgt_arr, s_arr = _v(weight, float, device), _v(target, wp.vec3, device), _v(s, float, device)
+    buf = TextureSetBuffer(layout, device)
+
+    def render(flat):
+        buf.upload(flat)
+        out = wp.zeros(n, dtype=wp.vec4, device=device)
+        wp.launch(_render_kernel, dim=n, device=device, inputs=[buf.struct, *geo, gamma], outputs=[out])
+        return out
+
+    def total_loss(flat):
+        img = render(flat.astype(np.float32)).numpy().astype(np.float64)
+        e = img[:, :3] - target
+        return float((weight * RR.robust_loss(e, s.astype(np.float64), colour_w, 1, 1, eps_stab)).sum())
+
+    base = wp.array(texels, dtype=float, device=device)
+    image = render(base)
+    out = [wp.zeros(n, dtype=float, device=device) for _ in range(3)]
+    scatter = Scatter(layout, device)
+    plus = wp.zeros_like(base)
+    minus = wp.zeros_like(base)
+    acc = np.zeros(layout.size)
+    for step in range(steps):
+        wp.launch(P.perturb, dim=layout.size, device=device, inputs=[base, SEED, step, MAP_ID, eps, 1.0],
+                  outputs=[plus])
+        image_plus = render(plus)
+        image_minus = image_plus
+        if central:
+            wp.launch(P.perturb, dim=layout.size, device=device, inputs=[base, SEED, step, MAP_ID, eps, -1.0],
+                      outputs=[minus])
+            image_minus = render(minus)
+        wp.launch(L.pixel_loss, dim=n, device=device,
+                  inputs=[image, image_plus, image_minus, tgt_arr, w_arr, s_arr, wp.vec3(*colour_w), 1, 1,
+                          eps_stab, eps, int(central)], outputs=out)
+        grad, gw = scatter(out[1], *geo, w_arr, step, footprint_weighted, accumulate_weight=int(step == 0))
+        acc += grad
+    h = 1e-2
+    dense = np.zeros(layout.size)
+    for i in range(layout.size):
+        e = np.zeros(layout.size)
+        e[i] = h
+        dense[i] = (total_loss(texels + e) - total_loss(texels - e)) / (2 * h)
+    w_texel = np.repeat(gw, layout.channels)
+    expected = np.where(w_texel > 0, dense / np.maximum(w_texel, 1e-30), 0.0)
+    return acc / steps, expected
+
+
+def _cosine(a, b):
+    return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
+
+
+@pytest.mark.parametrize("central", [False, True])
+def test_estimator_matches_dense_gradient(central, device, rng):
+    """THE key property: averaged over Z draws, the estimate is the dense gradient divided per
+    texel by the same summed footprint weight W_t that normalizes it (not the raw sum)."""
+    est, expected = _estimator_vs_dense(device, rng, central, 0, steps=400)
+    cos = _cosine(est, expected)
+    print(f"central={central} unbiased estimator: cosine {cos:.4f}")
+    assert cos > 0.95
+
+
+def test_footprint_weighted_estimator_is_close(device, rng):
+    """The lower-variance weighted splat is biased but still points the same way."""
+    est, expected = _estimator_vs_dense(device, rng, False, 1, steps=400)
+    cos = _cosine(est, expected)
+    print(f"footprint-weighted estimator: cosine {cos:.4f}")
+    assert cos > 0.8

@@ -1,0 +1,145 @@
+"""make_shade_kernel with every built-in shader and a custom one, post-processing funcs and the
+supersampling downsample, against warptex/reference/shading.py (CPU)."""
+import numpy as np
+import pytest
+import warp as wp
+
+from warptex.kernels.post import aces_filmic, downsample_box, srgb_decode, srgb_encode
+from warptex.kernels.shading import (
+    SHADER_NAMES,
+    LightRig,
+    MaterialSample,
+    SurfaceSample,
+    make_shade_kernel,
+    shader_by_name,
+)
+from warptex.lights import default_light_rig
+from warptex.reference import shading as ref
+from warptex.texture_set import TextureSetBuffer
+from warptex.textures import make_layout
+
+
+@wp.func
+def custom_shader(surface: SurfaceSample, view_dir: wp.vec3, lights: LightRig, material: MaterialSample) -> wp.vec3:
+    """Half-Lambert on the first light, tinted by roughness and metallic."""
+    w = 0.5 * wp.dot(surface.normal, lights.directions[0]) + 0.5
+    return material.base_color * (w * w) + wp.vec3(material.roughness, material.metallic, 0.0) * 0.25
+
+
+def custom_reference(n, v, dirs, colors, ambient, mat):
+    w = 0.5 * (n @ dirs[0]) + 0.5
+    extra = np.stack([mat["roughness"], mat["metallic"], np.zeros_like(w)], 1) * 0.25
+    return mat["base_color"] * (w * w)[:, None] + extra
+
+
+@wp.kernel(enable_backward=False)
+def color_funcs_kernel(c: wp.array(dtype=wp.vec3), out: wp.array2d(dtype=wp.vec3)):
+    i = wp.tid()
+    out[0, i] = aces_filmic(c[i])
+    out[1, i] = srgb_encode(c[i])
+    out[2, i] = srgb_decode(c[i])
+
+
+V, H, W = 2, 4, 5
+
+
+@pytest.fixture
+def scene(device, rng):
+    """A hand-built G-buffer with 2 materials: base color only on 0, roughness only on 1,
+    metallic only on 0; a quarter of the pixels are background."""
+    p = V * H * W
+    material = rng.integers(0, 2, p).astype(np.int32)
+    material[rng.random(p) < 0.25] = -1
+    position = rng.uniform(-1, 1, (p, 3)).astype(np.float32)
+    cams = np.array([[0.2, 0.5, 4.0], [3.0, 1.0, -3.0]], np.float32)
+    normal = rng.normal(size=(p, 3))
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    to_cam = cams[np.arange(p) // (H * W)] - position
+    normal *= np.sign((normal * to_cam).sum(1, keepdims=True))  # two-sided: face the camera
+    normal = normal.astype(np.float32)
+    uv = rng.uniform(-1, 2, (p, 2)).astype(np.float32)
+    uv_dx = (rng.normal(size=(p, 2)) * 0.1).astype(np.float32)
+    uv_dy = (rng.normal(size=(p, 2)) * 0.1).astype(np.float32)
+    shapes = {"base_color": [(6, 5), None], "roughness": [None, (4, 4)], "metallic": [(3, 3), None]}
+    maps, buffers = {}, {}
+    for name, sh in shapes.items():
+        layout = make_layout(name, sh)
+        flat = rng.random(layout.size).astype(np.float32)
+        if name == "roughness":
+            flat = 0.3 + 0.7 * flat  # keep GGX peaks well conditioned in float32
+        buffers[name] = TextureSetBuffer(layout, device)
+        buffers[name].upload(flat)
+        maps[name] = ref.build_mips(flat, layout)
+    factors = dict(
+        base_color_factor=np.array([[0.9, 0.8, 1.0, 1.0], [0.3, 0.6, 0.2, 0.5]], np.float32),
+        metallic_factor=np.array([0.8, 0.3], np.float32),
+        roughness_factor=np.array([0.6, 1.0], np.float32),
+        emissive_factor=np.array([[0.0, 0.0, 0.0], [0.05, 0.02, 0.0]], np.float32),
+    )
+    return dict(material=material, position=position, normal=normal, uv=uv, uv_dx=uv_dx, uv_dy=uv_dy,
+                cams=cams, maps=maps, buffers=buffers, factors=factors, lights=default_light_rig())
+
+
+def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0):
+    s, f = scene, scene["factors"]
+    arr = lambda a, t: wp.array(a, dtype=t, device=device)  # noqa: E731
+    out = wp.zeros(V * H * W, dtype=wp.vec4, device=device)
+    wp.launch(make_shade_kernel(shader_func), dim=V * H * W, device=device, inputs=[
+        arr(s["material"], wp.int32), arr(s["position"], wp.vec3), arr(s["normal"], wp.vec3),
+        arr(s["uv"], wp.vec2), arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2),
+        arr(s["cams"], wp.vec3), H, W,
+        s["buffers"]["base_color"].struct, s["buffers"]["roughness"].struct, s["buffers"]["metallic"].struct,
+        arr(f["base_color_factor"], wp.vec4), arr(f["metallic_factor"], float),
+        arr(f["roughness_factor"], float), arr(f["emissive_factor"], wp.vec3),
+        s["lights"].to_warp(device), exposure, tonemap, out])
+    return out.numpy()
+
+
+def reference_shade(scene, shader, exposure=0.0, tonemap=0):
+    s = scene
+    return ref.shade(s["material"], s["position"], s["normal"], s["uv"], s["uv_dx"], s["uv_dy"], s["cams"],
+                     H, W, s["maps"], lights=s["lights"], exposure=exposure, tonemap=tonemap, shader=shader,
+                     **s["factors"])
+
+
+@pytest.mark.parametrize("name", SHADER_NAMES)
+def test_builtin_shader_matches_reference(name, scene, device):
+    got = run_shade(scene, shader_by_name(name), device, exposure=0.5)
+    expected = reference_shade(scene, ref.SHADERS[name], exposure=0.5)
+    np.testing.assert_allclose(got, expected, rtol=1e-4, atol=1e-4)
+    fg = scene["material"] >= 0
+    assert np.all(got[~fg] == 0.0) and np.all(got[fg, 3] == 1.0)
+    assert np.ptp(got[fg, :3]) > 0.1  # not a degenerate image
+
+
+def test_custom_shader_and_aces_through_factory(scene, device):
+    assert make_shade_kernel(custom_shader) is make_shade_kernel(custom_shader)  # cached
+    got = run_shade(scene, custom_shader, device, exposure=1.0, tonemap=1)
+    expected = reference_shade(scene, custom_reference, exposure=1.0, tonemap=1)
+    np.testing.assert_allclose(got, expected, rtol=1e-4, atol=1e-4)
+    with pytest.raises(ValueError):
+        shader_by_name("phong")
+    assert shader_by_name(custom_shader) is custom_shader
+
+
+def test_color_funcs_match_reference(device, rng):
+    c = np.concatenate([rng.uniform(0, 1, (60, 3)), rng.uniform(0, 8, (20, 3)),
+                        rng.uniform(0, 0.005, (20, 3))]).astype(np.float32)
+    out = wp.zeros((3, len(c)), dtype=wp.vec3, device=device)
+    wp.launch(color_funcs_kernel, dim=len(c), device=device, inputs=[wp.array(c, dtype=wp.vec3, device=device), out])
+    got = out.numpy()
+    np.testing.assert_allclose(got[0], ref.aces_filmic(c), atol=1e-5)
+    np.testing.assert_allclose(got[1], ref.srgb_encode(c), atol=1e-5)
+    np.testing.assert_allclose(got[2], ref.srgb_decode(c), rtol=1e-6, atol=1e-5)
+    x = rng.random(50)
+    np.testing.assert_allclose(ref.srgb_decode(ref.srgb_encode(x)), x, atol=1e-12)
+
+
+@pytest.mark.parametrize("k", [1, 3])
+def test_downsample_matches_reference(k, device, rng):
+    img = rng.random((2, 3 * k, 4 * k, 4)).astype(np.float32)
+    img[rng.random(img.shape[:3]) < 0.3] = 0.0  # background samples
+    out = wp.zeros(2 * 3 * 4, dtype=wp.vec4, device=device)
+    wp.launch(downsample_box, dim=out.size, device=device,
+              inputs=[wp.array(img.reshape(-1, 4), dtype=wp.vec4, device=device), k, 3, 4, out])
+    np.testing.assert_allclose(out.numpy().reshape(2, 3, 4, 4), ref.downsample_box(img, k), atol=1e-6)

@@ -1,0 +1,118 @@
+"""The `warptex` command line: render, optimize, demo, bench.
+
+Every user error (bad file, wrong size, unknown option) ends in one line naming the problem, not a
+traceback: WarptexError is caught here.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import WarptexError
+
+
+def _add_render(sub):
+    p = sub.add_parser("render", help="render an asset from cameras; writes transforms.json + images")
+    p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--cameras", help="transforms.json with the cameras to render")
+    src.add_argument("--views", type=int, help="generate this many cameras on a Fibonacci sphere")
+    p.add_argument("--resolution", type=int, default=512, help="image size for --views (default 512)")
+    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon")
+    p.add_argument("--supersample", type=int, default=2, help="anti-aliasing factor (default 2)")
+    p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
+    p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=_cmd_render)
+
+
+def _add_optimize(sub):
+    from .config import PRESETS
+
+    p = sub.add_parser("optimize", help="optimize the asset's textures to match target images")
+    p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
+    p.add_argument("--cameras", required=True, help="transforms.json whose frames name the target images")
+    p.add_argument("--out", required=True, help="output folder (must be empty unless --force)")
+    p.add_argument("--preset", default="multiphase", choices=PRESETS)
+    p.add_argument("--steps", type=int, default=None, help="optimization steps (default 400)")
+    p.add_argument("--texture-lr", type=float, default=None, help="texture learning rate (default 1e-3)")
+    p.add_argument("--grid-lr", type=float, default=None, help="grid learning rate, image fractions (1e-4)")
+    p.add_argument("--uncertainty-lr", type=float, default=None, help="log-variance learning rate (3e-3)")
+    p.add_argument("--maps", default=None, help="comma-separated maps to optimize (default all)")
+    p.add_argument("--shader", default="standard")
+    p.add_argument("--supersample", type=int, default=1)
+    p.add_argument("--device", default=None)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_optimize)
+
+
+def _add_demo(sub):
+    p = sub.add_parser("demo", help="the default job: corrupted targets of the bundled asset, plain vs multiphase")
+    p.add_argument("--out", default="warptex-demo", help="output folder (default ./warptex-demo)")
+    p.add_argument("--device", default=None)
+    p.add_argument("--steps", type=int, default=None, help="steps per run (default: a CPU-sized run)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_demo)
+
+
+def _add_bench(sub):
+    p = sub.add_parser("bench", help="synthetic-corruption benchmark (the paper's Tables 1-3, the rendering gap)")
+    p.add_argument("assets", nargs="*", help="assets (default: the bundled procedural asset)")
+    p.add_argument("--suite", default="table1", choices=("table1", "eps", "grid", "views", "gap", "all"))
+    p.add_argument("--size", default="quick", choices=("quick", "paper"))
+    p.add_argument("--device", default=None)
+    p.add_argument("--steps", type=int, default=None, help="override the size's step count")
+    p.add_argument("--out", default="results.json")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_bench)
+
+
+def _cmd_render(args):
+    from .jobs import render_job
+
+    render_job(args)
+
+
+def _cmd_optimize(args):
+    from .jobs import optimize_job
+
+    optimize_job(args)
+
+
+def _cmd_demo(args):
+    from .demo import run_demo
+
+    run_demo(out=args.out, device=args.device, steps=args.steps, progress=not args.quiet)
+
+
+def _cmd_bench(args):
+    from .bench import bench_main
+
+    bench_main(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="warptex", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_add_render, _add_optimize, _add_demo, _add_bench):
+        add(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except WarptexError as exc:
+        print(f"warptex: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("warptex: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,67 @@
+"""Per-view deformation grids (paper Sec. 3.4): state, target warping and the grid gradient
+(finite differences at screen resolution, averaged down to the grid, plus Laplacian smoothness)."""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .kernels import deformation as kernels
+from .kernels.elementwise import multiply
+
+
+class DeformationGrids:
+    """V grids of g x g offsets (dx, dy) in target pixels, 'align corners' node placement
+    (kernels/deformation.py), all zero at the start (the identity warp)."""
+
+    def __init__(self, targets: np.ndarray, masks: np.ndarray, grid_size: int, device):
+        V, H, W, _ = targets.shape
+        self.V, self.H, self.W, self.g = V, H, W, int(grid_size)
+        self.device = device
+        P = V * H * W
+        self.target = wp.array(np.ascontiguousarray(targets.reshape(P, 3)), dtype=wp.vec3, device=device)
+        self.mask = wp.array(np.ascontiguousarray(masks.reshape(P)), dtype=float, device=device)
+        n = V * self.g * self.g
+        # Adam sees the vec2 arrays as flat floats (zero-copy views).
+        self.offsets = wp.zeros(n, dtype=wp.vec2, device=device)
+        self.offsets_flat = self.offsets.view(float).reshape((2 * n,))
+        self._gradient = wp.zeros(n, dtype=wp.vec2, device=device)
+        self.gradient_flat = self._gradient.view(float).reshape((2 * n,))
+        self._node_weight = wp.zeros(n, dtype=float, device=device)
+        self._pixel_gradient = wp.zeros(P, dtype=wp.vec2, device=device)
+        self.smoothness_loss = wp.zeros(V, dtype=float, device=device)
+        self.warped = wp.zeros(P, dtype=wp.vec3, device=device)
+        self.warped_mask = wp.zeros(P, dtype=float, device=device)
+        self.weight = wp.zeros(P, dtype=float, device=device)
+        self._dirty = True
+
+    def warp(self, coverage: wp.array):
+        """(warped target [P] vec3, pixel weight [P] = warped mask * coverage); recomputed only
+        after the grids moved."""
+        if self._dirty:
+            wp.launch(kernels.warp_targets, dim=self.warped.shape[0], device=self.device,
+                      inputs=[self.target, self.mask, self.offsets, self.g, self.H, self.W],
+                      outputs=[self.warped, self.warped_mask])
+            wp.launch(multiply, dim=self.weight.shape[0], device=self.device,
+                      inputs=[self.warped_mask, coverage], outputs=[self.weight])
+            self._dirty = False
+        return self.warped, self.weight
+
+    def gradient(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta, smoothness):
+        """Fills `gradient_flat` with d(loss)/d(offsets): the mean per-pixel FD gradient of each
+        node's support plus the Laplacian smoothness gradient."""
+        wp.launch(kernels.grid_pixel_gradient, dim=self._pixel_gradient.shape[0], device=self.device,
+                  inputs=[image, self.target, self.mask, log_variance, self.offsets, self.g, self.H, self.W,
+                          color_weights, int(ycocg), int(use_uncertainty), float(eps_stab), float(delta)],
+                  outputs=[self._pixel_gradient])
+        wp.launch(kernels.grid_downsample, dim=self._node_weight.shape[0], device=self.device,
+                  inputs=[self._pixel_gradient, self.g, self.H, self.W, 1],
+                  outputs=[self._gradient, self._node_weight])
+        self.smoothness_loss.zero_()
+        wp.launch(kernels.laplacian_smoothness, dim=self.V * self.g, device=self.device,
+                  inputs=[self.offsets, self.g, float(smoothness)], outputs=[self._gradient, self.smoothness_loss])
+        self._dirty = True  # the caller's Adam step moves the offsets next
+
+    def offsets_numpy(self) -> np.ndarray:
+        """[V,g,g,2] float32 offsets in target pixels."""
+        return self.offsets_flat.numpy().reshape(self.V, self.g, self.g, 2).copy()
+

@@ -1,0 +1,191 @@
+"""The engine: a Warp tile rasterizer plus black-box shading, behind `render` and `uv_map`.
+
+This is one engine the optimizer can drive; it never sees inside. The G-buffer of a static mesh
+and a camera batch is rasterized once and cached, like a real-time engine's visibility pass.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .device import resolve_device
+from .kernels import post as post_kernels
+from .kernels.shading import make_shade_kernel, shader_by_name
+from .lights import LightRig, default_light_rig
+from .rasterizer import TileRasterizer, gbuffer
+from .texture_set import TextureSetBuffer
+from .textures import MAP_NAMES, Textures
+
+TONEMAPS = {"none": 0, "aces": 1}
+
+
+@dataclass
+class UVMap:
+    """The screen-to-UV mapping M of Algorithm 1: flat [V*H*W] device arrays at output resolution."""
+
+    material: wp.array  # int32, -1 = background or a part without UVs (never optimized)
+    uv: wp.array  # vec2, glTF convention
+    uv_dx: wp.array  # vec2, d uv / d pixel x (the texel footprint)
+    uv_dy: wp.array  # vec2, d uv / d pixel y
+    coverage: wp.array  # float32 in [0, 1] (supersampled alpha)
+    views: int
+    height: int
+    width: int
+
+
+class Renderer:
+    """Renders a Scene from a batch of Cameras with an engine-like shader.
+
+    scene:       warptex.Scene
+    shader:      "unlit" | "lambert" | "standard" | "specular" | "toon", or a @wp.func with the
+                 shader signature (kernels/shading.py)
+    lights:      LightRig (default: `default_light_rig()`, a 3-light studio rig + ambient)
+    supersample: anti-aliasing factor k (k x k samples per pixel, box-resolved)
+    exposure:    EV stops;  tonemap: "none" | "aces"
+    device:      Warp device string; None = CUDA when present, else CPU
+    """
+
+    def __init__(self, scene, shader="standard", lights: LightRig | None = None, supersample: int = 1,
+                 device: str | None = None, exposure: float = 0.0, tonemap: str = "none",
+                 cull_backfaces: bool = False):
+        from .errors import WarptexError
+
+        if supersample < 1:
+            raise WarptexError(f"supersample must be >= 1, got {supersample}")
+        if tonemap not in TONEMAPS:
+            raise WarptexError(f"unknown tonemap {tonemap!r}; choose {', '.join(TONEMAPS)}")
+        self.scene = scene
+        self.device = resolve_device(device)
+        self.supersample = int(supersample)
+        self.exposure = float(exposure)
+        self.tonemap = TONEMAPS[tonemap]
+        self.cull_backfaces = cull_backfaces
+        self.lights = lights or default_light_rig()
+        self._lights = self.lights.to_warp(self.device)
+        try:
+            func = shader_by_name(shader) if isinstance(shader, str) else shader
+        except ValueError as exc:
+            raise WarptexError(str(exc)) from None
+        self.shader_name = shader if isinstance(shader, str) else getattr(shader, "key", "custom")
+        self._shade = make_shade_kernel(func)
+        self._raster = TileRasterizer(self.device)
+
+        d = self.device
+        T = len(scene.triangles)
+        self._positions = wp.array(np.asarray(scene.positions, np.float32), dtype=wp.vec3, device=d)
+        self._triangles = wp.array(np.asarray(scene.triangles, np.int32), dtype=wp.vec3i, device=d)
+        self._uvs = wp.array(np.asarray(scene.uvs, np.float32).reshape(3 * T, 2), dtype=wp.vec2, device=d)
+        self._normals = wp.array(np.asarray(scene.normals, np.float32).reshape(3 * T, 3), dtype=wp.vec3, device=d)
+        self._material_ids = wp.array(np.asarray(scene.material_ids, np.int32), dtype=wp.int32, device=d)
+        self._has_uv = wp.array(np.asarray(scene.has_uv, np.int32), dtype=wp.int32, device=d)
+        mats = scene.materials
+        self._base_color_factor = wp.array(np.array([m.base_color_factor for m in mats], np.float32).reshape(-1, 4),
+                                           dtype=wp.vec4, device=d)
+        self._metallic_factor = wp.array(np.array([m.metallic_factor for m in mats], np.float32), dtype=float, device=d)
+        self._roughness_factor = wp.array(np.array([m.roughness_factor for m in mats], np.float32), dtype=float, device=d)
+        self._emissive_factor = wp.array(np.array([m.emissive_factor for m in mats], np.float32).reshape(-1, 3),
+                                         dtype=wp.vec3, device=d)
+
+        self.textures = Textures.from_scene(scene)
+        """The asset's own maps (the optimizer's starting point, part of the engine protocol)."""
+        self._maps = {n: TextureSetBuffer(self.textures.layouts[n], d) for n in MAP_NAMES}
+        self._loaded = {}
+        for n in MAP_NAMES:
+            self._load(n, None)
+        self._gbuffers = {}
+        self._uvmaps = {}
+
+    # -- texture maps -------------------------------------------------------------------------
+    def _load(self, name, flat) -> None:
+        """Put a map into the sampler's mip chain. Passed maps are always uploaded (the optimizer
+        changes its arrays in place); the asset's own map is re-uploaded only when replaced."""
+        if flat is None:
+            if self._loaded.get(name) == "asset":
+                return
+            self._maps[name].upload(self.textures[name])
+            self._loaded[name] = "asset"
+        else:
+            self._maps[name].upload(flat)
+            self._loaded[name] = "override"
+
+    # -- geometry passes ----------------------------------------------------------------------
+    @staticmethod
+    def _key(cameras, k):
+        return (np.asarray(cameras.camera_to_world).tobytes(), cameras.intrinsics().tobytes(),
+                cameras.width, cameras.height, float(cameras.near), float(cameras.far), k)
+
+    def _gbuffer(self, cameras, k):
+        key = self._key(cameras, k)
+        gb = self._gbuffers.get(key)
+        if gb is None:
+            cams = cameras.scaled(k) if k > 1 else cameras
+            w2c, K = cams.world_to_camera(), cams.intrinsics()
+            vis = self._raster.rasterize(self._positions, self._triangles, w2c, K, cams.width, cams.height,
+                                         cams.near, cams.far, cull_backfaces=self.cull_backfaces)
+            centers = wp.array(cams.centers().astype(np.float32), dtype=wp.vec3, device=self.device)
+            gb = gbuffer(vis, self._positions, self._triangles, self._uvs, self._normals, self._material_ids,
+                         self._has_uv, centers, w2c, K)
+            gb.camera_centers = centers
+            if len(self._gbuffers) > 8:  # a few camera batches (train, held-out, preview) stay cached
+                self._gbuffers.pop(next(iter(self._gbuffers)))
+            self._gbuffers[key] = gb
+        return gb
+
+    # -- the engine protocol --------------------------------------------------------------------
+    def render(self, cameras, textures=None) -> wp.array:
+        """Shade every view of `cameras`: [V*H*W] wp.vec4 on the device, linear rgb + coverage.
+
+        textures: mapping map name -> flat [layout.size] float32 (numpy or wp.array) in
+        `self.textures.layouts`; maps not given are the asset's own.
+        """
+        textures = textures if textures is not None else {}
+        for n in MAP_NAMES:
+            flat = textures[n] if n in textures else None
+            if flat is not None and self.textures.layouts[n].size == 0:
+                continue
+            self._load(n, flat)
+        k = self.supersample
+        gb = self._gbuffer(cameras, k)
+        n_samples = gb.views * gb.height * gb.width
+        shaded = wp.empty(n_samples, dtype=wp.vec4, device=self.device)
+        wp.launch(self._shade, dim=n_samples, device=self.device,
+                  inputs=[gb.material, gb.position, gb.normal, gb.uv, gb.uv_dx, gb.uv_dy, gb.camera_centers,
+                          gb.height, gb.width, self._maps["base_color"].struct, self._maps["roughness"].struct,
+                          self._maps["metallic"].struct, self._base_color_factor, self._metallic_factor,
+                          self._roughness_factor, self._emissive_factor, self._lights, self.exposure,
+                          self.tonemap, shaded])
+        if k == 1:
+            return shaded
+        out = wp.empty(len(cameras) * cameras.height * cameras.width, dtype=wp.vec4, device=self.device)
+        wp.launch(post_kernels.downsample_box, dim=out.shape[0], device=self.device,
+                  inputs=[shaded, k, cameras.height, cameras.width, out])
+        return out
+
+    def render_numpy(self, cameras, textures=None) -> np.ndarray:
+        """`render` as numpy [V,H,W,4] float32."""
+        out = self.render(cameras, textures)
+        return out.numpy().reshape(len(cameras), cameras.height, cameras.width, 4)
+
+    def uv_map(self, cameras) -> UVMap:
+        """Per pixel material id, uv, uv footprint and coverage at output resolution (cached)."""
+        key = self._key(cameras, 1)
+        cached = self._uvmaps.get(key)
+        if cached is not None:
+            return cached
+        gb = self._gbuffer(cameras, 1)
+        if self.supersample > 1:
+            # Coverage is the supersampled alpha, which the shaded image carries in w.
+            coverage = wp.array(self.render_numpy(cameras)[..., 3].reshape(-1), dtype=float, device=self.device)
+        else:
+            coverage = wp.array((gb.material.numpy() >= 0).astype(np.float32), dtype=float, device=self.device)
+        material = gb.material.numpy()
+        tri = gb.triangle.numpy()
+        has_uv = np.asarray(self.scene.has_uv, bool)
+        no_uv = (tri >= 0) & ~has_uv[np.maximum(tri, 0)]
+        material = np.where(no_uv, -1, material).astype(np.int32)
+        uvm = UVMap(wp.array(material, dtype=wp.int32, device=self.device), gb.uv, gb.uv_dx, gb.uv_dy, coverage,
+                    len(cameras), cameras.height, cameras.width)
+        self._uvmaps[key] = uvm
+        return uvm

@@ -1,0 +1,140 @@
+"""Finite-difference texture gradients (paper Sec. 3.2): perturbation, the per-pixel robust loss and
+its directional derivative, and the UV scatter back to texels (kernels/perturb, loss, scatter)."""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .kernels import loss as loss_kernels
+from .kernels import perturb as perturb_kernels
+from .kernels import scatter as scatter_kernels
+from .textures import MapLayout, mip_layout
+
+_THREADS_PER_VIEW = 256
+
+
+class PixelLoss:
+    """Per-pixel robust loss of one step: outputs `d` (the FD response times g) and `ds`."""
+
+    def __init__(self, views: int, height: int, width: int, device):
+        self.V, self.H, self.W = views, height, width
+        P = views * height * width
+        self.device = device
+        self.loss = wp.zeros(P, dtype=float, device=device)
+        self.d = wp.zeros(P, dtype=float, device=device)
+        self.ds = wp.zeros(P, dtype=float, device=device)
+        self.view_loss = wp.zeros(views, dtype=float, device=device)
+        self.view_weight = wp.zeros(views, dtype=float, device=device)
+        self._dummy_minus = None
+
+    def evaluate(self, image, image_plus, image_minus, target, weight, log_variance, color_weights, ycocg,
+                 use_uncertainty, eps_stab, eps, central) -> float:
+        """Fills `loss`, `d`, `ds`; returns the weighted mean loss over all views."""
+        minus = image_minus if image_minus is not None else image
+        wp.launch(loss_kernels.pixel_loss, dim=self.loss.shape[0], device=self.device,
+                  inputs=[image, image_plus, minus, target, weight, log_variance, color_weights, int(ycocg),
+                          int(use_uncertainty), float(eps_stab), float(eps), int(bool(central))],
+                  outputs=[self.loss, self.d, self.ds])
+        view_loss, view_weight = self._view_sums(weight)
+        return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
+
+    def _view_sums(self, weight):
+        self.view_loss.zero_()
+        self.view_weight.zero_()
+        wp.launch(loss_kernels.view_sums, dim=self.V * _THREADS_PER_VIEW, device=self.device,
+                  inputs=[self.loss, weight, self.H * self.W, _THREADS_PER_VIEW],
+                  outputs=[self.view_loss, self.view_weight])
+        return self.view_loss.numpy(), self.view_weight.numpy()
+
+    def mean_squared_error(self, image, target, weight, color_weights, ycocg) -> np.ndarray:
+        """Per view, the weighted mean of ||Phi(e)||_w^2 ([V]); leaves `d` and `ds` meaningless."""
+        wp.launch(loss_kernels.pixel_loss, dim=self.loss.shape[0], device=self.device,
+                  inputs=[image, image, image, target, weight, self.ds, color_weights, int(ycocg), 0, 1.0, 1.0, 0],
+                  outputs=[self.loss, self.d, self.ds])
+        view_loss, view_weight = self._view_sums(weight)
+        return view_loss / np.maximum(view_weight, 1e-12)
+
+
+class _MapTables:
+    """Device copies of one map's mip tables (shared layout with the engine's sampler)."""
+
+    def __init__(self, layout: MapLayout, device):
+        mip = mip_layout(layout)
+        rows = max(len(layout.offsets), 1)
+
+        def table(a, fill):
+            out = np.full((rows, a.shape[1]), fill, np.int32)
+            out[: len(a)] = a
+            return wp.array(out, dtype=wp.int32, device=device)
+
+        levels = np.zeros(rows, np.int32)
+        levels[: len(layout.offsets)] = mip.levels
+        self.level_offset = table(mip.level_offset, -1)
+        self.level_width = table(mip.level_width, 0)
+        self.level_height = table(mip.level_height, 0)
+        self.levels = wp.array(levels, dtype=wp.int32, device=device)
+        self.channels = layout.channels
+        self.rows = rows
+        self.max_levels = int(mip.levels.max()) if len(mip.levels) else 0
+        self.level_texels = [int((mip.level_width[:, lv].astype(np.int64) * mip.level_height[:, lv]).max())
+                             for lv in range(self.max_levels)]
+        self.texel_response = wp.zeros(max(mip.size // layout.channels, 1), dtype=float, device=device)
+        self.texel_weight = wp.zeros_like(self.texel_response)
+        self.perturbation_mip = wp.zeros(max(mip.size, 1), dtype=float, device=device)
+        self.grad = wp.zeros(max(layout.size, 1), dtype=float, device=device)
+        self.grad_weight = wp.zeros(max(layout.size // layout.channels, 1), dtype=float, device=device)
+        self.perturbed = wp.zeros(max(layout.size, 1), dtype=float, device=device)
+        self.weight_ready = False
+
+
+class FiniteDifferenceEstimator:
+    """Rademacher perturbations and the scatter of per-pixel responses into texel gradients.
+
+    The texel weights W_t (summed footprint weights) depend only on the uv map and the pixel
+    weights, so they are accumulated once, at the first scatter, and reused.
+    """
+
+    def __init__(self, uv_map, layouts: dict[str, MapLayout], pixels: int, device, min_weight: float = 1e-2):
+        self.uv_map = uv_map
+        self.device = device
+        self.min_weight = float(min_weight)
+        self.maps = {name: _MapTables(layout, device) for name, layout in layouts.items()}
+        self.weight = None
+
+    def perturbed(self, name, texels: wp.array, seed, step, map_id, eps, sign) -> wp.array:
+        """T + sign * eps * Z into a buffer owned by the estimator (one per map and sign)."""
+        tables = self.maps[name]
+        out = tables.perturbed if sign > 0 else getattr(tables, "perturbed_minus", None)
+        if out is None:
+            out = tables.perturbed_minus = wp.zeros_like(tables.perturbed)
+        wp.launch(perturb_kernels.perturb, dim=texels.shape[0], device=self.device,
+                  inputs=[texels, int(seed), int(step), int(map_id), float(eps), float(sign)], outputs=[out])
+        return out
+
+    def texture_gradient(self, name, response: wp.array, weight: wp.array, seed, step, map_id) -> wp.array:
+        """Scatter `response` (d_p, already times the pixel weight) into the map's texel gradient."""
+        t = self.maps[name]
+        uvm = self.uv_map
+        t.texel_response.zero_()
+        first = not t.weight_ready
+        if first:
+            t.texel_weight.zero_()
+        wp.launch(scatter_kernels.scatter_response, dim=response.shape[0], device=self.device,
+                  inputs=[response, uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, weight, t.level_offset,
+                          t.level_width, t.level_height, t.levels, t.channels, 0, int(first)],
+                  outputs=[t.texel_response, t.texel_weight])
+        t.weight_ready = True
+        for lv in range(1, t.max_levels):
+            wp.launch(scatter_kernels.perturbation_mip_level, dim=(t.rows, t.level_texels[lv]), device=self.device,
+                      inputs=[int(seed), int(step), int(map_id), lv, t.level_offset, t.level_width,
+                              t.level_height, t.levels, t.channels], outputs=[t.perturbation_mip])
+        wp.launch(scatter_kernels.gather_gradient, dim=(t.rows, t.level_texels[0] if t.max_levels else 1),
+                  device=self.device,
+                  inputs=[t.texel_response, t.texel_weight, t.perturbation_mip, int(seed), int(step), int(map_id),
+                          t.level_offset, t.level_width, t.level_height, t.levels, t.channels, 0,
+                          self.min_weight], outputs=[t.grad, t.grad_weight])
+        return t.grad
+
+    def texel_weight(self, name) -> np.ndarray:
+        """W_t per level-0 texel of a map ([layout.size // C]): how much the views see each texel."""
+        return self.maps[name].grad_weight.numpy()

@@ -1,0 +1,148 @@
+"""numpy reference of kernels/deformation.py (deformation grids), same conventions: grids
+[V, g, g, 2] offsets in target pixels, 'align corners' node placement, images [V, H, W, C].
+
+Written independently of the kernels where it matters: the downsampling here is the literal
+per-pixel scatter (np.add.at), the kernel a per-node gather.
+"""
+import numpy as np
+
+from .robust import robust_loss
+
+
+def _axis_weights(size, g):
+    """Per pixel index along an axis: (lower node [size] int, upper node [size] int, fraction [size])."""
+    coordinate = np.arange(size, dtype=np.float64) * (g - 1) / (size - 1) if size > 1 else np.zeros(1)
+    n0 = np.clip(np.floor(coordinate).astype(np.int64), 0, g - 1)
+    n1 = np.minimum(n0 + 1, g - 1)
+    return n0, n1, coordinate - n0
+
+
+def upsample_grid_dense(grids, height, width):
+    """Offsets at every pixel centre: grids [V, g, g, 2] -> [V, H, W, 2] float64, target pixels."""
+    grids = np.asarray(grids, np.float64)
+    g = grids.shape[1]
+    i0, i1, fy = _axis_weights(height, g)
+    j0, j1, fx = _axis_weights(width, g)
+    fx = fx[None, None, :, None]
+    fy = fy[None, :, None, None]
+    top = grids[:, i0][:, :, j0] * (1 - fx) + grids[:, i0][:, :, j1] * fx
+    bottom = grids[:, i1][:, :, j0] * (1 - fx) + grids[:, i1][:, :, j1] * fx
+    return top * (1 - fy) + bottom * fy
+
+
+def _bilinear(image, sx, sy, clamp):
+    """Sample image [V, H, W, C] at continuous pixel coords sx, sy [V, H, W] (texel centres at
+    integers). clamp=True: clamp-to-edge; False: texels outside the image read 0."""
+    V, H, W, _ = image.shape
+    x0 = np.floor(sx).astype(np.int64)
+    y0 = np.floor(sy).astype(np.int64)
+    fx = (sx - x0)[..., None]
+    fy = (sy - y0)[..., None]
+    v = np.arange(V)[:, None, None]
+
+    def texel(x, y):
+        if clamp:
+            return image[v, np.clip(y, 0, H - 1), np.clip(x, 0, W - 1)]
+        inside = ((x >= 0) & (x < W) & (y >= 0) & (y < H))[..., None]
+        return image[v, np.clip(y, 0, H - 1), np.clip(x, 0, W - 1)] * inside
+
+    top = texel(x0, y0) * (1 - fx) + texel(x0 + 1, y0) * fx
+    bottom = texel(x0, y0 + 1) * (1 - fx) + texel(x0 + 1, y0 + 1) * fx
+    return top * (1 - fy) + bottom * fy
+
+
+def _sample_points(offsets):
+    V, H, W, _ = offsets.shape
+    sx = np.arange(W, dtype=np.float64)[None, None, :] + offsets[..., 0]
+    sy = np.arange(H, dtype=np.float64)[None, :, None] + offsets[..., 1]
+    return sx, sy
+
+
+def sample_target(target_rgb, target_mask, offsets):
+    """target_rgb [V,H,W,3] (clamp-to-edge), target_mask [V,H,W] (zero outside), offsets [V,H,W,2]
+    -> (rgb [V,H,W,3], mask [V,H,W]) sampled at p + offset."""
+    target_rgb = np.asarray(target_rgb, np.float64)
+    target_mask = np.asarray(target_mask, np.float64)
+    sx, sy = _sample_points(offsets)
+    rgb = _bilinear(target_rgb, sx, sy, clamp=True)
+    mask = _bilinear(target_mask[..., None], sx, sy, clamp=False)[..., 0]
+    return rgb, mask
+
+
+def warp_targets(target_rgb, target_mask, grids):
+    """W(I_tgt, G): target_rgb [V,H,W,3], target_mask [V,H,W], grids [V,g,g,2]
+    -> (warped rgb [V,H,W,3], warped mask [V,H,W])."""
+    _, H, W, _ = np.shape(target_rgb)
+    return sample_target(target_rgb, target_mask, upsample_grid_dense(grids, H, W))
+
+
+def pixel_loss(image, target_rgb, offsets, log_variance, weights, ycocg, use_uncertainty, eps_stab):
+    """Unmasked robust loss [V,H,W] of each pixel with its target sampled at p + offsets [V,H,W,2]."""
+    rgb, _ = sample_target(target_rgb, np.ones(np.shape(target_rgb)[:3]), offsets)
+    e = np.asarray(image, np.float64)[..., :3] - rgb
+    return robust_loss(e, np.asarray(log_variance, np.float64), weights, ycocg, use_uncertainty, eps_stab)
+
+
+def grid_pixel_gradient(image, target_rgb, target_mask, log_variance, grids, weights, ycocg,
+                        use_uncertainty, eps_stab, delta=0.5):
+    """image [V,H,W,4] (coverage in [..., 3]), target_rgb [V,H,W,3], target_mask [V,H,W],
+    log_variance [V,H,W], grids [V,g,g,2] -> [V,H,W,2]: central FD of the loss w.r.t. the offset
+    times coverage times the smallest mask of the four FD samples (see the kernel's docstring)."""
+    image = np.asarray(image, np.float64)
+    _, H, W, _ = image.shape
+    offsets = upsample_grid_dense(grids, H, W)
+    args = (log_variance, weights, ycocg, use_uncertainty, eps_stab)
+    gradient = np.zeros(offsets.shape)
+    masks = []
+    for axis in (0, 1):
+        step = np.zeros(2)
+        step[axis] = delta
+        plus = pixel_loss(image, target_rgb, offsets + step, *args)
+        minus = pixel_loss(image, target_rgb, offsets - step, *args)
+        gradient[..., axis] = (plus - minus) / (2 * delta)
+        masks += [sample_target(target_rgb, target_mask, offsets + step)[1],
+                  sample_target(target_rgb, target_mask, offsets - step)[1]]
+    weight = image[..., 3] * np.minimum.reduce(masks)
+    weight = np.where((image[..., 3] > 0) & (weight > 0), weight, 0.0)
+    return gradient * weight[..., None]
+
+
+def grid_downsample(pixel_gradient, g, mean=True):
+    """Transpose of upsample_grid_dense: pixel_gradient [V,H,W,2] -> (grid gradient [V,g,g,2],
+    node weight sum [V,g,g]); mean=True divides by the weight sum where it is > 0."""
+    pixel_gradient = np.asarray(pixel_gradient, np.float64)
+    V, H, W, _ = pixel_gradient.shape
+    i0, i1, fy = _axis_weights(H, g)
+    j0, j1, fx = _axis_weights(W, g)
+    grad = np.zeros((V, g, g, 2))
+    weight = np.zeros((V, g, g))
+    ii, jj = np.meshgrid(np.arange(H), np.arange(W), indexing="ij")
+    for rows, wy in ((i0[ii], 1 - fy[ii]), (i1[ii], fy[ii])):
+        for cols, wx in ((j0[jj], 1 - fx[jj]), (j1[jj], fx[jj])):
+            w = wy * wx
+            for v in range(V):
+                np.add.at(grad[v], (rows, cols), pixel_gradient[v] * w[..., None])
+                np.add.at(weight[v], (rows, cols), w)
+    if mean:
+        grad = np.where(weight[..., None] > 0, grad / np.where(weight > 0, weight, 1.0)[..., None], grad)
+    return grad, weight
+
+
+def laplacian(grids):
+    """4-neighbour Laplacian, replicate boundary: grids [V,g,g,2] -> [V,g,g,2]."""
+    grids = np.asarray(grids, np.float64)
+    padded = np.pad(grids, ((0, 0), (1, 1), (1, 1), (0, 0)), mode="edge")
+    return (padded[:, :-2, 1:-1] + padded[:, 2:, 1:-1] + padded[:, 1:-1, :-2] + padded[:, 1:-1, 2:]
+            - 4 * grids)
+
+
+def smoothness_loss(grids, lam):
+    """lam * sum ||Lap G||^2 per view: [V] (px^2)."""
+    lap = laplacian(grids)
+    return lam * (lap * lap).sum(axis=(1, 2, 3))
+
+
+def smoothness_gradient(grids, lam):
+    """d smoothness_loss / d grids = 2 lam L^T L G, [V,g,g,2]; L is symmetric under the replicate
+    boundary, so L^T = L."""
+    return 2 * lam * laplacian(laplacian(grids))

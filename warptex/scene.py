@@ -1,0 +1,377 @@
+"""The asset being textured: one world-space triangle list with per-triangle materials, and loaders.
+
+`load_scene` reads OBJ+MTL, glTF and GLB through trimesh; see docs/architecture.md for the contract.
+"""
+from __future__ import annotations
+
+import os
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import WarptexError
+from .imageio import srgb_to_linear
+
+MAX_TEXTURE_SIZE = 4096
+
+
+@dataclass
+class Material:
+    """One glTF-style metallic-roughness material.
+
+    Where a map is present its glTF factor has been multiplied into it at load time and the
+    factor set to 1 (alpha factor excepted), so map values are the final shading values whether
+    or not a consumer multiplies by the factor.
+    """
+
+    name: str = "material"
+    base_color_factor: np.ndarray = field(default_factory=lambda: np.ones(4, np.float32))  # [4] linear RGBA
+    metallic_factor: float = 0.0
+    roughness_factor: float = 0.5
+    emissive_factor: np.ndarray = field(default_factory=lambda: np.zeros(3, np.float32))  # [3] linear
+    base_color: np.ndarray | None = None  # [Ht, Wt, 3] float32 linear (decoded from sRGB)
+    roughness: np.ndarray | None = None  # [Ht, Wt] float32 (metallicRoughness G)
+    metallic: np.ndarray | None = None  # [Ht, Wt] float32 (metallicRoughness B)
+    normal: np.ndarray | None = None  # [Hn, Wn, 3] float32 0..1 as stored (tangent-space), export only
+    occlusion: np.ndarray | None = None  # [Ho, Wo] float32 (R channel), export only
+    emissive: np.ndarray | None = None  # [He, We, 3] float32 linear, export only
+    # --- kept so that the exporter can write the asset back faithfully
+    base_color_alpha: np.ndarray | None = None  # [Ht, Wt] float32 alpha of the base color texture
+    metallic_roughness_r: np.ndarray | None = None  # [Ht, Wt] R of the packed texture (often occlusion)
+    original_sizes: dict = field(default_factory=dict)  # map name -> (H, W) in the file, if downscaled
+    alpha_mode: str | None = None  # glTF "OPAQUE" | "MASK" | "BLEND"
+    alpha_cutoff: float | None = None
+    double_sided: bool = False
+    source_material: object | None = None  # the trimesh material it came from (original images)
+
+    def has_maps(self) -> bool:
+        """True when the material has at least one optimizable map."""
+        return any(m is not None for m in (self.base_color, self.roughness, self.metallic))
+
+
+@dataclass
+class Scene:
+    """World-space triangle soup of an asset (all node transforms applied)."""
+
+    positions: np.ndarray  # [N, 3] float32 world-space vertices
+    triangles: np.ndarray  # [T, 3] int32 into positions
+    uvs: np.ndarray  # [T, 3, 2] float32 per-corner uv, glTF convention; 0 where has_uv is False
+    normals: np.ndarray  # [T, 3, 3] float32 per-corner unit shading normals
+    material_ids: np.ndarray  # [T] int32 into materials
+    has_uv: np.ndarray  # [T] bool: the triangle has UVs and its material has maps
+    materials: list[Material]
+    source: object | None = None  # the loaded trimesh.Scene, None for procedural scenes
+    path: str | None = None
+    # trimesh geometry name -> index into materials (what the exporter rewrites)
+    geometry_materials: dict = field(default_factory=dict)
+
+    @property
+    def triangle_count(self) -> int:
+        return int(len(self.triangles))
+
+    def bounding_sphere(self) -> tuple[np.ndarray, float]:
+        """(center float32 [3], radius float) enclosing every vertex used by a triangle."""
+        used = self.positions[np.unique(self.triangles)] if len(self.triangles) else self.positions
+        lo, hi = used.min(axis=0), used.max(axis=0)
+        center = ((lo + hi) * 0.5).astype(np.float32)
+        radius = float(np.sqrt(((used - center) ** 2).sum(axis=1)).max())
+        return center, max(radius, 1e-8)
+
+
+# ----------------------------------------------------------------------------- textures from trimesh
+def _image_array(img) -> np.ndarray:
+    from .imageio import _pil_to_array
+
+    return _pil_to_array(img)
+
+
+def _limit_size(a: np.ndarray, what: str, path, max_size: int) -> tuple[np.ndarray, tuple[int, int] | None]:
+    """Downscale a map larger than max_size (warning); returns (map, original (H, W) or None)."""
+    h, w = a.shape[:2]
+    if max(h, w) <= max_size:
+        return a, None
+    s = max_size / max(h, w)
+    nh, nw = max(1, round(h * s)), max(1, round(w * s))
+    warnings.warn(
+        f"{path}: {what} texture is {w}x{h}, larger than {max_size}; downscaled to {nw}x{nh} for "
+        f"optimization (export scales it back to {w}x{h})",
+        stacklevel=3,
+    )
+    return resize_map(a, nh, nw), (h, w)
+
+
+def resize_map(a: np.ndarray, height: int, width: int) -> np.ndarray:
+    """Resize a float32 map [H, W] or [H, W, C] (box filter down, bilinear up)."""
+    from PIL import Image
+
+    if a.shape[:2] == (height, width):
+        return a
+    down = height * width < a.shape[0] * a.shape[1]
+    method = Image.Resampling.BOX if down else Image.Resampling.BILINEAR
+    chans = [a] if a.ndim == 2 else [a[:, :, c] for c in range(a.shape[2])]
+    out = [
+        np.asarray(Image.fromarray(np.ascontiguousarray(c, np.float32)).resize((width, height), method), np.float32)
+        for c in chans
+    ]
+    return out[0] if a.ndim == 2 else np.stack(out, axis=2)
+
+
+def _rgb(a: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """[H, W, C] as stored -> (colour [H, W, 3], alpha [H, W] or None)."""
+    c = a.shape[2]
+    color = np.repeat(a[:, :, :1], 3, axis=2) if c in (1, 2) else a[:, :, :3]
+    alpha = a[:, :, c - 1] if c in (2, 4) else None
+    return np.ascontiguousarray(color, np.float32), None if alpha is None else np.ascontiguousarray(alpha)
+
+
+def _factor(value, default: float) -> float:
+    return default if value is None else float(value)
+
+
+def _convert_material(mat, name: str, path, max_size: int) -> Material:
+    """trimesh PBRMaterial / SimpleMaterial (or None) -> Material with factors baked into maps."""
+    from trimesh.visual import material as tm
+
+    out = Material(name=name, source_material=mat, metallic_factor=0.0, roughness_factor=1.0)
+    if isinstance(mat, tm.PBRMaterial):
+        bcf = np.ones(4, np.float32)
+        if mat.baseColorFactor is not None:
+            bcf = np.asarray(mat.baseColorFactor, np.float32).reshape(4) / 255.0
+        metallic_factor = _factor(mat.metallicFactor, 1.0)  # glTF defaults
+        roughness_factor = _factor(mat.roughnessFactor, 1.0)
+        out.base_color_factor = bcf
+        out.metallic_factor, out.roughness_factor = metallic_factor, roughness_factor
+        if mat.baseColorTexture is not None:
+            color, alpha = _rgb(_image_array(mat.baseColorTexture))
+            color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+            out.base_color = (color * bcf[:3]).astype(np.float32)
+            out.base_color_factor = np.array([1, 1, 1, bcf[3]], np.float32)
+            out.base_color_alpha = None if alpha is None else resize_map(alpha, *color.shape[:2])
+            if orig:
+                out.original_sizes["base_color"] = orig
+        if mat.metallicRoughnessTexture is not None:
+            mr = _image_array(mat.metallicRoughnessTexture)
+            mr = np.repeat(mr[:, :, :1], 3, axis=2) if mr.shape[2] < 3 else mr[:, :, :3]
+            mr, orig = _limit_size(np.ascontiguousarray(mr), "metallic-roughness", path, max_size)
+            out.roughness = np.ascontiguousarray(mr[:, :, 1] * roughness_factor, np.float32)
+            out.metallic = np.ascontiguousarray(mr[:, :, 2] * metallic_factor, np.float32)
+            out.metallic_roughness_r = np.ascontiguousarray(mr[:, :, 0], np.float32)
+            out.metallic_factor = out.roughness_factor = 1.0
+            if orig:
+                out.original_sizes["metallic_roughness"] = orig
+        if mat.normalTexture is not None:
+            out.normal = _rgb(_image_array(mat.normalTexture))[0]
+        if mat.occlusionTexture is not None:
+            out.occlusion = np.ascontiguousarray(_image_array(mat.occlusionTexture)[:, :, 0])
+        if mat.emissiveTexture is not None:
+            out.emissive = srgb_to_linear(_rgb(_image_array(mat.emissiveTexture))[0])
+        if mat.emissiveFactor is not None:
+            out.emissive_factor = np.asarray(mat.emissiveFactor, np.float32).reshape(3)
+        out.alpha_mode = mat.alphaMode
+        out.alpha_cutoff = None if mat.alphaCutoff is None else float(mat.alphaCutoff)
+        out.double_sided = bool(mat.doubleSided)
+    elif isinstance(mat, tm.SimpleMaterial):
+        # MTL carries no metalness; the specular exponent maps to roughness as trimesh's to_pbr does
+        out.roughness_factor = float((2.0 / (mat.glossiness + 2.0)) ** 0.25)
+        diffuse = np.asarray(mat.diffuse, np.float32).reshape(4) / 255.0
+        if mat.image is not None:
+            # OBJ viewers show map_Kd unmodulated; trimesh invents a 0.4 grey Kd when the MTL has
+            # none, so multiplying would darken most assets
+            color, alpha = _rgb(_image_array(mat.image))
+            color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+            out.base_color = color
+            out.base_color_factor = np.array([1, 1, 1, diffuse[3]], np.float32)
+            out.base_color_alpha = None if alpha is None else resize_map(alpha, *color.shape[:2])
+            if orig:
+                out.original_sizes["base_color"] = orig
+        else:
+            out.base_color_factor = diffuse
+    elif mat is not None and hasattr(mat, "main_color"):
+        out.base_color_factor = np.asarray(mat.main_color, np.float32).reshape(4) / 255.0
+    return out
+
+
+# ----------------------------------------------------------------------------- loading
+def _check_referenced_images(p: Path) -> None:
+    """Fail (glTF) or warn (OBJ) when a texture file the asset names is missing: trimesh would
+    silently load the asset untextured, and the export would then drop the texture."""
+    import json
+    from urllib.parse import unquote
+
+    if p.suffix.lower() == ".gltf":
+        try:
+            header = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError, UnicodeDecodeError):
+            return  # trimesh reports the real problem
+        for img in header.get("images", []) if isinstance(header, dict) else []:
+            uri = img.get("uri") if isinstance(img, dict) else None
+            if uri and not uri.startswith("data:") and not (p.parent / unquote(uri)).exists():
+                raise WarptexError(f"references texture image {uri!r}, which does not exist", p)
+    elif p.suffix.lower() == ".obj":
+        try:
+            with open(p, encoding="utf-8", errors="replace") as f:
+                libs = [line.split(None, 1)[1].strip() for line in f if line.startswith("mtllib ") and " " in line.strip()]
+        except OSError:
+            return
+        for lib in libs:
+            mtl = p.parent / lib
+            if not mtl.exists():
+                warnings.warn(f"{p}: material library {lib!r} not found; materials use defaults", stacklevel=3)
+                continue
+            for line in mtl.read_text(encoding="utf-8", errors="replace").splitlines():
+                parts = line.split()
+                if parts and parts[0].lower().startswith("map_") and len(parts) > 1:
+                    name = parts[-1].replace("\\", "/")
+                    if not (p.parent / name).exists() and not (p.parent / Path(name).name).exists():
+                        warnings.warn(f"{p}: texture {name!r} named in {lib} not found; loaded without it", stacklevel=3)
+
+
+def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE) -> Scene:
+    """Load an OBJ(+MTL), glTF or GLB asset into one world-space Scene.
+
+    Every mesh instance of the node graph becomes triangles with its node transform applied
+    (mirroring transforms flip the winding back). UVs are kept, converted to glTF convention.
+    Maps larger than `max_texture_size` are downscaled with a warning. Zero-area triangles are
+    dropped with a warning. Raises WarptexError (naming the file) for a missing or unreadable
+    file, no triangles, textured parts none of which has UVs, or non-finite vertices or UVs.
+    """
+    import trimesh
+
+    p = Path(path)
+    if not p.exists():
+        raise WarptexError("file not found", path)
+    if p.is_dir():
+        raise WarptexError("is a folder, not a mesh file", path)
+    _check_referenced_images(p)
+    try:
+        # process=False: keep the file's vertices exactly (no merging), so that export is faithful
+        src = trimesh.load(str(p), force="scene", process=False)
+    except Exception as e:
+        raise WarptexError(f"cannot load as a mesh ({type(e).__name__}: {e})", path) from e
+
+    materials: list[Material] = []
+    material_index: dict[int, int] = {}  # id(trimesh material) -> index; glTF primitives share them
+    geometry_materials: dict[str, int] = {}
+    parts = []  # (world positions [n,3] f64, faces [t,3], uv [t,3,2] | None, normals [t,3,3] | None, mid, name)
+    skipped = set()
+
+    for node in src.graph.nodes_geometry:
+        transform, gname = src.graph[node]
+        geom = src.geometry.get(gname)
+        if not isinstance(geom, trimesh.Trimesh):
+            if gname not in skipped:
+                skipped.add(gname)
+                warnings.warn(f"{path}: geometry {gname!r} has no triangles (a {type(geom).__name__}); ignored")
+            continue
+        if len(geom.faces) == 0:
+            continue
+        verts = np.asarray(geom.vertices, np.float64)
+        if not np.all(np.isfinite(verts)):
+            raise WarptexError(f"mesh {gname!r} has non-finite (NaN or infinite) vertex positions", path)
+        faces = np.asarray(geom.faces, np.int64)
+
+        visual = geom.visual
+        if gname not in geometry_materials:
+            mat = getattr(visual, "material", None)
+            key = id(mat) if mat is not None else id(geom)
+            if key not in material_index:
+                if mat is None and hasattr(visual, "main_color"):
+                    mat = visual  # ColorVisuals: its main colour becomes the factor
+                name = getattr(mat, "name", None) or f"material_{len(materials)}"
+                material_index[key] = len(materials)
+                materials.append(_convert_material(mat, str(name), path, max_texture_size))
+            geometry_materials[gname] = material_index[key]
+        mid = geometry_materials[gname]
+
+        uv = getattr(visual, "uv", None)
+        corner_uv = None
+        if uv is not None and len(uv) == len(verts):
+            uv = np.asarray(uv, np.float64)[:, :2]
+            if not np.all(np.isfinite(uv)):
+                raise WarptexError(f"mesh {gname!r} has non-finite (NaN or infinite) UVs", path)
+            corner_uv = uv[faces].copy()
+            corner_uv[..., 1] = 1.0 - corner_uv[..., 1]  # trimesh is v-up, warptex is glTF v-down
+
+        transform = np.asarray(transform, np.float64)
+        world = verts @ transform[:3, :3].T + transform[:3, 3]
+        corner_n = None
+        if "vertex_normals" in geom._cache.cache:  # only normals that came from the file
+            vn = np.asarray(geom._cache.cache["vertex_normals"], np.float64)
+            if vn.shape == verts.shape:
+                corner_n = (vn @ np.linalg.inv(transform[:3, :3])).reshape(-1, 3)[faces.reshape(-1)]
+                corner_n = corner_n.reshape(-1, 3, 3)
+        if np.linalg.det(transform[:3, :3]) < 0:
+            # a mirroring node transform turns the winding inside out; glTF flips it back
+            order = [0, 2, 1]
+            faces = faces[:, order]
+            corner_uv = None if corner_uv is None else corner_uv[:, order]
+            corner_n = None if corner_n is None else corner_n[:, order]
+        parts.append((world, faces, corner_uv, corner_n, mid, gname))
+
+    if not parts:
+        raise WarptexError("contains no triangle meshes", path)
+
+    textured_parts = [q for q in parts if materials[q[4]].has_maps()]
+    missing = sorted({q[5] for q in textured_parts if q[2] is None})
+    if textured_parts and len(missing) == len({q[5] for q in textured_parts}):
+        raise WarptexError(
+            f"textured mesh(es) {', '.join(map(repr, missing))} have no UV coordinates; "
+            "warptex keeps your UV layout and cannot texture a mesh without one",
+            path,
+        )
+    if missing:
+        warnings.warn(f"{path}: textured mesh(es) {missing} have no UVs; shaded with material factors only")
+
+    positions, triangles, uvs, normals, mids, has_uv = [], [], [], [], [], []
+    base = 0
+    for world, faces, corner_uv, corner_n, mid, _ in parts:
+        t = len(faces)
+        positions.append(world)
+        triangles.append(faces + base)
+        base += len(world)
+        textured = corner_uv is not None and materials[mid].has_maps()
+        uvs.append(corner_uv if textured else np.zeros((t, 3, 2)))
+        has_uv.append(np.full(t, textured))
+        normals.append(corner_n if corner_n is not None else np.full((t, 3, 3), np.nan))
+        mids.append(np.full(t, mid))
+    positions = np.concatenate(positions)
+    triangles = np.concatenate(triangles)
+    uvs = np.concatenate(uvs)
+    normals = np.concatenate(normals)
+    mids = np.concatenate(mids)
+    has_uv = np.concatenate(has_uv)
+
+    corners = positions[triangles]  # [T, 3, 3] float64
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    twice_area = np.linalg.norm(cross, axis=1)
+    extent = float(np.ptp(positions, axis=0).max()) if len(positions) else 0.0
+    # zero area up to float64 rounding at the asset's scale
+    degenerate = twice_area <= 1e-12 * max(extent, 1e-30) ** 2
+    if degenerate.all():
+        raise WarptexError("has no triangles with non-zero area", path)
+    if degenerate.any():
+        warnings.warn(f"{path}: dropped {int(degenerate.sum())} degenerate (zero-area) triangles", stacklevel=2)
+        keep = ~degenerate
+        triangles, uvs, normals, mids, has_uv = triangles[keep], uvs[keep], normals[keep], mids[keep], has_uv[keep]
+        cross, twice_area = cross[keep], twice_area[keep]
+
+    face_n = cross / twice_area[:, None]
+    length = np.linalg.norm(normals, axis=2, keepdims=True)
+    bad = ~np.isfinite(length) | (length < 1e-12)
+    normals = np.where(bad, face_n[:, None, :], normals / np.where(bad, 1.0, length))
+
+    used, inverse = np.unique(triangles, return_inverse=True)
+    return Scene(
+        positions=np.ascontiguousarray(positions[used], np.float32),
+        triangles=np.ascontiguousarray(inverse.reshape(-1, 3), np.int32),
+        uvs=np.ascontiguousarray(uvs, np.float32),
+        normals=np.ascontiguousarray(normals, np.float32),
+        material_ids=np.ascontiguousarray(mids, np.int32),
+        has_uv=np.ascontiguousarray(has_uv, bool),
+        materials=materials,
+        source=src,
+        path=str(path),
+        geometry_materials=geometry_materials,
+    )

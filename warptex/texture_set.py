@@ -1,0 +1,89 @@
+"""Device-side mip chains of one map kind: owns the arrays behind a `kernels.sampling.TextureSet`."""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from warptex.kernels.sampling import TextureSet, build_mip_level
+from warptex.textures import MapLayout, mip_layout
+
+
+class TextureSetBuffer:
+    """The mip chains of every material's map of one kind on `device`, in `mip_layout(layout)`.
+
+    `upload(flat)` copies a flat map ([layout.size] float32, the MapLayout packing) into level 0
+    and rebuilds the mips; `struct` is the `TextureSet` to pass to kernels (it holds references
+    to this buffer's arrays). A layout where no material has the map still gives a valid struct
+    with `levels` all 0, which the samplers treat as "no texture" (value 1.0).
+    """
+
+    def __init__(self, layout: MapLayout, device):
+        self.layout = layout
+        self.device = device
+        self.mip = mip_layout(layout)
+        m_count = len(layout.offsets)
+        # Zero-size Warp arrays carry a null pointer; one dummy row/float keeps every field valid.
+        rows = max(m_count, 1)
+        if self.mip.size >= 2**31:
+            raise ValueError(f"map {layout.name!r}: {self.mip.size} floats exceed int32 offsets")
+
+        def table(a, fill):
+            out = np.full((rows, a.shape[1]), fill, np.int32)
+            out[:m_count] = a
+            return wp.array(out, dtype=wp.int32, device=device)
+
+        levels = np.zeros(rows, np.int32)
+        levels[:m_count] = self.mip.levels
+        self.texels = wp.zeros(max(self.mip.size, 1), dtype=float, device=device)
+        self.level_offset = table(self.mip.level_offset, -1)
+        self.level_width = table(self.mip.level_width, 0)
+        self.level_height = table(self.mip.level_height, 0)
+        self.levels = wp.array(levels, dtype=wp.int32, device=device)
+        self.max_levels = int(self.mip.levels.max()) if m_count else 0
+        # Launch width of each level's kernel: the largest texel count any material has there.
+        self._level_texels = [
+            int((self.mip.level_width[:, lv].astype(np.int64) * self.mip.level_height[:, lv]).max())
+            for lv in range(self.max_levels)
+        ]
+
+        ts = TextureSet()
+        ts.texels = self.texels
+        ts.level_offset = self.level_offset
+        ts.level_width = self.level_width
+        ts.level_height = self.level_height
+        ts.levels = self.levels
+        ts.channels = layout.channels
+        self.struct = ts
+
+    def upload(self, flat) -> None:
+        """Copy `flat` ([layout.size] float32 numpy, or wp.array(dtype=float) on any device) into
+        level 0 and rebuild all mips."""
+        size = self.layout.size
+        if size == 0:
+            return
+        if isinstance(flat, wp.array):
+            if flat.size != size:
+                raise ValueError(f"map {self.layout.name!r}: expected {size} floats, got {flat.size}")
+            src = flat
+        else:
+            a = np.ascontiguousarray(np.asarray(flat, np.float32).reshape(-1))
+            if a.size != size:
+                raise ValueError(f"map {self.layout.name!r}: expected {size} floats, got {a.size}")
+            src = wp.array(a, dtype=float, device=self.device)
+        wp.copy(self.texels, src, dest_offset=0, src_offset=0, count=size)
+        self.build_mips()
+
+    def build_mips(self) -> None:
+        """Rebuild levels 1.. from level 0 (one launch per level, all materials at once)."""
+        m_count = max(len(self.layout.offsets), 1)
+        for lv in range(1, self.max_levels):
+            wp.launch(
+                build_mip_level,
+                dim=(m_count, self._level_texels[lv]),
+                inputs=[self.struct, lv],
+                device=self.device,
+            )
+
+    def numpy(self) -> np.ndarray:
+        """The whole chain as numpy [mip.size] float32 (for tests and debugging)."""
+        return self.texels.numpy()[: self.mip.size]
