@@ -1,4 +1,59 @@
-"""warptex."""
-import warp as _wp
+"""warptex: robust in-engine texture optimization from inconsistent (AI-generated) targets.
 
-_wp.config.quiet = True
+Finite-difference texture gradients through a black-box engine built on NVIDIA Warp, per-view
+uncertainty maps and deformation grids, and the multi-phase schedule of the paper.
+"""
+from .device import quiet_warp as _quiet_warp
+
+_quiet_warp()
+
+from .cameras import (  # noqa: E402
+    Cameras,
+    cameras_from_opencv,
+    fibonacci_cameras,
+    load_cameras,
+    orbit_cameras,
+    random_cameras,
+    save_cameras,
+    to_opencv,
+)
+from .config import PRESETS, OptimizeConfig, preset  # noqa: E402
+from .engine import Renderer, UVMap  # noqa: E402
+from .errors import WarptexError  # noqa: E402
+from .export import export_glb  # noqa: E402
+from .initialization import initial_textures  # noqa: E402
+from .lights import LightRig, default_light_rig  # noqa: E402
+from .optimize import OptimizeResult, optimize  # noqa: E402
+from .procedural import default_scene  # noqa: E402
+from .scene import Material, Scene, load_scene  # noqa: E402
+from .textures import Textures  # noqa: E402
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Cameras",
+    "LightRig",
+    "Material",
+    "OptimizeConfig",
+    "OptimizeResult",
+    "PRESETS",
+    "Renderer",
+    "Scene",
+    "Textures",
+    "UVMap",
+    "WarptexError",
+    "cameras_from_opencv",
+    "default_light_rig",
+    "default_scene",
+    "export_glb",
+    "fibonacci_cameras",
+    "initial_textures",
+    "load_cameras",
+    "load_scene",
+    "optimize",
+    "orbit_cameras",
+    "preset",
+    "random_cameras",
+    "save_cameras",
+    "to_opencv",
+]

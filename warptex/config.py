@@ -9,7 +9,9 @@ Units of the learning rates (all with Adam, so a rate is roughly the largest cha
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
+
+from .errors import WarptexError
 
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase")
 
@@ -33,7 +35,8 @@ class OptimizeConfig:
     grid_size: int = 64
     """Deformation grid nodes per side."""
     smoothness: float = 5.0
-    """lambda_reg of the Laplacian smoothness term of the grids."""
+    """lambda_reg of the Laplacian smoothness term, on offsets in fractions of the image's larger
+    side (the grid_lr units): in pixel units it is smoothness / side^2."""
     grid_delta: float = 0.5
     """Finite-difference step of the grid gradient, in target pixels."""
     use_uncertainty: bool = True
@@ -69,13 +72,13 @@ class OptimizeConfig:
 
     def __post_init__(self):
         if self.steps < 1:
-            raise ValueError(f"steps must be >= 1, got {self.steps}")
+            raise WarptexError(f"steps must be >= 1, got {self.steps}")
         if not self.eps > 0:
-            raise ValueError(f"eps must be > 0, got {self.eps}")
+            raise WarptexError(f"eps must be > 0, got {self.eps}")
         if self.grid_size < 2:
-            raise ValueError(f"grid_size must be >= 2, got {self.grid_size}")
+            raise WarptexError(f"grid_size must be >= 2, got {self.grid_size}")
         if len(self.phase_split) != 3 or min(self.phase_split) < 0 or sum(self.phase_split) <= 0:
-            raise ValueError(f"phase_split must be three non-negative fractions, got {self.phase_split}")
+            raise WarptexError(f"phase_split must be three non-negative fractions, got {self.phase_split}")
 
     def phases(self) -> list["Phase"]:
         """The schedule: consecutive phases covering steps [0, steps)."""
@@ -120,9 +123,9 @@ def preset(name: str, **overrides) -> OptimizeConfig:
         "multiphase": dict(use_uncertainty=True, use_deformation=True, multiphase=True),
     }
     if name not in base:
-        raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
+        raise WarptexError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
     valid = {f.name for f in fields(OptimizeConfig)}
     unknown = set(overrides) - valid
     if unknown:
-        raise ValueError(f"unknown setting(s) {', '.join(sorted(unknown))}")
+        raise WarptexError(f"unknown setting(s) {', '.join(sorted(unknown))}")
     return replace(OptimizeConfig(), **{**base[name], **overrides})

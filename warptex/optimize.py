@@ -53,7 +53,9 @@ def _as_pixels(array, device, dtype, count: int, what: str):
         flat = array if array.dtype == dtype else array.view(dtype)
     else:
         a = np.ascontiguousarray(np.asarray(array, np.float32))
-        width = wp.types.type_length(dtype) if dtype not in (wp.float32, wp.int32) else 1
+        width = {wp.vec4: 4, wp.vec3: 3, wp.vec2: 2}.get(dtype, 1)
+        if dtype == wp.int32:
+            a = a.astype(np.int32)
         flat = wp.array(a.reshape(-1, width) if width > 1 else a.reshape(-1), dtype=dtype, device=device)
     if flat.shape[0] != count:
         raise WarptexError(f"the engine's {what} has {flat.shape[0]} pixels, expected {count}")
@@ -122,6 +124,9 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     loss = PixelLoss(V, H, W, device)
     grids = DeformationGrids(target_rgb, target_mask, config.grid_size, device)
     params = {n: wp.array(start[n], dtype=wp.float32, device=device) for n in names}
+    # Maps that are not optimized still come from the starting textures, not the asset's own.
+    fixed = {n: wp.array(start[n], dtype=wp.float32, device=device)
+             for n in start.names() if n not in names}
     beta1, beta2 = config.adam_betas
     tex_adam = {n: Adam(params[n], beta1, beta2, config.adam_eps, *MAP_RANGE[n]) for n in names}
     s = wp.zeros(P, dtype=wp.float32, device=device)
@@ -129,6 +134,9 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     grid_adam = Adam(grids.offsets_flat, beta1, beta2, config.adam_eps)
     # Grid rates are in fractions of the image (the paper's units); offsets are in pixels.
     grid_lr_px = config.grid_lr * max(H, W)
+    # The smoothness weight is in the same normalized units: offsets in fractions of the image
+    # side make sum ||Lap G||^2 scale with 1 / side^2 in pixel units.
+    smoothness_px = config.smoothness / float(max(H, W)) ** 2
     base_weights = (wp.vec3(*config.color_weights), 1 if config.ycocg else 0)
     rgb_weights = (wp.vec3(1.0, 1.0, 1.0), 0)
 
@@ -147,7 +155,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         return out
 
     def render(tex):
-        return _as_pixels(engine.render(cameras, tex), device, wp.vec4, P, "render")
+        return _as_pixels(engine.render(cameras, {**fixed, **tex}), device, wp.vec4, P, "render")
 
     # Uncertainty starts at each view's initial mean squared error, so that from the first step
     # pixels worse than their view's average gain variance and better ones lose it.
@@ -179,7 +187,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                 lr_scale = config.lr_decay + (1 - config.lr_decay) * 0.5 * (1 + math.cos(math.pi * frac))
                 step_loss = _step(step, phase, config, names, params, image, render, timed, estimator,
                                   loss, grids, coverage, s, s_adam, tex_adam, grid_adam, grid_lr_px,
-                                  color_space, grid_space, lr_scale)
+                                  smoothness_px, color_space, grid_space, lr_scale)
                 image = step_loss.pop("image")
                 steps_done = step + 1
                 if step % config.log_every == 0 or step == config.steps - 1:
@@ -215,13 +223,13 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
 
 
 def _step(step, phase: Phase, config, names, params, image, render, timed, estimator, loss, grids,
-          coverage, s, s_adam, tex_adam, grid_adam, grid_lr_px, color_space, grid_space, lr_scale):
+          coverage, s, s_adam, tex_adam, grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale):
     """One iteration of Algorithm 1: grid update (alignment), then each map in turn."""
     total = None
     if phase.grid:
         w, ycc = grid_space
         timed("grid", grids.gradient, image, s, w, ycc, int(config.use_uncertainty), config.eps_stab,
-              config.grid_delta, config.smoothness)
+              config.grid_delta, smoothness_px)
         timed("adam", grid_adam.step, grids.gradient_flat, grid_lr_px)
     warped, weight = grids.warp(coverage)
     if not phase.texture:

@@ -31,12 +31,16 @@ class DegradeConfig:
     """Roughness and metallic move this far toward 0.5."""
     flat: bool = False
     """Start from flat 0.5 gray maps instead."""
+    maps: tuple[str, ...] = ("base_color", "roughness", "metallic")
+    """Which maps are degraded (the others start at their true value)."""
 
 
 def degrade_textures(true: Textures, config: DegradeConfig) -> Textures:
     """The documented degraded start: blur + colour shift (or flat gray)."""
     out = true.copy()
     for name in out.names():
+        if name not in config.maps:
+            continue
         lay = out.layouts[name]
         for m in range(len(lay.offsets)):
             img = out.image(name, m)

@@ -1,0 +1,314 @@
+"""The command line end to end: `warptex render` and `warptex optimize` in-process through
+`warptex.cli.main`, every user error as one line naming the file with nothing written, and the
+console entry point. One rendered dataset (3 views of 48 px) is shared by the module."""
+import importlib
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import OpenEXR
+import pytest
+from PIL import Image
+
+from warptex.cameras import load_cameras
+from warptex.cli import main
+from warptex.imageio import read_image
+from warptex.jobs import read_targets
+from warptex.procedural import default_scene
+from warptex.scene import load_scene
+
+VIEWS, SIZE = 3, 48
+OUTPUTS = ("optimized.glb", "grids.npz", "history.json", "convergence.png", "report.html",
+           "textures/base_color_0.png", "textures/base_color_0.exr", "textures/roughness_0.png",
+           "textures/roughness_0.exr", "textures/metallic_0.png", "textures/metallic_0.exr")
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    """The default asset rendered from 3 views with EXRs: the targets of every optimize test."""
+    folder = tmp_path_factory.mktemp("render") / "views"
+    code = main(["render", "default", "--views", str(VIEWS), "--resolution", str(SIZE), "--exr",
+                 "--device", "cpu", "--out", str(folder)])
+    assert code == 0
+    return folder
+
+
+@pytest.fixture
+def data(dataset, tmp_path):
+    """A private copy of the dataset, for tests that break it; returns its transforms.json."""
+    shutil.copytree(dataset, tmp_path / "data")
+    return tmp_path / "data" / "transforms.json"
+
+
+def optimize_argv(cameras, out, *extra, steps=6):
+    return ["optimize", "default", "--cameras", str(cameras), "--out", str(out), "--steps", str(steps),
+            "--preset", "multiphase", "--device", "cpu", "--quiet", *extra]
+
+
+def edit_frames(json_path, edit):
+    meta = json.loads(json_path.read_text())
+    edit(meta["frames"])
+    json_path.write_text(json.dumps(meta))
+
+
+def assert_user_error(code, capsys, *names):
+    """Exit code 2 and one stderr line `warptex: error: ...` naming every one of `names`."""
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if line.startswith("warptex: error: ")]
+    assert len(lines) == 1, err
+    for name in names:
+        assert str(name) in lines[0], lines[0]
+    return lines[0]
+
+
+# ----------------------------------------------------------------------------------------------
+# render
+
+
+def test_render_writes_rgba_views_and_cameras(dataset):
+    cameras, frames = load_cameras(dataset / "transforms.json")
+    assert len(cameras) == VIEWS and (cameras.width, cameras.height) == (SIZE, SIZE)
+    for v, frame in enumerate(frames):
+        assert Path(frame["image_path"]) == (dataset / f"view_{v:03d}.png").resolve()
+        png = read_image(dataset / f"view_{v:03d}.png")
+        exr = read_image(dataset / f"view_{v:03d}.exr")
+        assert png.shape == exr.shape == (SIZE, SIZE, 4)
+        alpha = exr[..., 3]
+        # alpha is the coverage: background, the asset, and anti-aliased edges between
+        assert alpha.min() == 0 and alpha.max() == 1 and ((alpha > 0) & (alpha < 1)).any()
+        np.testing.assert_allclose(png[..., 3], alpha, atol=0.5 / 255 + 1e-6)
+
+
+def test_rendered_targets_read_back_as_the_render(dataset):
+    """PNG (straight alpha) and EXR (premultiplied) both come back as the engine's premultiplied render."""
+    from warptex.engine import Renderer
+
+    cameras, frames = load_cameras(dataset / "transforms.json")
+    render = Renderer(default_scene(), supersample=2, device="cpu").render_numpy(cameras)
+    targets, masks = read_targets(cameras, frames, dataset / "transforms.json")
+    assert targets.shape == (VIEWS, SIZE, SIZE, 3) and masks.shape == (VIEWS, SIZE, SIZE)
+    np.testing.assert_allclose(masks, render[..., 3], atol=0.5 / 255 + 1e-6)
+    # 8-bit PNGs clip the render's highlights (linear values above 1) to 1 before the alpha
+    alpha = render[..., 3:]
+    ldr = np.minimum(render[..., :3] / np.maximum(alpha, 1e-6), 1.0) * alpha
+    np.testing.assert_allclose(targets, ldr, atol=0.02)
+    exr_json = dataset.parent / "exr.json"
+    meta = json.loads((dataset / "transforms.json").read_text())
+    for frame in meta["frames"]:
+        frame["file_path"] = "views/" + frame["file_path"].replace(".png", ".exr")
+    exr_json.write_text(json.dumps(meta))
+    cameras, frames = load_cameras(exr_json)
+    targets, masks = read_targets(cameras, frames, exr_json)
+    np.testing.assert_allclose(targets, render[..., :3], atol=1e-6)
+    np.testing.assert_allclose(masks, render[..., 3], atol=1e-6)
+
+
+def test_mask_path_is_the_mask_of_an_rgb_target(data):
+    folder = data.parent
+    for v in range(VIEWS):
+        rgba = np.asarray(Image.open(folder / f"view_{v:03d}.png"))
+        Image.fromarray(rgba[..., :3]).save(folder / f"rgb_{v:03d}.png")
+        Image.fromarray(np.where(rgba[..., 3] > 127, 255, 0).astype(np.uint8)).save(folder / f"mask_{v:03d}.png")
+
+    def use_masks(frames):
+        for v, frame in enumerate(frames):
+            frame["file_path"], frame["mask_path"] = f"rgb_{v:03d}.png", f"mask_{v:03d}.png"
+
+    edit_frames(data, use_masks)
+    cameras, frames = load_cameras(data)
+    _, masks = read_targets(cameras, frames, data)
+    alpha = np.stack([read_image(folder / f"view_{v:03d}.png")[..., 3] for v in range(VIEWS)])
+    np.testing.assert_array_equal(masks, (alpha > 127 / 255).astype(np.float32))
+
+
+def test_render_errors_name_the_file_and_write_nothing(tmp_path, capsys):
+    out = tmp_path / "out"
+    code = main(["render", str(tmp_path / "missing.glb"), "--views", "2", "--resolution", "16", "--out", str(out)])
+    assert_user_error(code, capsys, "missing.glb")
+    code = main(["render", "default", "--cameras", str(tmp_path / "nope.json"), "--out", str(out)])
+    assert_user_error(code, capsys, "nope.json")
+    assert not out.exists()
+
+
+# ----------------------------------------------------------------------------------------------
+# optimize
+
+
+def test_optimize_writes_every_output(dataset, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(optimize_argv(dataset / "transforms.json", out)) == 0
+    assert "done: 6 steps" in capsys.readouterr().out
+    for name in OUTPUTS:
+        assert (out / name).is_file(), name
+    for v in range(VIEWS):
+        for name in (f"uncertainty/uncertainty_{v:03d}.png", f"warped/warped_{v:03d}.png"):
+            assert (out / name).is_file(), name
+        assert Image.open(out / f"uncertainty/uncertainty_{v:03d}.png").size == (SIZE, SIZE)
+
+    glb = load_scene(out / "optimized.glb")
+    assert len(glb.triangles) == len(default_scene().triangles)
+    # the GLB carries the optimized map (8-bit sRGB), not the asset's own
+    textured = {m.name: m for m in glb.materials}["procedural"]
+    with OpenEXR.File(str(out / "textures/base_color_0.exr")) as f:
+        optimized = next(iter(f.channels().values())).pixels
+    np.testing.assert_allclose(textured.base_color, optimized, atol=0.01)
+
+    history = json.loads((out / "history.json").read_text())
+    assert history["step"] == list(range(6))
+    assert len(history["loss"]) == 6 and all(np.isfinite(history["loss"]))
+    assert set(history["phase"]) == {"warm-up", "alignment", "refinement"}
+
+    with np.load(out / "grids.npz") as npz:
+        assert npz["grids"].shape[0] == VIEWS and npz["grids"].shape[-1] == 2
+        assert npz["uncertainty"].shape == (VIEWS, SIZE, SIZE)
+    assert optimized.dtype == np.float32 and optimized.shape == (256, 256, 3)
+    assert not np.array_equal(optimized, default_scene().materials[0].base_color)
+    report = (out / "report.html").read_text()
+    assert "convergence.png" in report and "uncertainty/uncertainty_000.png" in report
+
+
+def test_interrupted_run_writes_the_last_step(dataset, tmp_path, capsys, monkeypatch):
+    """Ctrl-C in the loop (a KeyboardInterrupt after step 2): the results of that step are written."""
+    module = importlib.import_module("warptex.optimize")
+    real = module.optimize
+
+    def interrupt_after_step_2(*args, **kwargs):
+        def callback(step, state):
+            if step == 2:
+                raise KeyboardInterrupt
+
+        return real(*args, **kwargs, callback=callback)
+
+    monkeypatch.setattr(module, "optimize", interrupt_after_step_2)
+    out = tmp_path / "out"
+    argv = [a for a in optimize_argv(dataset / "transforms.json", out) if a != "--quiet"]
+    assert main(argv) == 130
+    err = capsys.readouterr().err
+    assert "interrupted after 3 of 6 steps" in err and "Traceback" not in err
+    # the progress bar (not --quiet) shows the phase, the rate and the loss
+    assert "phase=warm-up" in err and "steps/s" in err and "loss=" in err
+    for name in OUTPUTS:
+        assert (out / name).is_file(), name
+    assert json.loads((out / "history.json").read_text())["step"] == [0, 1, 2]
+    with OpenEXR.File(str(out / "textures/base_color_0.exr")) as f:
+        after = next(iter(f.channels().values())).pixels
+    start = default_scene().materials[0].base_color
+    assert after.shape == start.shape and not np.array_equal(after, start)
+
+
+def test_same_aspect_other_size_is_resized_with_a_warning(data, tmp_path, capsys):
+    image = Image.open(data.parent / "view_001.png")
+    image.resize((2 * SIZE, 2 * SIZE), Image.BILINEAR).save(data.parent / "view_001.png")
+    out = tmp_path / "out"
+    assert main(optimize_argv(data, out, steps=2)) == 0
+    err = capsys.readouterr().err
+    warning = [line for line in err.splitlines() if line.startswith("warptex: warning: ")]
+    assert len(warning) == 1 and "view_001.png" in warning[0] and "resized" in warning[0], err
+    assert (out / "optimized.glb").is_file()
+
+
+def test_non_empty_out_needs_force(dataset, tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    code = main(optimize_argv(dataset / "transforms.json", out, steps=2))
+    assert "--force" in assert_user_error(code, capsys, out)
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert main(optimize_argv(dataset / "transforms.json", out, "--force", steps=2)) == 0
+    assert (out / "keep.txt").read_text() == "mine" and (out / "report.html").is_file()
+
+
+def _missing_target(data):
+    (data.parent / "view_001.png").unlink()
+    return "view_001.png"
+
+
+def _other_aspect(data):
+    Image.new("RGBA", (SIZE, SIZE * 2 // 3)).save(data.parent / "view_002.png")
+    return "view_002.png"
+
+
+def _frame_without_target(data):
+    edit_frames(data, lambda frames: frames[1].pop("file_path"))
+    return "transforms.json"
+
+
+def _nan_exr(data):
+    pixels = np.zeros((SIZE, SIZE, 4), np.float32)
+    pixels[5, 7, 1] = np.nan
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with OpenEXR.File(header, {"RGBA": pixels}) as f:
+        f.write(str(data.parent / "nan.exr"))
+    edit_frames(data, lambda frames: frames[0].update(file_path="nan.exr"))
+    return "nan.exr"
+
+
+def _missing_mask(data):
+    edit_frames(data, lambda frames: frames[2].update(mask_path="masks/mask_002.png"))
+    return "mask_002.png"
+
+
+def _missing_asset(data):
+    return "missing.glb"
+
+
+@pytest.mark.parametrize("breakage, problem", [
+    (_missing_asset, "file not found"),
+    (_missing_target, "not found"),
+    (_other_aspect, "aspect ratio"),
+    (_frame_without_target, "3 cameras but 2 frames"),
+    (_nan_exr, "NaN"),
+    (_missing_mask, "mask image not found"),
+])
+def test_bad_inputs_fail_before_any_work(data, tmp_path, capsys, breakage, problem):
+    name = breakage(data)
+    argv = optimize_argv(data, tmp_path / "out")
+    if name == "missing.glb":
+        argv[1] = str(tmp_path / name)
+    line = assert_user_error(main(argv), capsys, name)
+    assert problem in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_camera_that_sees_nothing_names_the_cameras_file(data, tmp_path, capsys):
+    def look_away(frames):
+        # turn camera 1 half around its own y axis: it now looks away from the asset
+        m = np.asarray(frames[1]["transform_matrix"])
+        m[:3, :3] = m[:3, :3] @ np.diag([-1.0, 1.0, -1.0])
+        frames[1]["transform_matrix"] = m.tolist()
+
+    edit_frames(data, look_away)
+    line = assert_user_error(main(optimize_argv(data, tmp_path / "out")), capsys, "transforms.json")
+    assert "see nothing" in line
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("extra, problem", [
+    (["--device", "nosuchdevice"], "--device"),
+    (["--maps", "albedo"], "--maps"),
+    (["--shader", "nosuchshader"], "nosuchshader"),
+])
+def test_bad_options_fail_before_any_work(dataset, tmp_path, capsys, extra, problem):
+    code = main(optimize_argv(dataset / "transforms.json", tmp_path / "out", *extra))
+    assert problem in assert_user_error(code, capsys)
+    assert not (tmp_path / "out").exists()
+
+
+def test_usage_errors_exit_2(tmp_path, capsys):
+    assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"), "--steps", "0"]) == 2
+    assert "--steps" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_entry_point_help():
+    exe = shutil.which("warptex")
+    cmd = [exe, "--help"] if exe else [sys.executable, "-m", "warptex.cli", "--help"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    for command in ("render", "optimize", "demo", "bench"):
+        assert command in done.stdout

@@ -1,0 +1,152 @@
+"""End-to-end optimizer tests on tiny scenes (CPU backend): the claims of issue 3, section 6."""
+import numpy as np
+import pytest
+
+from warptex.cameras import fibonacci_cameras
+from warptex.config import PRESETS, OptimizeConfig, preset
+from warptex.corrupt import CorruptionConfig
+from warptex.engine import Renderer
+from warptex.errors import WarptexError
+from warptex.metrics import psnr
+from warptex.optimize import optimize
+from warptex.procedural import default_scene
+from warptex.reference.deformation import upsample_grid_dense
+from warptex.synthetic import DegradeConfig, make_case
+
+RES = 128
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    # Lambert: no view-dependent term, so held-out views measure the texture, not the BRDF fit.
+    return Renderer(default_scene(texture_size=64, stand=False), shader="lambert", device="cpu")
+
+
+def heldout_psnr(renderer, case, textures):
+    img = renderer.render_numpy(case.heldout, textures)
+    ref = case.clean_heldout
+    return psnr(img[..., :3], ref[..., :3], ref[..., 3])
+
+
+def fast(name, **kw):
+    # Small scenes start far from the target: higher rates than the paper's, decayed (documented).
+    base = dict(steps=300, texture_lr=0.01, uncertainty_lr=0.03, grid_lr=0.01, maps=("base_color",),
+                grid_size=16, lr_decay=0.1)
+    base.update(kw)
+    return preset(name, **base)
+
+
+def test_presets_and_phases():
+    assert set(PRESETS) == {"plain", "uncertainty", "deformation", "single_phase", "multiphase"}
+    c = OptimizeConfig()
+    assert (c.steps, c.eps, c.texture_lr, c.grid_lr, c.uncertainty_lr, c.grid_size, c.smoothness) == \
+        (400, 1e-3, 1e-3, 1e-4, 3e-3, 64, 5.0)
+    phases = preset("multiphase").phases()
+    assert [p.name for p in phases] == ["warm-up", "alignment", "refinement"]
+    assert phases[0].start == 0 and phases[-1].stop == 400
+    assert not phases[1].texture and phases[1].grid and not phases[0].grid
+    assert len(preset("single_phase").phases()) == 1
+    with pytest.raises(ValueError):
+        preset("nope")
+
+
+def test_clean_targets_flat_start_35db(renderer):
+    case = make_case(renderer, views=12, resolution=RES, heldout=4,
+                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0),
+                     degrade=DegradeConfig(flat=True))
+    start = heldout_psnr(renderer, case, case.start_textures)
+    res = optimize(renderer, case.train, case.clean_train[..., :3], case.masks,
+                   fast("plain", texture_lr=0.03), textures=case.start_textures)
+    end = heldout_psnr(renderer, case, res.textures)
+    assert start < 20.0
+    assert end >= 35.0, end
+    assert res.history["loss"][-1] < 0.05 * res.history["loss"][0]
+
+
+def test_uncertainty_flags_boxes_and_beats_plain(renderer):
+    case = make_case(renderer, views=12, resolution=RES, heldout=4,
+                     corruption=CorruptionConfig(box_count_range=(2, 3), box_size_range=(0.1, 0.2),
+                                                 elastic_amplitude=0.0))
+    plain = optimize(renderer, case.train, case.targets, case.masks, fast("plain"), textures=case.start_textures)
+    robust = optimize(renderer, case.train, case.targets, case.masks, fast("uncertainty"),
+                      textures=case.start_textures)
+    covered = case.clean_train[..., 3] > 0.5
+    box = case.box_masks & covered
+    s_box = robust.uncertainty[box].mean()
+    s_clean = robust.uncertainty[covered & ~box].mean()
+    assert s_box > s_clean + 3.0, (s_box, s_clean)  # sigma^2 at least e^3 = 20x higher on boxes
+    p_plain, p_robust = heldout_psnr(renderer, case, plain.textures), heldout_psnr(renderer, case, robust.textures)
+    assert p_robust > p_plain + 3.0, (p_plain, p_robust)
+
+
+def test_black_box_engine_behind_post_effect(renderer):
+    """The optimizer drives an engine it cannot see inside: the Warp engine behind a numpy
+    vignette and tone curve, returning numpy images."""
+
+    class VignetteEngine:
+        def __init__(self, inner):
+            self.inner, self.textures = inner, inner.textures
+
+        def _post(self, img):
+            V, H, W, _ = img.shape
+            y, x = np.mgrid[0:H, 0:W]
+            r2 = ((x - W / 2) ** 2 + (y - H / 2) ** 2) / (W * W / 4)
+            out = img.copy()
+            out[..., :3] = np.sqrt(np.clip(img[..., :3], 0, None)) * (1.0 - 0.3 * r2)[None, :, :, None]
+            return out
+
+        def render(self, cameras, textures=None):
+            return self._post(self.inner.render_numpy(cameras, textures))
+
+        def uv_map(self, cameras):
+            return self.inner.uv_map(cameras)
+
+    engine = VignetteEngine(renderer)
+    case = make_case(renderer, views=8, resolution=96, heldout=2,
+                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0))
+    targets = engine.render(case.train, case.true_textures)
+    res = optimize(engine, case.train, targets[..., :3], case.masks, fast("plain", steps=150),
+                   textures=case.start_textures)
+    assert res.history["loss"][-1] < 0.2 * res.history["loss"][0]
+    truth = case.true_textures.image("base_color", 0)
+    before = np.abs(case.start_textures.image("base_color", 0) - truth).mean()
+    after = np.abs(res.textures.image("base_color", 0) - truth).mean()
+    assert after < 0.6 * before, (before, after)
+
+
+def test_bad_inputs(renderer):
+    scene = renderer.scene
+    c, r = scene.bounding_sphere()
+    cams = fibonacci_cameras(c, r, 2, 32, 32)
+    good = np.zeros((2, 32, 32, 3), np.float32)
+    with pytest.raises(WarptexError, match="targets are"):
+        optimize(renderer, cams, good[:, :16], config=preset("plain", steps=1))
+    bad = good.copy()
+    bad[0, 0, 0, 0] = np.nan
+    with pytest.raises(WarptexError, match="NaN"):
+        optimize(renderer, cams, bad, config=preset("plain", steps=1))
+    away = fibonacci_cameras(c + np.array([0, 0, 100.0], np.float32), r, 2, 32, 32)
+    with pytest.raises(WarptexError, match="see nothing"):
+        optimize(renderer, away, good, config=preset("plain", steps=1))
+    with pytest.raises(WarptexError, match="unknown map"):
+        optimize(renderer, cams, good, config=preset("plain", steps=1, maps=("albedo",)))
+
+
+def test_grids_recover_known_displacement(renderer):
+    """Targets moved by a known smooth displacement (~2-3 px): the jointly optimized grids recover
+    it, and multiphase beats plain on held-out views."""
+    case = make_case(renderer, views=12, resolution=RES, heldout=4,
+                     corruption=CorruptionConfig(box_count_range=(0, 0), amplitude_px=3.0, amplitude_jitter=0.0,
+                                                 elastic_scale=0.3))
+    covered = case.clean_train[..., 3] > 0.5
+    truth = np.linalg.norm(case.displacements, axis=-1)[covered].mean()
+    joint = optimize(renderer, case.train, case.targets, case.masks,
+                     fast("single_phase", grid_lr=0.003, uncertainty_lr=0.003), textures=case.start_textures)
+    dense = upsample_grid_dense(joint.grids, RES, RES)
+    residual = np.linalg.norm(dense - case.displacements, axis=-1)[covered].mean()
+    assert truth > 1.0
+    assert residual < 0.5, (residual, truth)
+    plain = optimize(renderer, case.train, case.targets, case.masks, fast("plain"), textures=case.start_textures)
+    multi = optimize(renderer, case.train, case.targets, case.masks, fast("multiphase"), textures=case.start_textures)
+    p_plain, p_multi = heldout_psnr(renderer, case, plain.textures), heldout_psnr(renderer, case, multi.textures)
+    assert p_multi > p_plain + 0.3, (p_plain, p_multi)

@@ -1,0 +1,211 @@
+"""The benchmark: synthetic-corruption evaluation in the paper's layout (Tables 1-3) and the
+rendering gap, with timings per stage. `warptex bench` and `examples/benchmark.py` call this."""
+from __future__ import annotations
+
+import json
+import platform
+import time
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import warp as wp
+
+from .config import preset
+from .corrupt import CorruptionConfig
+from .engine import Renderer
+from .optimize import optimize
+from .synthetic import DegradeConfig, evaluate, make_case
+
+
+@dataclass
+class BenchSize:
+    """One workload. `quick` runs on a 2-core CPU in minutes; `paper` is the paper's workload."""
+
+    texture: int
+    views: int
+    resolution: int
+    steps: int
+    heldout: int
+    grid_size: int
+    # Rates for this workload (documented settings; `paper` keeps the paper's own).
+    texture_lr: float
+    grid_lr: float
+    uncertainty_lr: float
+    lr_decay: float
+
+
+SIZES = {
+    "quick": BenchSize(texture=128, views=12, resolution=128, steps=300, heldout=4, grid_size=16,
+                       texture_lr=0.005, grid_lr=0.003, uncertainty_lr=0.03, lr_decay=0.1),
+    "paper": BenchSize(texture=2048, views=36, resolution=1024, steps=400, heldout=8, grid_size=64,
+                       texture_lr=1e-3, grid_lr=1e-4, uncertainty_lr=3e-3, lr_decay=1.0),
+}
+TABLE1 = ("plain", "uncertainty", "deformation", "single_phase", "multiphase")
+METRIC_COLUMNS = ("train_psnr_masked", "train_ssim_masked", "train_flip_masked", "heldout_psnr_masked",
+                  "heldout_ssim_masked", "texture_psnr")
+
+
+def _device_name(device: str) -> str:
+    d = wp.get_device(device)
+    return d.name if d.is_cuda else f"CPU ({platform.processor() or platform.machine()})"
+
+
+def run(case, name: str, size: BenchSize, device: str, engine=None, evaluate_in=None, targets=None,
+        progress=False, with_flip=True, keep_result=False, **overrides) -> dict:
+    """Optimize one preset on a case; metrics, timings and peak memory."""
+    config = preset(name, steps=size.steps, texture_lr=size.texture_lr, grid_lr=size.grid_lr,
+                    uncertainty_lr=size.uncertainty_lr, grid_size=size.grid_size, lr_decay=size.lr_decay,
+                    maps=("base_color",), **overrides)
+    engine = engine or case.renderer
+    targets = case.targets if targets is None else targets
+    # Warm-up: compile every kernel and cache the G-buffer outside the timed region.
+    optimize(engine, case.train, targets, case.masks, replace(config, steps=2), textures=case.start_textures)
+    is_cuda = wp.get_device(device).is_cuda
+    wp.synchronize_device(device)
+    t0 = time.perf_counter()
+    result = optimize(engine, case.train, targets, case.masks, config, textures=case.start_textures,
+                      progress=progress)
+    wp.synchronize_device(device)
+    wall = time.perf_counter() - t0
+    row = {"method": name, **evaluate(case, result.textures, renderer=evaluate_in, with_flip=with_flip)}
+    V, H, W = len(case.train), case.train.height, case.train.width
+    row.update(wall_s=wall, steps_per_s=config.steps / wall,
+               ms_per_view_step={k: 1e3 * v / (config.steps * V) for k, v in result.timings.items()},
+               pixels=V * H * W)
+    if keep_result:
+        row["result"] = result
+    if is_cuda:
+        row["peak_gpu_bytes"] = int(wp.get_mempool_used_mem_high(device))
+    row["config"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(config).items()}
+    return row
+
+
+def make(size: BenchSize, device: str, shader="standard", tonemap="none", seed=0, asset=None):
+    from .jobs import load_asset
+    from .procedural import default_scene
+
+    scene = default_scene(texture_size=size.texture, stand=False) if asset in (None, "default") else load_asset(asset)
+    renderer = Renderer(scene, shader=shader, tonemap=tonemap, device=device)
+    case = make_case(renderer, views=size.views, resolution=size.resolution, heldout=size.heldout,
+                     corruption=CorruptionConfig(seed=seed), degrade=DegradeConfig(maps=("base_color",)), seed=seed)
+    return renderer, case
+
+
+def suite_table1(size, device, asset=None, progress=False, with_flip=True):
+    renderer, case = make(size, device, asset=asset)
+    rows = [{"method": "start (degraded)", **evaluate(case, case.start_textures, with_flip=with_flip)}]
+    for name in TABLE1:
+        rows.append(run(case, name, size, device, progress=progress, with_flip=with_flip))
+    oracle = run(case, "multiphase", size, device, targets=case.clean_train[..., :3], progress=progress,
+                 with_flip=with_flip)
+    oracle["method"] = "multiphase, clean targets (oracle)"
+    rows.append(oracle)
+    return rows, case.corruption
+
+
+def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True):
+    values = {"eps": [5e-4, 1e-3, 2e-3, 1e-2, 5e-2], "grid": [16, 32, 64, 128, 256],
+              "views": [1, 2, 4, 8, 16, 32]}[kind]
+    rows = []
+    renderer, case = make(size, device, asset=asset)
+    for value in values:
+        if kind == "views":
+            sub = replace(size, views=value)
+            _, c = make(sub, device, asset=asset)
+            row = run(c, "multiphase", sub, device, progress=progress, with_flip=with_flip)
+        elif kind == "grid":
+            row = run(case, "multiphase", replace(size, grid_size=value), device, progress=progress, with_flip=with_flip)
+        else:
+            row = run(case, "multiphase", size, device, eps=value, progress=progress, with_flip=with_flip)
+        row["method"] = f"{kind} = {value}"
+        rows.append(row)
+    return rows, case.corruption
+
+
+def suite_gap(size, device, asset=None, progress=False, with_flip=True):
+    """Targets from engine B (standard + ACES, the deployment engine). Textures optimized through
+    engine A (lambert, no tone mapping: an external renderer) and through B, both judged in B."""
+    renderer_b, case = make(size, device, shader="standard", tonemap="aces", asset=asset)
+    renderer_a = Renderer(renderer_b.scene, shader="lambert", tonemap="none", device=device)
+    in_a = run(case, "multiphase", size, device, engine=renderer_a, evaluate_in=renderer_b, progress=progress,
+               with_flip=with_flip)
+    in_a["method"] = "optimized in A (lambert, no tone map), shown in B"
+    in_b = run(case, "multiphase", size, device, engine=renderer_b, evaluate_in=renderer_b, progress=progress,
+               with_flip=with_flip)
+    in_b["method"] = "optimized in B (standard + ACES), shown in B"
+    return [in_a, in_b], case.corruption
+
+
+def markdown_table(rows, columns=METRIC_COLUMNS) -> str:
+    head = ["method", *columns, "wall s", "steps/s"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [str(r["method"])]
+        for c in columns:
+            v = r.get(c)
+            cells.append("–" if v is None else (f"{v:.2f}" if "psnr" in c else f"{v:.3f}"))
+        cells.append(f"{r['wall_s']:.1f}" if "wall_s" in r else "–")
+        cells.append(f"{r['steps_per_s']:.1f}" if "steps_per_s" in r else "–")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def stage_table(rows) -> str:
+    stages = ("render", "loss", "grid", "scatter", "adam")
+    lines = ["| method | " + " | ".join(f"{s} ms/view-step" for s in stages) + " | peak GPU MiB |",
+             "|" + "---|" * (len(stages) + 2)]
+    for r in rows:
+        if "ms_per_view_step" not in r:
+            continue
+        t = r["ms_per_view_step"]
+        peak = r.get("peak_gpu_bytes")
+        lines.append(f"| {r['method']} | " + " | ".join(f"{t[s]:.3f}" for s in stages)
+                     + f" | {peak / 2**20:.0f} |" if peak else f"| {r['method']} | "
+                     + " | ".join(f"{t[s]:.3f}" for s in stages) + " | – |")
+    return "\n".join(lines)
+
+
+def bench_main(args) -> None:
+    from .device import resolve_device
+    from .jobs import write_json
+
+    device = resolve_device(args.device)
+    size = SIZES[args.size]
+    if args.steps:
+        size = replace(size, steps=args.steps)
+    suites = ("table1", "eps", "grid", "views", "gap") if args.suite == "all" else (args.suite,)
+    assets = args.assets or [None]
+    out = {"device": _device_name(device), "size": args.size, "workload": asdict(size), "suites": {}}
+    for asset in assets:
+        for suite in suites:
+            t0 = time.perf_counter()
+            if suite == "table1":
+                rows, record = suite_table1(size, device, asset, progress=not args.quiet)
+            elif suite == "gap":
+                rows, record = suite_gap(size, device, asset, progress=not args.quiet)
+            else:
+                rows, record = suite_sweep(suite, size, device, asset, progress=not args.quiet)
+            name = f"{suite}:{asset or 'default'}"
+            out["suites"][name] = {"rows": rows, "corruption": record, "seconds": time.perf_counter() - t0}
+            print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size} — {out['device']}\n")
+            print(markdown_table(rows))
+            print()
+            print(stage_table(rows))
+            write_json(args.out, _jsonable(out))
+    print(f"\nwrote {args.out}")
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
+__all__ = ["SIZES", "BenchSize", "run", "suite_table1", "suite_sweep", "suite_gap", "markdown_table", "bench_main",
+           "json"]
