@@ -9,3 +9,30 @@ def multiply(a: wp.array(dtype=float), b: wp.array(dtype=float), out: wp.array(d
     """out = a * b, dim = n (e.g. pixel weight = warped target mask * coverage)."""
     i = wp.tid()
     out[i] = a[i] * b[i]
+
+
+@wp.kernel(enable_backward=False)
+def uv_map_material(
+    material: wp.array(dtype=wp.int32),  # [P] G-buffer material, -1 background
+    triangle: wp.array(dtype=wp.int32),  # [P] G-buffer triangle, -1 background
+    has_uv: wp.array(dtype=wp.int32),  # [T] 1 where the triangle has uvs on a textured material
+    out_material: wp.array(dtype=wp.int32),  # [P] material, -1 also where the part has no uv
+    out_coverage: wp.array(dtype=float),  # [P] 1 on any surface (textured or not), else 0
+):
+    """dim = P. The optimizer must never scatter into parts without UVs, but they still cover
+    pixels (their colour comes from material factors)."""
+    p = wp.tid()
+    m = material[p]
+    t = triangle[p]
+    out_coverage[p] = wp.where(m >= 0, 1.0, 0.0)
+    if t >= 0 and has_uv[t] != 0:
+        out_material[p] = m
+    else:
+        out_material[p] = -1
+
+
+@wp.kernel(enable_backward=False)
+def alpha_channel(image: wp.array(dtype=wp.vec4), out: wp.array(dtype=float)):
+    """out = image.w, dim = P (the supersampled coverage of a render)."""
+    p = wp.tid()
+    out[p] = image[p][3]

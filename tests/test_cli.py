@@ -12,13 +12,15 @@ import numpy as np
 import OpenEXR
 import pytest
 from PIL import Image
+from scipy import ndimage
 
 from warptex.cameras import load_cameras
 from warptex.cli import main
-from warptex.imageio import read_image
+from warptex.imageio import read_image, srgb_to_linear
 from warptex.jobs import read_targets
 from warptex.procedural import default_scene
 from warptex.scene import load_scene
+from warptex.seams import dilate_gutter, island_mask, texel_coverage
 
 VIEWS, SIZE = 3, 48
 OUTPUTS = ("optimized.glb", "grids.npz", "history.json", "convergence.png", "report.html",
@@ -303,6 +305,90 @@ def test_usage_errors_exit_2(tmp_path, capsys):
     assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"), "--steps", "0"]) == 2
     assert "--steps" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+# ----------------------------------------------------------------------------------------------
+# starting textures, unseen texels, gutters
+
+
+@pytest.fixture(scope="module")
+def texels(dataset):
+    """(count, seen, island) [256, 256] of the base colour of material 0: in how many views of the
+    dataset each texel is covered (as the CLI's renderer, supersample 1, maps them), seen = within
+    one texel of a covered one (the bilinear taps), island = texel centre inside a UV triangle."""
+    from warptex.engine import Renderer
+
+    scene = default_scene()
+    cameras, _ = load_cameras(dataset / "transforms.json")
+    renderer = Renderer(scene, supersample=1, device="cpu")
+    count = texel_coverage(renderer, cameras, renderer.textures.layouts["base_color"], 0)
+    seen = ndimage.maximum_filter(count > 0, size=3, mode="wrap")
+    return count, seen, island_mask(scene, 0, *count.shape, margin=0.0)
+
+
+def read_exr(path):
+    with OpenEXR.File(str(path)) as f:
+        return next(iter(f.channels().values())).pixels
+
+
+def test_init_flat_and_backproject_start_the_run(dataset, tmp_path, texels):
+    count, seen, island = texels
+    truth = default_scene().materials[0].base_color
+    error = {}
+    for method in ("flat", "backproject"):
+        out = tmp_path / method
+        assert main(optimize_argv(dataset / "transforms.json", out, "--init", method, steps=2)) == 0
+        before = srgb_to_linear(read_image(out / "textures/base_color_0_before.png")[..., :3])
+        error[method] = np.abs(before - truth)[seen].mean()
+        if method == "flat":
+            np.testing.assert_allclose(before, 0.5, atol=0.003)
+            # texels no view sees keep the starting value exactly, in every optimized map
+            for name in ("base_color", "roughness", "metallic"):
+                after = read_exr(out / f"textures/{name}_0.exr")
+                assert np.all(after[island & ~seen] == 0.5), name
+                assert not np.all(after[seen] == 0.5), name
+    # the back-projection starts much closer to the asset's true texture where the views see it
+    assert error["backproject"] < 0.6 * error["flat"], error
+
+
+def test_coverage_map_unseen_texels_and_gutter(dataset, tmp_path, texels):
+    count, seen, island = texels
+    asset = default_scene().materials[0]
+    keep, fill = tmp_path / "keep", tmp_path / "fill"
+    assert main(optimize_argv(dataset / "transforms.json", keep, steps=2)) == 0
+    assert main(optimize_argv(dataset / "transforms.json", fill, "--fill-unseen", steps=2)) == 0
+
+    coverage = read_image(keep / "textures/coverage_0.png")
+    assert coverage.shape[:2] == seen.shape
+    np.testing.assert_array_equal(coverage[..., :3].max(-1) > 0, count > 0)  # black = no view sees the texel
+    assert "textures/coverage_0.png" in (keep / "report.html").read_text()
+
+    kept, filled = read_exr(keep / "textures/base_color_0.exr"), read_exr(fill / "textures/base_color_0.exr")
+    # default: unseen island texels keep the asset's value exactly; seen ones were optimized
+    np.testing.assert_array_equal(kept[island & ~seen], asset.base_color[island & ~seen])
+    assert not np.array_equal(kept[seen], asset.base_color[seen])
+    np.testing.assert_array_equal(read_exr(keep / "textures/roughness_0.exr")[island & ~seen],
+                                  asset.roughness[island & ~seen])
+    # --fill-unseen changes unseen texels only (same seed, same optimization)
+    np.testing.assert_array_equal(filled[seen], kept[seen])
+    changed = np.any(filled != kept, axis=-1)
+    assert changed[island & ~seen].mean() > 0.5 and not changed[seen].any()
+
+    # the gutter (outside every island, unseen) is the dilation of the islands, not the background
+    gutter = ~(island | seen)
+    assert gutter.mean() > 0.2
+    for image in (kept, filled):
+        np.testing.assert_array_equal(dilate_gutter(image, ~gutter), image)
+    ring = gutter & (ndimage.convolve((~gutter).astype(int), np.ones((3, 3), int), mode="constant") > 0)
+    y, x = np.nonzero(ring)
+    for k in range(0, len(y), max(len(y) // 50, 1)):  # a ring texel is the mean of its island neighbours
+        ys, xs = slice(max(y[k] - 1, 0), y[k] + 2), slice(max(x[k] - 1, 0), x[k] + 2)
+        np.testing.assert_allclose(kept[y[k], x[k]], kept[ys, xs][~gutter[ys, xs]].mean(0), atol=1e-6)
+    png = srgb_to_linear(read_image(keep / "textures/base_color_0.png")[..., :3])
+    np.testing.assert_allclose(png, np.clip(kept, 0, 1), atol=0.01)
+    background = asset.base_color[gutter][0]
+    assert np.all(asset.base_color[gutter] == background)  # the asset's gutter is one grey
+    assert np.abs(png[gutter] - background).max(-1).mean() > 0.02
 
 
 def test_entry_point_help():

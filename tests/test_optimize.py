@@ -150,3 +150,21 @@ def test_grids_recover_known_displacement(renderer):
     multi = optimize(renderer, case.train, case.targets, case.masks, fast("multiphase"), textures=case.start_textures)
     p_plain, p_multi = heldout_psnr(renderer, case, plain.textures), heldout_psnr(renderer, case, multi.textures)
     assert p_multi > p_plain + 0.3, (p_plain, p_multi)
+
+
+def test_views_per_step_batches(renderer):
+    case = make_case(renderer, views=6, resolution=64, heldout=1,
+                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0))
+    res = optimize(renderer, case.train, case.clean_train[..., :3], case.masks,
+                   fast("plain", steps=60, views_per_step=2), textures=case.start_textures)
+    assert res.uncertainty.shape == (6, 64, 64) and res.grids.shape == (6, 16, 16, 2)
+    assert np.isfinite(res.uncertainty).all()
+
+    def error(textures):
+        img = renderer.render_numpy(case.train, textures)
+        return float(((img[..., :3] - case.clean_train[..., :3]) ** 2).mean())
+
+    assert error(res.textures) < 0.7 * error(case.start_textures)
+    again = optimize(renderer, case.train, case.clean_train[..., :3], case.masks,
+                     fast("plain", steps=60, views_per_step=2), textures=case.start_textures)
+    np.testing.assert_array_equal(again.textures["base_color"], res.textures["base_color"])  # seeded

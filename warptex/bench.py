@@ -2,7 +2,6 @@
 rendering gap, with timings per stage. `warptex bench` and `examples/benchmark.py` call this."""
 from __future__ import annotations
 
-import json
 import platform
 import time
 from dataclasses import asdict, dataclass, replace
@@ -51,20 +50,25 @@ def _device_name(device: str) -> str:
 
 
 def run(case, name: str, size: BenchSize, device: str, engine=None, evaluate_in=None, targets=None,
-        progress=False, with_flip=True, keep_result=False, **overrides) -> dict:
-    """Optimize one preset on a case; metrics, timings and peak memory."""
+        progress=False, with_flip=True, keep_result=False, profile=True, start=None, **overrides) -> dict:
+    """Optimize one preset on a case; metrics, timings and peak memory.
+
+    engine: the engine optimized through (default the case's); evaluate_in: the engine the result
+    is judged in (default the case's); targets: [V,H,W,3] (default the corrupted ones);
+    start: the starting Textures (default the case's degraded start)."""
     config = preset(name, steps=size.steps, texture_lr=size.texture_lr, grid_lr=size.grid_lr,
                     uncertainty_lr=size.uncertainty_lr, grid_size=size.grid_size, lr_decay=size.lr_decay,
-                    maps=("base_color",), **overrides)
+                    maps=("base_color",), log_every=10, **overrides)
     engine = engine or case.renderer
     targets = case.targets if targets is None else targets
+    start = case.start_textures if start is None else start
     # Warm-up: compile every kernel and cache the G-buffer outside the timed region.
-    optimize(engine, case.train, targets, case.masks, replace(config, steps=2), textures=case.start_textures)
+    optimize(engine, case.train, targets, case.masks, replace(config, steps=2), textures=start)
     is_cuda = wp.get_device(device).is_cuda
     wp.synchronize_device(device)
     t0 = time.perf_counter()
-    result = optimize(engine, case.train, targets, case.masks, config, textures=case.start_textures,
-                      progress=progress)
+    result = optimize(engine, case.train, targets, case.masks, config, textures=start,
+                      progress=progress, profile=profile)
     wp.synchronize_device(device)
     wall = time.perf_counter() - t0
     row = {"method": name, **evaluate(case, result.textures, renderer=evaluate_in, with_flip=with_flip)}
@@ -103,17 +107,30 @@ def suite_table1(size, device, asset=None, progress=False, with_flip=True):
     return rows, case.corruption
 
 
+SWEEPS = {"eps": [5e-4, 1e-3, 2e-3, 1e-2, 5e-2], "grid": [16, 32, 64, 128, 256],
+          "views": [1, 2, 4, 8, 16, 32]}
+"""The paper's Table 2 (eps, grid nodes per side) and Table 3 (training views) values."""
+
+
 def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True):
-    values = {"eps": [5e-4, 1e-3, 2e-3, 1e-2, 5e-2], "grid": [16, 32, 64, 128, 256],
-              "views": [1, 2, 4, 8, 16, 32]}[kind]
+    """One multiphase run per value of the paper's sweep. Grids with more nodes per side than the
+    image has pixels are skipped (a row with a `note`): their nodes outnumber the pixels that
+    drive them, so the paper's 256 only makes sense at its 1024 px. The views sweep renders a new
+    case per count; its held-out cameras are the same for every count (seeded)."""
     rows = []
-    renderer, case = make(size, device, asset=asset)
-    for value in values:
+    case = None if kind == "views" else make(size, device, asset=asset)[1]
+    for value in SWEEPS[kind]:
         if kind == "views":
             sub = replace(size, views=value)
             _, c = make(sub, device, asset=asset)
+            case = case or c
             row = run(c, "multiphase", sub, device, progress=progress, with_flip=with_flip)
         elif kind == "grid":
+            side = min(case.train.width, case.train.height)
+            if value > side:
+                rows.append({"method": f"{kind} = {value}",
+                             "note": f"skipped: {value} nodes per side > {side} px image"})
+                continue
             row = run(case, "multiphase", replace(size, grid_size=value), device, progress=progress, with_flip=with_flip)
         else:
             row = run(case, "multiphase", size, device, eps=value, progress=progress, with_flip=with_flip)
@@ -124,23 +141,57 @@ def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True):
 
 def suite_gap(size, device, asset=None, progress=False, with_flip=True):
     """Targets from engine B (standard + ACES, the deployment engine). Textures optimized through
-    engine A (lambert, no tone mapping: an external renderer) and through B, both judged in B."""
+    engine A (lambert, no tone mapping: an external renderer) and through B, both judged in B
+    against B's clean renders of the truth (the case is rendered by B, so `evaluate` uses them)."""
     renderer_b, case = make(size, device, shader="standard", tonemap="aces", asset=asset)
     renderer_a = Renderer(renderer_b.scene, shader="lambert", tonemap="none", device=device)
+    start = {"method": "start (degraded), shown in B",
+             **evaluate(case, case.start_textures, renderer=renderer_b, with_flip=with_flip)}
     in_a = run(case, "multiphase", size, device, engine=renderer_a, evaluate_in=renderer_b, progress=progress,
                with_flip=with_flip)
     in_a["method"] = "optimized in A (lambert, no tone map), shown in B"
     in_b = run(case, "multiphase", size, device, engine=renderer_b, evaluate_in=renderer_b, progress=progress,
                with_flip=with_flip)
     in_b["method"] = "optimized in B (standard + ACES), shown in B"
-    return [in_a, in_b], case.corruption
+    return [start, in_a, in_b], case.corruption
+
+
+INIT_PRESETS = ("single_phase", "multiphase")
+
+
+def suite_init(size, device, asset=None, progress=False, with_flip=True):
+    """What texture initialization gives `single_phase` and `multiphase` (paper Sec. 4.3: with the
+    supplementary's initialization single phase matches multiphase). Each preset from the
+    degraded start and from the shading-aware back-projection of the corrupted targets onto it
+    (`initial_textures(..., method="backproject", start=degraded)`)."""
+    from .initialization import initial_textures
+
+    renderer, case = make(size, device, asset=asset)
+    t0 = time.perf_counter()
+    projected = initial_textures(renderer, case.train, case.targets, case.masks, method="backproject",
+                                 start=case.start_textures)
+    init_s = time.perf_counter() - t0
+    rows = [{"method": "start (degraded)", **evaluate(case, case.start_textures, with_flip=with_flip)},
+            {"method": "start (backproject)", **evaluate(case, projected, with_flip=with_flip), "wall_s": init_s}]
+    for name in INIT_PRESETS:
+        for label, start in (("degraded", case.start_textures), ("backproject", projected)):
+            row = run(case, name, size, device, start=start, progress=progress, with_flip=with_flip)
+            row["method"] = f"{name}, from {label}"
+            if label == "backproject":
+                row["init_s"] = init_s
+            rows.append(row)
+    return rows, case.corruption
+
+
+SUITES = ("table1", "eps", "grid", "views", "gap", "init")
+"""What `--suite all` runs, in this order."""
 
 
 def markdown_table(rows, columns=METRIC_COLUMNS) -> str:
     head = ["method", *columns, "wall s", "steps/s"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        cells = [str(r["method"])]
+        cells = [str(r["method"]) + (f" ({r['note']})" if r.get("note") else "")]
         for c in columns:
             v = r.get(c)
             cells.append("–" if v is None else (f"{v:.2f}" if "psnr" in c else f"{v:.3f}"))
@@ -159,9 +210,9 @@ def stage_table(rows) -> str:
             continue
         t = r["ms_per_view_step"]
         peak = r.get("peak_gpu_bytes")
-        lines.append(f"| {r['method']} | " + " | ".join(f"{t[s]:.3f}" for s in stages)
-                     + f" | {peak / 2**20:.0f} |" if peak else f"| {r['method']} | "
-                     + " | ".join(f"{t[s]:.3f}" for s in stages) + " | – |")
+        cells = [str(r["method"]), *(f"{t.get(s, 0.0):.3f}" for s in stages),
+                 f"{peak / 2**20:.0f}" if peak else "–"]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -171,20 +222,26 @@ def bench_main(args) -> None:
 
     device = resolve_device(args.device)
     size = SIZES[args.size]
-    if args.steps:
+    if getattr(args, "steps", None):
         size = replace(size, steps=args.steps)
-    suites = ("table1", "eps", "grid", "views", "gap") if args.suite == "all" else (args.suite,)
-    assets = args.assets or [None]
+    suites = SUITES if args.suite == "all" else (args.suite,)
+    unknown = [x for x in suites if x not in SUITES]
+    if unknown:
+        raise ValueError(f"unknown suite {unknown[0]!r}; choose {', '.join(SUITES)} or all")
+    assets = getattr(args, "assets", None) or [None]
+    progress = not getattr(args, "quiet", False)
     out = {"device": _device_name(device), "size": args.size, "workload": asdict(size), "suites": {}}
     for asset in assets:
         for suite in suites:
             t0 = time.perf_counter()
             if suite == "table1":
-                rows, record = suite_table1(size, device, asset, progress=not args.quiet)
+                rows, record = suite_table1(size, device, asset, progress=progress)
             elif suite == "gap":
-                rows, record = suite_gap(size, device, asset, progress=not args.quiet)
+                rows, record = suite_gap(size, device, asset, progress=progress)
+            elif suite == "init":
+                rows, record = suite_init(size, device, asset, progress=progress)
             else:
-                rows, record = suite_sweep(suite, size, device, asset, progress=not args.quiet)
+                rows, record = suite_sweep(suite, size, device, asset, progress=progress)
             name = f"{suite}:{asset or 'default'}"
             out["suites"][name] = {"rows": rows, "corruption": record, "seconds": time.perf_counter() - t0}
             print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size} — {out['device']}\n")
@@ -207,5 +264,5 @@ def _jsonable(obj):
     return obj
 
 
-__all__ = ["SIZES", "BenchSize", "run", "suite_table1", "suite_sweep", "suite_gap", "markdown_table", "bench_main",
-           "json"]
+__all__ = ["SIZES", "SUITES", "SWEEPS", "BenchSize", "run", "make", "suite_table1", "suite_sweep", "suite_gap",
+           "suite_init", "markdown_table", "stage_table", "bench_main"]

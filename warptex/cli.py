@@ -59,6 +59,7 @@ def _add_render(sub):
 
 def _add_optimize(sub):
     from .config import PRESETS
+    from .initialization import INIT_METHODS
 
     p = sub.add_parser("optimize", help="optimize the asset's textures to match target images")
     p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
@@ -75,6 +76,11 @@ def _add_optimize(sub):
     p.add_argument("--supersample", type=_positive_int, default=1, help="anti-aliasing factor (default 1)")
     p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
+    p.add_argument("--init", default="asset", choices=INIT_METHODS,
+                   help="starting textures: the asset's maps, a shading-aware back-projection of the targets "
+                        "onto the base color, or flat grey (default asset)")
+    p.add_argument("--fill-unseen", action="store_true",
+                   help="fill texels no view sees smoothly from seen neighbours (default: keep their starting value)")
     p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_optimize)

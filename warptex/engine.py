@@ -11,6 +11,7 @@ import numpy as np
 import warp as wp
 
 from .device import resolve_device
+from .kernels import elementwise
 from .kernels import post as post_kernels
 from .kernels.shading import make_shade_kernel, shader_by_name
 from .lights import LightRig, default_light_rig
@@ -128,14 +129,15 @@ class Renderer:
             gb = gbuffer(vis, self._positions, self._triangles, self._uvs, self._normals, self._material_ids,
                          self._has_uv, centers, w2c, K)
             gb.camera_centers = centers
-            if len(self._gbuffers) > 8:  # a few camera batches (train, held-out, preview) stay cached
+            if len(self._gbuffers) > 32:  # camera batches (train batches, held-out, preview) stay cached
                 self._gbuffers.pop(next(iter(self._gbuffers)))
             self._gbuffers[key] = gb
         return gb
 
     # -- the engine protocol --------------------------------------------------------------------
     def render(self, cameras, textures=None) -> wp.array:
-        """Shade every view of `cameras`: [V*H*W] wp.vec4 on the device, linear rgb + coverage.
+        """Shade every view of `cameras`: wp.array [V,H,W] of vec4 on the device (numpy view
+        [V,H,W,4]), linear rgb premultiplied by coverage, coverage in the 4th channel.
 
         textures: mapping map name -> flat [layout.size] float32 (numpy or wp.array) in
         `self.textures.layouts`; maps not given are the asset's own.
@@ -156,17 +158,17 @@ class Renderer:
                           self._maps["metallic"].struct, self._base_color_factor, self._metallic_factor,
                           self._roughness_factor, self._emissive_factor, self._lights, self.exposure,
                           self.tonemap, shaded])
+        shape = (len(cameras), cameras.height, cameras.width)
         if k == 1:
-            return shaded
-        out = wp.empty(len(cameras) * cameras.height * cameras.width, dtype=wp.vec4, device=self.device)
+            return shaded.reshape(shape)
+        out = wp.empty(shape[0] * shape[1] * shape[2], dtype=wp.vec4, device=self.device)
         wp.launch(post_kernels.downsample_box, dim=out.shape[0], device=self.device,
                   inputs=[shaded, k, cameras.height, cameras.width, out])
-        return out
+        return out.reshape(shape)
 
     def render_numpy(self, cameras, textures=None) -> np.ndarray:
         """`render` as numpy [V,H,W,4] float32."""
-        out = self.render(cameras, textures)
-        return out.numpy().reshape(len(cameras), cameras.height, cameras.width, 4)
+        return self.render(cameras, textures).numpy()
 
     def uv_map(self, cameras) -> UVMap:
         """Per pixel material id, uv, uv footprint and coverage at output resolution (cached)."""
@@ -175,17 +177,15 @@ class Renderer:
         if cached is not None:
             return cached
         gb = self._gbuffer(cameras, 1)
+        n = gb.views * gb.height * gb.width
+        material = wp.empty(n, dtype=wp.int32, device=self.device)
+        coverage = wp.empty(n, dtype=float, device=self.device)
+        wp.launch(elementwise.uv_map_material, dim=n, device=self.device,
+                  inputs=[gb.material, gb.triangle, self._has_uv], outputs=[material, coverage])
         if self.supersample > 1:
             # Coverage is the supersampled alpha, which the shaded image carries in w.
-            coverage = wp.array(self.render_numpy(cameras)[..., 3].reshape(-1), dtype=float, device=self.device)
-        else:
-            coverage = wp.array((gb.material.numpy() >= 0).astype(np.float32), dtype=float, device=self.device)
-        material = gb.material.numpy()
-        tri = gb.triangle.numpy()
-        has_uv = np.asarray(self.scene.has_uv, bool)
-        no_uv = (tri >= 0) & ~has_uv[np.maximum(tri, 0)]
-        material = np.where(no_uv, -1, material).astype(np.int32)
-        uvm = UVMap(wp.array(material, dtype=wp.int32, device=self.device), gb.uv, gb.uv_dx, gb.uv_dy, coverage,
-                    len(cameras), cameras.height, cameras.width)
+            wp.launch(elementwise.alpha_channel, dim=n, device=self.device,
+                      inputs=[self.render(cameras).flatten()], outputs=[coverage])
+        uvm = UVMap(material, gb.uv, gb.uv_dx, gb.uv_dy, coverage, len(cameras), cameras.height, cameras.width)
         self._uvmaps[key] = uvm
         return uvm

@@ -25,16 +25,19 @@ class PixelLoss:
         self.ds = wp.zeros(P, dtype=float, device=device)
         self.view_loss = wp.zeros(views, dtype=float, device=device)
         self.view_weight = wp.zeros(views, dtype=float, device=device)
-        self._dummy_minus = None
+        self.want_value = True  # False: skip the per-view reduction and its host read-back
 
     def evaluate(self, image, image_plus, image_minus, target, weight, log_variance, color_weights, ycocg,
                  use_uncertainty, eps_stab, eps, central) -> float:
-        """Fills `loss`, `d`, `ds`; returns the weighted mean loss over all views."""
+        """Fills `loss`, `d`, `ds`; returns the weighted mean loss over all views (None when
+        `want_value` is off, so a GPU step never waits for the host)."""
         minus = image_minus if image_minus is not None else image
         wp.launch(loss_kernels.pixel_loss, dim=self.loss.shape[0], device=self.device,
                   inputs=[image, image_plus, minus, target, weight, log_variance, color_weights, int(ycocg),
                           int(use_uncertainty), float(eps_stab), float(eps), int(bool(central))],
                   outputs=[self.loss, self.d, self.ds])
+        if not self.want_value:
+            return None
         view_loss, view_weight = self._view_sums(weight)
         return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
 

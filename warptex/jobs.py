@@ -238,6 +238,7 @@ def optimize_job(args) -> int:
     """Returns the exit code: 0 when done, 130 when interrupted (the last step's results are written)."""
     from .cameras import load_cameras
     from .config import preset
+    from .initialization import initial_textures
     from .optimize import optimize
     from .outputs import write_outputs
 
@@ -262,15 +263,18 @@ def optimize_job(args) -> int:
         raise WarptexError(f"the asset has none of the maps to optimize ({', '.join(config.maps)}): "
                            "it has no texture images", None if args.asset == "default" else args.asset)
 
+    method = getattr(args, "init", "asset")
     try:
-        result = optimize(renderer, cameras, targets, masks, config=config, progress=not args.quiet)
+        start = initial_textures(renderer, cameras, targets, masks, method=method)
+        result = optimize(renderer, cameras, targets, masks, config=config, textures=start, progress=not args.quiet)
     except WarptexError as exc:
         # The optimizer's input errors (e.g. a camera that sees nothing) are about the cameras file.
         if exc.path is None:
             raise WarptexError(exc.problem, args.cameras) from None
         raise
     out = prepare_out_dir(out, force=True)
-    write_outputs(out, scene, renderer, cameras, targets, result)
+    write_outputs(out, scene, renderer, cameras, targets, result, before_textures=start,
+                  fill_unseen=getattr(args, "fill_unseen", False))
     if result.interrupted:
         print(f"warptex: interrupted after {result.steps_done} of {config.steps} steps: the textures of the "
               f"last finished step are written to {out}/", file=sys.stderr)

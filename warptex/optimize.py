@@ -3,7 +3,8 @@ engine, per-view uncertainty maps and deformation grids, and the multi-phase sch
 
 The engine is reached only through three members (the engine protocol):
     engine.textures                  -> Textures: the asset's current maps (the starting point)
-    engine.render(cameras, textures) -> [V*H*W] wp.vec4 array or numpy [V,H,W,4]: linear rgb + coverage
+    engine.render(cameras, textures) -> wp.array [V,H,W] of vec4 (or flat), or numpy [V,H,W,4]:
+                                        linear rgb + coverage
     engine.uv_map(cameras)           -> UVMap: per pixel material id, uv, uv footprint, coverage
 Nothing here imports the rasterizer or the shaders.
 """
@@ -48,6 +49,8 @@ class OptimizeResult:
 def _as_pixels(array, device, dtype, count: int, what: str):
     """Accept an engine's output as a flat Warp array on `device` (numpy engines are allowed)."""
     if isinstance(array, wp.array):
+        if array.ndim > 1:
+            array = array.flatten()
         if array.device != wp.get_device(device):
             array = array.to(device)
         flat = array if array.dtype == dtype else array.view(dtype)
@@ -85,9 +88,34 @@ def _check_inputs(cameras, targets, masks):
     return np.ascontiguousarray(targets[..., :3]), m
 
 
+class _ViewBatch:
+    """The per-view state of one batch of views rendered together: the uv map, the uncertainty
+    maps and grids with their Adam states, the loss buffers, and the batch's last render."""
+
+    def __init__(self, engine, cameras, index, target_rgb, target_mask, config, layouts, device):
+        self.cameras = cameras
+        self.index = index  # the batch's views, in the caller's numbering
+        V, H, W = len(cameras), cameras.height, cameras.width
+        self.P = V * H * W
+        uvm = engine.uv_map(cameras)
+        self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
+        cov = self.coverage.numpy().reshape(V, H, W)
+        blind = [int(index[v]) for v in range(V) if not (cov[v] * target_mask[v]).any()]
+        if blind:
+            raise WarptexError(f"camera(s) {blind} see nothing of the asset (no covered pixel inside the target mask)")
+        self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device)
+        self.loss = PixelLoss(V, H, W, device)
+        self.grids = DeformationGrids(target_rgb, target_mask, config.grid_size, device)
+        beta1, beta2 = config.adam_betas
+        self.s = wp.zeros(self.P, dtype=wp.float32, device=device)
+        self.s_adam = Adam(self.s, beta1, beta2, config.adam_eps)
+        self.grid_adam = Adam(self.grids.offsets_flat, beta1, beta2, config.adam_eps)
+        self.image = None
+
+
 def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None = None,
              textures: Textures | None = None, device: str | None = None, progress: bool = False,
-             callback=None) -> OptimizeResult:
+             callback=None, profile: bool = True) -> OptimizeResult:
     """Optimize the engine's texture maps so that its renders match `targets`.
 
     engine:   any object with `textures`, `render(cameras, textures)` and `uv_map(cameras)`.
@@ -96,22 +124,18 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     masks:    [V,H,W] float32 in [0,1] or None; pixels outside carry no weight.
     textures: starting maps (default: `engine.textures`).
     callback: called as callback(step, state_dict) after every step (for checkpoints/plots).
+    profile:  synchronize after every stage to fill `result.timings` (costs a little on a GPU).
     A Ctrl-C during the loop stops it and returns the state of the last finished step
     (`result.interrupted`).
+
+    With `config.views_per_step = k < V` the views are shuffled once (seeded) into batches of k
+    that take turns, one batch per step; each batch keeps its own uncertainty maps and grids.
     """
     config = config or OptimizeConfig()
     target_rgb, target_mask = _check_inputs(cameras, targets, masks)
     device = device or getattr(engine, "device", None) or "cpu"
     start = textures if textures is not None else engine.textures
     V, H, W = len(cameras), cameras.height, cameras.width
-    P = V * H * W
-
-    uvm = engine.uv_map(cameras)
-    coverage = _as_pixels(uvm.coverage, device, wp.float32, P, "coverage")
-    cov_np = coverage.numpy().reshape(V, H, W)
-    blind = [v for v in range(V) if not (cov_np[v] * target_mask[v]).any()]
-    if blind:
-        raise WarptexError(f"camera(s) {blind} see nothing of the asset (no covered pixel inside the target mask)")
 
     names = [n for n in MAP_NAMES if n in config.maps and n in start and start.layouts[n].size > 0]
     unknown = set(config.maps) - set(MAP_NAMES)
@@ -120,18 +144,22 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     if not names:
         raise WarptexError(f"the asset has none of the maps to optimize ({', '.join(config.maps)})")
 
-    estimator = FiniteDifferenceEstimator(uvm, {n: start.layouts[n] for n in names}, P, device)
-    loss = PixelLoss(V, H, W, device)
-    grids = DeformationGrids(target_rgb, target_mask, config.grid_size, device)
+    k = V if not config.views_per_step else max(1, min(int(config.views_per_step), V))
+    order = np.arange(V) if k == V else np.random.default_rng(config.seed).permutation(V)
+    groups = [np.sort(order[i:i + k]) for i in range(0, V, k)]
+    layouts = {n: start.layouts[n] for n in names}
+    batches = [_ViewBatch(engine, cameras if len(g) == V else cameras[g], g, target_rgb[g], target_mask[g],
+                          config, layouts, device) for g in groups]
+
     params = {n: wp.array(start[n], dtype=wp.float32, device=device) for n in names}
-    # Maps that are not optimized still come from the starting textures, not the asset's own.
+    # Maps that are not optimized still come from the starting textures, not the asset's own;
+    # those equal to the asset's are left to the engine, which then never re-uploads them.
+    own = getattr(engine, "textures", None)
     fixed = {n: wp.array(start[n], dtype=wp.float32, device=device)
-             for n in start.names() if n not in names}
+             for n in start.names() if n not in names
+             and not (own is not None and n in own and np.array_equal(own[n], start[n]))}
     beta1, beta2 = config.adam_betas
     tex_adam = {n: Adam(params[n], beta1, beta2, config.adam_eps, *MAP_RANGE[n]) for n in names}
-    s = wp.zeros(P, dtype=wp.float32, device=device)
-    s_adam = Adam(s, beta1, beta2, config.adam_eps)
-    grid_adam = Adam(grids.offsets_flat, beta1, beta2, config.adam_eps)
     # Grid rates are in fractions of the image (the paper's units); offsets are in pixels.
     grid_lr_px = config.grid_lr * max(H, W)
     # The smoothness weight is in the same normalized units: offsets in fractions of the image
@@ -148,30 +176,34 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     sync = wp.synchronize_device
 
     def timed(stage, fn, *a, **k):
+        if not profile:
+            return fn(*a, **k)
         t0 = time.perf_counter()
         out = fn(*a, **k)
         sync(device)
         timings[stage] += time.perf_counter() - t0
         return out
 
-    def render(tex):
-        return _as_pixels(engine.render(cameras, {**fixed, **tex}), device, wp.vec4, P, "render")
+    def renderer_for(batch):
+        def render(tex):
+            return _as_pixels(engine.render(batch.cameras, {**fixed, **tex}), device, wp.vec4, batch.P, "render")
+        return render
 
     # Uncertainty starts at each view's initial mean squared error, so that from the first step
     # pixels worse than their view's average gain variance and better ones lose it.
-    image = timed("render", render, params)
-    warped, weight = grids.warp(coverage)
-    if config.use_uncertainty:
-        if config.uncertainty_init is None:
-            w, ycc = grid_space
-            per_view = loss.mean_squared_error(image, warped, weight, w, ycc)
-            s_init = np.log(np.maximum(per_view, 1e-8)).astype(np.float32)
-        else:
-            s_init = np.full(V, config.uncertainty_init, np.float32)
-        s.assign(np.repeat(s_init, H * W))
+    for batch in batches:
+        batch.image = timed("render", renderer_for(batch), params)
+        if config.use_uncertainty:
+            if config.uncertainty_init is None:
+                warped, weight = batch.grids.warp(batch.coverage)
+                per_view = batch.loss.mean_squared_error(batch.image, warped, weight, *grid_space)
+                s_init = np.log(np.maximum(per_view, 1e-8)).astype(np.float32)
+            else:
+                s_init = np.full(len(batch.index), config.uncertainty_init, np.float32)
+            batch.s.assign(np.repeat(s_init, H * W))
 
     phases = config.phases()
-    history = {"step": [], "phase": [], "loss": [], "seconds": []}
+    history = {"step": [], "phase": [], "loss": [], "objective": [], "seconds": []}
     t_start = time.perf_counter()
     steps_done, interrupted = 0, False
     bar = None
@@ -183,22 +215,33 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     try:
         for phase in phases:
             for step in range(phase.start, phase.stop):
+                batch = batches[step % len(batches)]
+                render = renderer_for(batch)
+                if len(batches) > 1:  # the maps moved since this batch's last render
+                    batch.image = timed("render", render, params)
                 frac = step / max(config.steps - 1, 1)
                 lr_scale = config.lr_decay + (1 - config.lr_decay) * 0.5 * (1 + math.cos(math.pi * frac))
-                step_loss = _step(step, phase, config, names, params, image, render, timed, estimator,
-                                  loss, grids, coverage, s, s_adam, tex_adam, grid_adam, grid_lr_px,
-                                  smoothness_px, color_space, grid_space, lr_scale)
-                image = step_loss.pop("image")
+                batch.loss.want_value = step % config.log_every == 0 or step == config.steps - 1
+                step_loss = _step(step, phase, config, names, params, batch.image, render, timed, batch.estimator,
+                                  batch.loss, batch.grids, batch.coverage, batch.s, batch.s_adam, tex_adam,
+                                  batch.grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale)
+                batch.image = step_loss.pop("image")
                 steps_done = step + 1
-                if step % config.log_every == 0 or step == config.steps - 1:
+                if batch.loss.want_value:
+                    # `loss`: mean squared RGB error against the warped target (comparable between
+                    # presets, always positive); `objective`: the robust loss being minimized.
+                    warped_now, weight_now = batch.grids.warp(batch.coverage)
+                    error = batch.loss.mean_squared_error(batch.image, warped_now, weight_now, *rgb_weights)
                     history["step"].append(step)
                     history["phase"].append(phase.name)
-                    history["loss"].append(step_loss["loss"])
+                    history["loss"].append(float(np.average(error)))
+                    history["objective"].append(step_loss["loss"])
                     history["seconds"].append(time.perf_counter() - t_start)
                 if bar is not None:
-                    bar.update(1, phase=phase.name, loss=step_loss["loss"])
+                    shown = {"loss": history["loss"][-1]} if batch.loss.want_value else {}
+                    bar.update(1, phase=phase.name, **shown)
                 if callback is not None:
-                    callback(step, {"params": params, "uncertainty": s, "grids": grids})
+                    callback(step, {"params": params, "uncertainty": batch.s, "grids": batch.grids})
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -208,12 +251,20 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     out = start.copy()
     for n in names:
         out.data[n] = params[n].numpy().copy()
-    warped, _ = grids.warp(coverage)
+    g = config.grid_size
+    uncertainty = np.zeros((V, H, W), np.float32)
+    grids_out = np.zeros((V, g, g, 2), np.float32)
+    warped_out = np.zeros((V, H, W, 3), np.float32)
+    for batch in batches:
+        warped, _ = batch.grids.warp(batch.coverage)
+        uncertainty[batch.index] = batch.s.numpy().reshape(-1, H, W)
+        grids_out[batch.index] = batch.grids.offsets_numpy()
+        warped_out[batch.index] = warped.numpy().reshape(-1, H, W, 3)
     return OptimizeResult(
         textures=out,
-        uncertainty=s.numpy().reshape(V, H, W).copy(),
-        grids=grids.offsets_numpy(),
-        warped_targets=warped.numpy().reshape(V, H, W, 3).copy(),
+        uncertainty=uncertainty,
+        grids=grids_out,
+        warped_targets=warped_out,
         history=history,
         config=config,
         steps_done=steps_done,

@@ -9,11 +9,73 @@ import numpy as np
 from .jobs import write_json
 
 
-def write_outputs(out, scene, renderer, cameras, targets, result, before_textures=None, metrics=None,
-                  title="warptex optimization") -> dict:
-    """Write everything about `result` under the existing folder `out`; returns the paths written.
+def final_textures(scene, engine, cameras, textures, before_textures=None, maps=None,
+                   dilate_gutter: bool = True, fill_unseen: bool = False):
+    """The maps as they are written: `textures` (a Textures) with unseen texels and gutters fixed.
 
-    out/textures/{map}_{material}.png|.exr (after; EXR float32 linear) and _before.png,
+    For every map in `maps` (default: all of `textures`) and every material that has it:
+    coverage = `seams.texel_coverage` over `cameras` (int32 [Ht, Wt], views whose pixel
+    footprints reach each texel); a texel is *seen* when it is within one texel of a covered one
+    (the bilinear taps of the footprint samples, which the optimizer moves). Unseen texels take
+    `before_textures`' value (the optimizer's start: its mip-aware gradients reach texels no
+    footprint does and would let them drift) or, with `fill_unseen`, a smooth fill from the seen
+    ones (`seams.fill_unseen`). Then, with `dilate_gutter`, every unseen texel whose centre is in
+    no UV triangle (`seams.island_mask`, margin 0) is filled from the islands outwards
+    (`seams.dilate_gutter`), so bilinear and mip sampling never read background. Seen texels are
+    never changed. Maps not in `maps` are copied as they are.
+
+    Returns (Textures, coverage {material: int32 [Ht, Wt]}, of the base colour map where the
+    material has one, else of its first map in `maps`). Coverage and island masks are computed
+    once per material and map size.
+    """
+    from scipy import ndimage
+
+    from . import seams
+
+    final = textures.copy()
+    before = before_textures if before_textures is not None else engine.textures
+    names = [n for n in final.names() if maps is None or n in maps]
+    counts, islands, coverage = {}, {}, {}
+    for name in names:  # MAP_NAMES order: base colour first
+        layout = final.layouts[name]
+        for m in range(len(layout.offsets)):
+            if not layout.has(m):
+                continue
+            key = (m, int(layout.heights[m]), int(layout.widths[m]))
+            if key not in counts:
+                counts[key] = seams.texel_coverage(engine, cameras, layout, m)
+            coverage.setdefault(m, counts[key])
+            seen = ndimage.maximum_filter(counts[key] > 0, size=3, mode="wrap")
+            image = final.image(name, m)
+            start = before.image(name, m) if name in before and before.layouts[name].has(m) else None
+            if fill_unseen:
+                fixed = seams.fill_unseen(image, seen)
+            elif start is not None and start.shape == image.shape:
+                fixed = np.where(seen.reshape(seen.shape + (1,) * (image.ndim - 2)), image, start)
+            else:
+                fixed = image
+            if dilate_gutter:
+                if key not in islands:
+                    # margin 0: the rim texels just outside the triangles hold the asset's
+                    # background where no view reads them; they are gutter, not island.
+                    islands[key] = seams.island_mask(scene, m, key[1], key[2], margin=0.0) | seen
+                fixed = seams.dilate_gutter(fixed, islands[key])
+            image[...] = fixed
+    return final, coverage
+
+
+def write_outputs(out, scene, renderer, cameras, targets, result, before_textures=None, metrics=None,
+                  title="warptex optimization", dilate_gutter: bool = True, fill_unseen: bool = False) -> dict:
+    """Write everything about `result` under the existing folder `out`; returns the paths written
+    ({"report", "views", "maps"}) plus "textures" (the Textures written) and "coverage"
+    ({material: int32 [Ht, Wt] view count}).
+
+    before_textures: the optimizer's starting maps (default: the renderer's own).
+    dilate_gutter, fill_unseen: how the optimized maps are finished, see `final_textures`
+    (default: unseen texels keep their starting value, gutters dilated).
+
+    out/textures/{map}_{material}.png|.exr (after, finished; EXR float32 linear) and _before.png,
+    out/textures/coverage_{material}.png (how many views see each texel, `seams.coverage_image`),
     out/optimized.glb, out/uncertainty/uncertainty_{view}.png, out/warped/warped_{view}.png and
     grid_{view}.png, out/views/ (target, before, after previews), out/grids.npz (grids [V,g,g,2]
     float32, uncertainty [V,H,W] float16), out/history.json, out/convergence.png, out/report.html.
@@ -23,19 +85,24 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
     from .imageio import atomic_write, write_exr, write_png
     from .plots import convergence_plot, deformation_grid_image, save_preview, uncertainty_heatmap
     from .report import write_report
+    from .seams import coverage_image
 
     out = Path(out)
     for sub in ("textures", "uncertainty", "warped", "views"):
         (out / sub).mkdir(parents=True, exist_ok=True)
     V = len(cameras)
     before_textures = before_textures if before_textures is not None else renderer.textures
+    config = getattr(result, "config", None)
+    optimized = getattr(config, "maps", None)  # maps the optimizer did not touch are written as they are
+    textures, texel_views = final_textures(scene, renderer, cameras, result.textures, before_textures, optimized,
+                                        dilate_gutter=dilate_gutter, fill_unseen=fill_unseen)
 
     # Texture maps, before and after, per material.
     maps = []
-    for name in result.textures.names():
+    for name in textures.names():
         srgb = name == "base_color"  # roughness and metallic are data, not colours
         for m in range(len(scene.materials)):
-            after = result.textures.image(name, m)
+            after = textures.image(name, m)
             if after is None:
                 continue
             stem = f"{name}_{m}"
@@ -49,7 +116,11 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
                 write_png(out / "textures" / f"{stem}_before.png", b, bits=8, srgb=srgb)
                 entry["before"] = f"textures/{stem}_before.png"
             maps.append(entry)
-    export_glb(scene, out / "optimized.glb", textures=result.textures)
+    for m, count in texel_views.items():
+        write_png(out / "textures" / f"coverage_{m}.png", coverage_image(count), bits=8, srgb=False)
+        maps.append({"name": f"coverage (material {m})",
+                     "before": None, "after": f"textures/coverage_{m}.png"})
+    export_glb(scene, out / "optimized.glb", textures=textures)
 
     def write_npz(tmp: str) -> None:
         # A file object: given a name, numpy would append ".npz" to the temporary's.
@@ -62,7 +133,7 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
 
     # Renders before and after, per view.
     renders_before = renderer.render_numpy(cameras, before_textures)
-    renders_after = renderer.render_numpy(cameras, result.textures)
+    renders_after = renderer.render_numpy(cameras, textures)
     coverage = renders_after[..., 3]
     views = []
     for v in range(V):
@@ -89,4 +160,4 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
         notes = f"Interrupted after {result.steps_done} steps: these are the results of the last finished step."
     report = write_report(out, title, views=views, maps=maps, convergence=convergence, metrics=metrics,
                           notes=notes)
-    return {"report": report, "views": views, "maps": maps}
+    return {"report": report, "views": views, "maps": maps, "textures": textures, "coverage": texel_views}

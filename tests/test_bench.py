@@ -1,0 +1,84 @@
+"""Smoke runs of the benchmark suites on a tiny workload (CPU backend, seconds): every row carries
+the metrics, PSNRs are finite, the tables print and `bench_main` writes valid JSON."""
+import argparse
+import json
+import math
+
+import numpy as np
+import pytest
+
+from warptex import bench
+from warptex.engine import Renderer
+from warptex.synthetic import evaluate
+
+# 48: the smallest texture the procedural asset supports (warptex/procedural.py).
+TINY = bench.BenchSize(texture=48, views=3, resolution=48, steps=4, heldout=1, grid_size=4,
+                       texture_lr=0.005, grid_lr=0.003, uncertainty_lr=0.03, lr_decay=0.1)
+METRICS = ("train_psnr_masked", "train_ssim_masked", "heldout_psnr_masked", "heldout_ssim_masked", "texture_psnr")
+
+
+def check_rows(rows, optimized):
+    for row in rows:
+        for key in METRICS:
+            assert key in row, (row["method"], key)
+        for key in ("train_psnr_masked", "heldout_psnr_masked", "texture_psnr"):
+            assert math.isfinite(row[key]), (row["method"], key, row[key])
+    runs = [r for r in rows if "steps_per_s" in r]
+    assert len(runs) == optimized
+    for row in runs:
+        assert row["wall_s"] > 0 and row["config"]["steps"] == TINY.steps
+        assert set(row["ms_per_view_step"]) >= {"render", "loss", "scatter", "adam"}
+
+
+def test_table1_rows_and_tables(device):
+    rows, record = bench.suite_table1(TINY, device, with_flip=False)
+    assert [r["method"] for r in rows] == ["start (degraded)", *bench.TABLE1, "multiphase, clean targets (oracle)"]
+    check_rows(rows, optimized=len(bench.TABLE1) + 1)
+    table = bench.markdown_table(rows)
+    assert table.count("\n") == len(rows) + 1 and "multiphase" in table
+    assert bench.stage_table(rows).count("\n") == len(rows)  # the start row has no timings
+    assert isinstance(record, dict)
+
+
+def test_gap_evaluates_in_b_against_b(device):
+    rows, _ = bench.suite_gap(TINY, device, with_flip=False)
+    assert len(rows) == 3 and "A (lambert" in rows[1]["method"] and "B (standard + ACES)" in rows[2]["method"]
+    check_rows(rows, optimized=2)
+    # The references are B's clean renders: a second engine configured like B re-renders them and
+    # scores the same; the lambert engine A does not (different references).
+    renderer_b, case = bench.make(TINY, device, shader="standard", tonemap="aces")
+    same_b = Renderer(renderer_b.scene, shader="standard", tonemap="aces", device=device)
+    a = Renderer(renderer_b.scene, shader="lambert", tonemap="none", device=device)
+    np.testing.assert_allclose(same_b.render_numpy(case.train, case.true_textures), case.clean_train, atol=1e-5)
+    in_case = evaluate(case, case.start_textures, with_flip=False)
+    in_same = evaluate(case, case.start_textures, renderer=same_b, with_flip=False)
+    in_a = evaluate(case, case.start_textures, renderer=a, with_flip=False)
+    assert in_same["train_psnr_masked"] == pytest.approx(in_case["train_psnr_masked"], abs=1e-3)
+    assert abs(in_a["train_psnr_masked"] - in_case["train_psnr_masked"]) > 1e-2
+
+
+def test_grid_sweep_skips_grids_finer_than_the_image(device, monkeypatch):
+    monkeypatch.setitem(bench.SWEEPS, "grid", [16, 64])
+    rows, _ = bench.suite_sweep("grid", TINY, device, with_flip=False)
+    assert rows[0]["method"] == "grid = 16" and rows[0]["config"]["grid_size"] == 16
+    assert "skipped" in rows[1]["note"] and "train_psnr_masked" not in rows[1]
+    assert "skipped" in bench.markdown_table(rows)
+
+
+def test_bench_main_writes_valid_json(device, tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(bench.SIZES, "tiny", TINY)
+    out = tmp_path / "results.json"
+    args = argparse.Namespace(assets=[], suite="init", size="tiny", device=device, steps=None, out=str(out),
+                              quiet=True)
+    bench.bench_main(args)
+    data = json.loads(out.read_text())
+    suite = data["suites"]["init:default"]
+    methods = [r["method"] for r in suite["rows"]]
+    assert methods[:2] == ["start (degraded)", "start (backproject)"]
+    assert {"single_phase, from backproject", "multiphase, from degraded"} <= set(methods)
+    assert data["workload"]["steps"] == TINY.steps and suite["seconds"] > 0
+    for row in suite["rows"]:
+        assert math.isfinite(row["train_psnr_masked"])
+    assert "## init" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="unknown suite"):
+        bench.bench_main(argparse.Namespace(**{**vars(args), "suite": "nope"}))

@@ -1,0 +1,33 @@
+"""kernels/elementwise.py against numpy (CPU backend)."""
+import numpy as np
+import warp as wp
+
+from warptex.kernels import elementwise
+
+
+def test_multiply(device, rng):
+    a, b = rng.random(37, dtype=np.float32), rng.random(37, dtype=np.float32)
+    out = wp.zeros(37, dtype=float, device=device)
+    wp.launch(elementwise.multiply, dim=37, inputs=[wp.array(a, device=device), wp.array(b, device=device)],
+              outputs=[out], device=device)
+    np.testing.assert_allclose(out.numpy(), a * b, rtol=1e-6)
+
+
+def test_uv_map_material_and_alpha(device, rng):
+    P, T = 50, 6
+    tri = rng.integers(-1, T, P).astype(np.int32)
+    mat = np.where(tri >= 0, rng.integers(0, 3, P), -1).astype(np.int32)
+    has_uv = rng.integers(0, 2, T).astype(np.int32)
+    out_m = wp.zeros(P, dtype=wp.int32, device=device)
+    out_c = wp.zeros(P, dtype=float, device=device)
+    wp.launch(elementwise.uv_map_material, dim=P, device=device,
+              inputs=[wp.array(mat, device=device), wp.array(tri, device=device), wp.array(has_uv, device=device)],
+              outputs=[out_m, out_c])
+    expect = np.where((tri >= 0) & (has_uv[np.maximum(tri, 0)] != 0), mat, -1)
+    np.testing.assert_array_equal(out_m.numpy(), expect)
+    np.testing.assert_array_equal(out_c.numpy(), (mat >= 0).astype(np.float32))
+    img = rng.random((P, 4), dtype=np.float32)
+    alpha = wp.zeros(P, dtype=float, device=device)
+    wp.launch(elementwise.alpha_channel, dim=P, inputs=[wp.array(img, dtype=wp.vec4, device=device)],
+              outputs=[alpha], device=device)
+    np.testing.assert_array_equal(alpha.numpy(), img[:, 3])

@@ -1,0 +1,64 @@
+"""`write_outputs` / `final_textures` from Python: unseen texels keep their start or are filled,
+gutters are dilated, only optimized maps are touched, coverage maps land in the report.
+One tiny run (2 views of 32 px, a 64^2 asset texture, flat start) is shared by the module."""
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from warptex.cameras import fibonacci_cameras
+from warptex.config import preset
+from warptex.engine import Renderer
+from warptex.initialization import initial_textures
+from warptex.optimize import optimize
+from warptex.outputs import final_textures, write_outputs
+from warptex.procedural import default_scene
+from warptex.seams import fill_unseen, island_mask, texel_coverage
+
+
+@pytest.fixture(scope="module")
+def run():
+    scene = default_scene(texture_size=64)
+    center, radius = scene.bounding_sphere()
+    cameras = fibonacci_cameras(center, radius, count=2, width=32, height=32)
+    renderer = Renderer(scene, device="cpu")
+    images = renderer.render_numpy(cameras)
+    start = initial_textures(renderer, cameras, images[..., :3], images[..., 3], method="flat")
+    result = optimize(renderer, cameras, images[..., :3], images[..., 3],
+                      preset("multiphase", steps=2, maps=("base_color",)), textures=start)
+    count = texel_coverage(renderer, cameras, start.layouts["base_color"], 0)
+    seen = ndimage.maximum_filter(count > 0, size=3, mode="wrap")  # covered texels and their bilinear taps
+    return scene, renderer, cameras, images, start, result, count, seen
+
+
+def test_unseen_texels_keep_the_start_or_are_filled(run):
+    scene, renderer, cameras, _, start, result, count, seen = run
+    optimized = result.textures.image("base_color", 0).copy()
+    assert 0 < seen.mean() < 1
+    kept, coverage = final_textures(scene, renderer, cameras, result.textures, start, dilate_gutter=False)
+    np.testing.assert_array_equal(coverage[0], count)
+    after = kept.image("base_color", 0)
+    np.testing.assert_array_equal(after[seen], optimized[seen])
+    assert np.all(after[~seen] == 0.5)
+    filled, _ = final_textures(scene, renderer, cameras, result.textures, start, dilate_gutter=False,
+                               fill_unseen=True)
+    np.testing.assert_array_equal(filled.image("base_color", 0), fill_unseen(optimized, seen))
+    np.testing.assert_array_equal(result.textures.image("base_color", 0), optimized)  # the result is left alone
+
+
+def test_write_outputs_dilates_optimized_maps_and_reports_coverage(run, tmp_path):
+    scene, renderer, cameras, images, start, result, count, seen = run
+    written = write_outputs(tmp_path, scene, renderer, cameras, images[..., :3], result, before_textures=start,
+                            fill_unseen=True)
+    island = island_mask(scene, 0, *count.shape, margin=0.0)
+    gutter = ~(island | seen)
+    after = written["textures"].image("base_color", 0)
+    filled = fill_unseen(result.textures.image("base_color", 0), seen)
+    np.testing.assert_array_equal(after[~gutter], filled[~gutter])
+    assert not np.array_equal(after[gutter], filled[gutter])
+    # roughness was not optimized: written exactly as the start, gutter included
+    np.testing.assert_array_equal(written["textures"].image("roughness", 0), start.image("roughness", 0))
+    np.testing.assert_array_equal(written["coverage"][0], count)
+    assert (tmp_path / "textures/coverage_0.png").is_file()
+    entry = [m for m in written["maps"] if m["after"] == "textures/coverage_0.png"]
+    assert entry and entry[0]["name"] == "coverage (material 0)" and entry[0]["before"] is None
+    assert "textures/coverage_0.png" in (tmp_path / "report.html").read_text()
