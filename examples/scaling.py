@@ -44,18 +44,24 @@ def main():
     ap.add_argument("--device", default=None)
     ap.add_argument("--steps", type=int, default=50)
     ap.add_argument("--grid", default="views,resolution,texture")
+    ap.add_argument("--case", default=None, help="one case TEXTURE,VIEWS,IMAGE (peak memory is per process)")
+    ap.add_argument("--no-header", action="store_true")
     args = ap.parse_args()
     device = resolve_device(args.device)
     cache = {}
     cases = []
+    if args.case:
+        cases = [tuple(int(x) for x in args.case.split(","))]
+        args.grid = ""
     if "views" in args.grid:
         cases += [(2048, v, 1024) for v in (9, 18, 36, 72)]
     if "resolution" in args.grid:
         cases += [(2048, 36, s) for s in (512, 2048)]
     if "texture" in args.grid:
         cases += [(t, 36, 1024) for t in (1024, 4096)]
-    print(f"| texture | views | image | steps | wall s | ms/step | s per 400 steps | peak mempool GiB |  ({wp.get_device(device).name})")
-    print("|---|---|---|---|---|---|---|---|")
+    if not args.no_header:
+        print(f"| texture | views | image | steps | wall s | ms/step | s per 400 steps | peak mempool GiB |  ({wp.get_device(device).name})")
+        print("|---|---|---|---|---|---|---|---|")
     for tex, views, res in cases:
         wall, peak = time_loop(cache, tex, views, res, args.steps, device)
         print(f"| {tex} | {views} | {res} | {args.steps} | {wall:.2f} | {1e3 * wall / args.steps:.1f} | "

@@ -35,7 +35,7 @@ class BenchSize:
 
 SIZES = {
     "quick": BenchSize(texture=128, views=12, resolution=128, steps=300, heldout=4, grid_size=16,
-                       texture_lr=0.005, grid_lr=0.003, uncertainty_lr=0.03, lr_decay=0.1),
+                       texture_lr=0.02, grid_lr=0.003, uncertainty_lr=0.03, lr_decay=0.1),
     "paper": BenchSize(texture=2048, views=36, resolution=1024, steps=400, heldout=8, grid_size=64,
                        texture_lr=1e-3, grid_lr=1e-4, uncertainty_lr=3e-3, lr_decay=1.0),
 }
@@ -116,9 +116,14 @@ def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True):
     """One multiphase run per value of the paper's sweep. Grids with more nodes per side than the
     image has pixels are skipped (a row with a `note`): their nodes outnumber the pixels that
     drive them, so the paper's 256 only makes sense at its 1024 px. The views sweep renders a new
-    case per count; its held-out cameras are the same for every count (seeded)."""
+    case per count; its held-out cameras are the same for every count (seeded).
+
+    The eps sweep runs on the standard shader with ACES tone mapping: without a tone map the
+    engine is linear in the base colour (the only map the benchmark optimizes), so the forward
+    difference is exact for every eps and the sweep measured identical results to 1e-4 dB."""
     rows = []
-    case = None if kind == "views" else make(size, device, asset=asset)[1]
+    tonemap = "aces" if kind == "eps" else "none"
+    case = None if kind == "views" else make(size, device, tonemap=tonemap, asset=asset)[1]
     for value in SWEEPS[kind]:
         if kind == "views":
             sub = replace(size, views=value)
@@ -134,7 +139,7 @@ def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True):
             row = run(case, "multiphase", replace(size, grid_size=value), device, progress=progress, with_flip=with_flip)
         else:
             row = run(case, "multiphase", size, device, eps=value, progress=progress, with_flip=with_flip)
-        row["method"] = f"{kind} = {value}"
+        row["method"] = f"{kind} = {value}" + (" (standard + ACES)" if kind == "eps" else "")
         rows.append(row)
     return rows, case.corruption
 

@@ -45,8 +45,9 @@ class OptimizeConfig:
     """Learn per-view deformation grids (off = identity warp)."""
     multiphase: bool = True
     """Warm-up / alignment / refinement schedule (off = everything jointly, one phase)."""
-    phase_split: tuple[float, float, float] = (0.4, 0.2, 0.4)
-    """Fractions of `steps` given to texture warm-up, geometric alignment, appearance refinement."""
+    phase_split: tuple[float, float, float] = (0.3, 0.1, 0.6)
+    """Fractions of `steps` for texture warm-up, geometric alignment, appearance refinement (the
+    paper gives none; chosen from the sweep in docs/method.md)."""
     maps: tuple[str, ...] = ("base_color", "roughness", "metallic")
     """Which maps are optimized (those a material lacks are skipped), one after another per step."""
     color_weights: tuple[float, float, float] = (0.1, 1.0, 1.0)

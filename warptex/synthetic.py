@@ -76,6 +76,7 @@ class SyntheticCase:
     corruption: dict = field(default_factory=dict)
     displacements: np.ndarray | None = None
     box_masks: np.ndarray | None = None
+    island: np.ndarray | None = None  # [Ht,Wt] bool, texels inside material 0's UV islands
 
 
 def make_case(renderer, views: int, resolution: int, heldout: int = 4, corruption: CorruptionConfig | None = None,
@@ -118,7 +119,12 @@ def evaluate(case: SyntheticCase, textures: Textures, renderer=None, with_flip: 
         a = textures.image("base_color", 0)
         b = case.true_textures.image("base_color", 0)
         if a is not None and b is not None:
-            out["texture_psnr"] = texture_psnr(a, b)
+            # Inside the UV islands only: gutter texels are never seen and never shown.
+            if case.island is None:
+                from .seams import island_mask
+
+                case.island = island_mask(case.renderer.scene, 0, a.shape[0], a.shape[1], margin=0.0)
+            out["texture_psnr"] = texture_psnr(a, b, valid=case.island)
     return out
 
 
