@@ -8,7 +8,8 @@ import warp as wp
 from .kernels import loss as loss_kernels
 from .kernels import perturb as perturb_kernels
 from .kernels import scatter as scatter_kernels
-from .textures import MapLayout, mip_layout
+from .texture_set import MipTables
+from .textures import MapLayout
 
 _THREADS_PER_VIEW = 256
 
@@ -58,34 +59,17 @@ class PixelLoss:
         return view_loss / np.maximum(view_weight, 1e-12)
 
 
-class _MapTables:
-    """Device copies of one map's mip tables (shared layout with the engine's sampler)."""
+class _MapTables(MipTables):
+    """One map's mip tables plus the scatter's per-step buffers."""
 
     def __init__(self, layout: MapLayout, device):
-        mip = mip_layout(layout)
-        rows = max(len(layout.offsets), 1)
-
-        def table(a, fill):
-            out = np.full((rows, a.shape[1]), fill, np.int32)
-            out[: len(a)] = a
-            return wp.array(out, dtype=wp.int32, device=device)
-
-        levels = np.zeros(rows, np.int32)
-        levels[: len(layout.offsets)] = mip.levels
-        self.level_offset = table(mip.level_offset, -1)
-        self.level_width = table(mip.level_width, 0)
-        self.level_height = table(mip.level_height, 0)
-        self.levels = wp.array(levels, dtype=wp.int32, device=device)
-        self.channels = layout.channels
-        self.rows = rows
-        self.max_levels = int(mip.levels.max()) if len(mip.levels) else 0
-        self.level_texels = [int((mip.level_width[:, lv].astype(np.int64) * mip.level_height[:, lv]).max())
-                             for lv in range(self.max_levels)]
-        self.texel_response = wp.zeros(max(mip.size // layout.channels, 1), dtype=float, device=device)
+        super().__init__(layout, device)
+        C = layout.channels
+        self.texel_response = wp.zeros(max(self.mip.size // C, 1), dtype=float, device=device)
         self.texel_weight = wp.zeros_like(self.texel_response)
-        self.perturbation_mip = wp.zeros(max(mip.size, 1), dtype=float, device=device)
+        self.perturbation_mip = wp.zeros(max(self.mip.size, 1), dtype=float, device=device)
         self.grad = wp.zeros(max(layout.size, 1), dtype=float, device=device)
-        self.grad_weight = wp.zeros(max(layout.size // layout.channels, 1), dtype=float, device=device)
+        self.grad_weight = wp.zeros(max(layout.size // C, 1), dtype=float, device=device)
         self.perturbed = wp.zeros(max(layout.size, 1), dtype=float, device=device)
         self.weight_ready = False
 

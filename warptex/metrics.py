@@ -16,6 +16,7 @@ import warnings
 import numpy as np
 
 from .errors import WarptexError
+from .imageio import linear_to_srgb as _encode
 
 SPACES = ("srgb", "linear")
 # Wang et al. 2004 SSIM (11x11 gaussian window, sigma 1.5, population covariances): the variant
@@ -24,10 +25,8 @@ _SSIM_OPTIONS = {"gaussian_weights": True, "sigma": 1.5, "use_sample_covariance"
 
 
 def linear_to_srgb(x: np.ndarray) -> np.ndarray:
-    """sRGB transfer function (IEC 61966-2-1) of linear values clipped to [0,1]; float32."""
-    x = np.clip(np.asarray(x, np.float64), 0.0, 1.0)
-    encoded = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055)
-    return encoded.astype(np.float32)
+    """sRGB encoding of linear values clipped to [0,1] (what a display shows); float32."""
+    return _encode(np.clip(np.asarray(x, np.float32), 0.0, 1.0))
 
 
 def _prepare(a, b, mask, space: str, name: str):

@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 from PIL import Image, ImageDraw  # noqa: E402
 
 from .errors import WarptexError  # noqa: E402
+from .imageio import linear_to_srgb  # noqa: E402
 
 __all__ = [
     "convergence_plot",
@@ -76,9 +77,7 @@ def _save_figure(fig, path, dpi: int) -> str:
 def srgb_encode(linear: np.ndarray) -> np.ndarray:
     """Exact piecewise sRGB transfer function (IEC 61966-2-1). Any shape; input clipped to [0, 1]."""
     x = np.clip(np.nan_to_num(np.asarray(linear, dtype=np.float32), nan=0.0), 0.0, 1.0)
-    return np.where(
-        x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4, dtype=np.float32) - 0.055
-    ).astype(np.float32)
+    return linear_to_srgb(x)
 
 
 def _to_uint8(display: np.ndarray) -> np.ndarray:

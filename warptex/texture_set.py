@@ -8,6 +8,40 @@ from warptex.kernels.sampling import TextureSet, build_mip_level
 from warptex.textures import MapLayout, mip_layout
 
 
+class MipTables:
+    """Device copies of a map's mip tables (`mip_layout`), shared by the engine's sampler and the
+    optimizer's scatter so both agree on where level l of material m lives.
+
+    Zero-size Warp arrays carry a null pointer, so a layout without materials gets one dummy row.
+    """
+
+    def __init__(self, layout: MapLayout, device):
+        self.mip = mip_layout(layout)
+        m_count = len(layout.offsets)
+        self.rows = max(m_count, 1)
+        if self.mip.size >= 2**31:
+            raise ValueError(f"map {layout.name!r}: {self.mip.size} floats exceed int32 offsets")
+
+        def table(a, fill):
+            out = np.full((self.rows, a.shape[1]), fill, np.int32)
+            out[:m_count] = a
+            return wp.array(out, dtype=wp.int32, device=device)
+
+        levels = np.zeros(self.rows, np.int32)
+        levels[:m_count] = self.mip.levels
+        self.level_offset = table(self.mip.level_offset, -1)
+        self.level_width = table(self.mip.level_width, 0)
+        self.level_height = table(self.mip.level_height, 0)
+        self.levels = wp.array(levels, dtype=wp.int32, device=device)
+        self.channels = layout.channels
+        self.max_levels = int(self.mip.levels.max()) if m_count else 0
+        # Launch width of each level's kernels: the largest texel count any material has there.
+        self.level_texels = [
+            int((self.mip.level_width[:, lv].astype(np.int64) * self.mip.level_height[:, lv]).max())
+            for lv in range(self.max_levels)
+        ]
+
+
 class TextureSetBuffer:
     """The mip chains of every material's map of one kind on `device`, in `mip_layout(layout)`.
 
@@ -20,31 +54,15 @@ class TextureSetBuffer:
     def __init__(self, layout: MapLayout, device):
         self.layout = layout
         self.device = device
-        self.mip = mip_layout(layout)
-        m_count = len(layout.offsets)
-        # Zero-size Warp arrays carry a null pointer; one dummy row/float keeps every field valid.
-        rows = max(m_count, 1)
-        if self.mip.size >= 2**31:
-            raise ValueError(f"map {layout.name!r}: {self.mip.size} floats exceed int32 offsets")
-
-        def table(a, fill):
-            out = np.full((rows, a.shape[1]), fill, np.int32)
-            out[:m_count] = a
-            return wp.array(out, dtype=wp.int32, device=device)
-
-        levels = np.zeros(rows, np.int32)
-        levels[:m_count] = self.mip.levels
+        tables = MipTables(layout, device)
+        self.mip = tables.mip
         self.texels = wp.zeros(max(self.mip.size, 1), dtype=float, device=device)
-        self.level_offset = table(self.mip.level_offset, -1)
-        self.level_width = table(self.mip.level_width, 0)
-        self.level_height = table(self.mip.level_height, 0)
-        self.levels = wp.array(levels, dtype=wp.int32, device=device)
-        self.max_levels = int(self.mip.levels.max()) if m_count else 0
-        # Launch width of each level's kernel: the largest texel count any material has there.
-        self._level_texels = [
-            int((self.mip.level_width[:, lv].astype(np.int64) * self.mip.level_height[:, lv]).max())
-            for lv in range(self.max_levels)
-        ]
+        self.level_offset = tables.level_offset
+        self.level_width = tables.level_width
+        self.level_height = tables.level_height
+        self.levels = tables.levels
+        self.max_levels = tables.max_levels
+        self._level_texels = tables.level_texels
 
         ts = TextureSet()
         ts.texels = self.texels
