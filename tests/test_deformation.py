@@ -5,7 +5,6 @@ import warp as wp
 
 from warptex.kernels import deformation as K
 from warptex.reference import deformation as R
-from warptex.reference.robust import robust_loss
 
 SIZES = [(2, 24, 40, 4), (2, 33, 20, 8)]  # (views, height, width, grid)
 YCOCG_W = (0.1, 1.0, 1.0)

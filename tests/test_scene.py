@@ -1,6 +1,5 @@
 """Scene loading (OBJ+MTL, GLB through trimesh), bad inputs, and the procedural default asset."""
 import time
-import warnings
 
 import numpy as np
 import pytest

@@ -31,11 +31,15 @@ class BenchSize:
     grid_lr: float
     uncertainty_lr: float
     lr_decay: float
+    # Peak elastic misalignment of the targets in pixels; None = the corruption default (0.4% of
+    # the image side, ~4 px at 1024^2). AI targets are off by a few pixels at any resolution, and
+    # 0.4% of 128 px (0.5 px) would leave the grids nothing to correct.
+    elastic_px: float | None = None
 
 
 SIZES = {
     "quick": BenchSize(texture=128, views=12, resolution=128, steps=300, heldout=4, grid_size=16,
-                       texture_lr=0.02, grid_lr=0.003, uncertainty_lr=0.03, lr_decay=0.1),
+                       texture_lr=0.02, grid_lr=0.003, uncertainty_lr=0.03, lr_decay=0.1, elastic_px=2.5),
     "paper": BenchSize(texture=2048, views=36, resolution=1024, steps=400, heldout=8, grid_size=64,
                        texture_lr=1e-3, grid_lr=1e-4, uncertainty_lr=3e-3, lr_decay=1.0),
 }
@@ -91,7 +95,8 @@ def make(size: BenchSize, device: str, shader="standard", tonemap="none", seed=0
     scene = default_scene(texture_size=size.texture, stand=False) if asset in (None, "default") else load_asset(asset)
     renderer = Renderer(scene, shader=shader, tonemap=tonemap, device=device)
     case = make_case(renderer, views=size.views, resolution=size.resolution, heldout=size.heldout,
-                     corruption=CorruptionConfig(seed=seed), degrade=DegradeConfig(maps=("base_color",)), seed=seed)
+                     corruption=CorruptionConfig(seed=seed, amplitude_px=size.elastic_px),
+                     degrade=DegradeConfig(maps=("base_color",)), seed=seed)
     return renderer, case
 
 

@@ -43,6 +43,6 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
                             before_textures=case.start_textures, metrics=metrics,
                             title="warptex demo: plain vs multiphase on corrupted targets")
     convergence_plot({n: r.history for n, r in results.items()}, out / "convergence.png",
-                     title="loss per step: plain vs multiphase")
+                     title="squared error against the corrupted targets (a robust run fits the boxes less)")
     print(f"\nreport: {written['report']}  ({time.perf_counter() - t0:.0f} s)")
     return {"rows": rows, "report": written["report"]}

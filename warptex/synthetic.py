@@ -6,7 +6,7 @@ truth on the training views and on held-out views.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
@@ -128,8 +128,4 @@ def evaluate(case: SyntheticCase, textures: Textures, renderer=None, with_flip: 
     return out
 
 
-def corruption_record(case: SyntheticCase) -> dict:
-    return case.corruption
-
-
-__all__ = ["DegradeConfig", "SyntheticCase", "degrade_textures", "make_case", "evaluate", "asdict"]
+__all__ = ["DegradeConfig", "SyntheticCase", "degrade_textures", "make_case", "evaluate"]
