@@ -39,10 +39,11 @@ class PixelLoss:
                   outputs=[self.loss, self.d, self.ds])
         if not self.want_value:
             return None
-        view_loss, view_weight = self._view_sums(weight)
+        view_loss, view_weight = self.view_sums(weight)
         return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
 
-    def _view_sums(self, weight):
+    def view_sums(self, weight):
+        """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""
         self.view_loss.zero_()
         self.view_weight.zero_()
         wp.launch(loss_kernels.view_sums, dim=self.V * _THREADS_PER_VIEW, device=self.device,
@@ -55,7 +56,7 @@ class PixelLoss:
         wp.launch(loss_kernels.pixel_loss, dim=self.loss.shape[0], device=self.device,
                   inputs=[image, image, image, target, weight, self.ds, color_weights, int(ycocg), 0, 1.0, 1.0, 0],
                   outputs=[self.loss, self.d, self.ds])
-        view_loss, view_weight = self._view_sums(weight)
+        view_loss, view_weight = self.view_sums(weight)
         return view_loss / np.maximum(view_weight, 1e-12)
 
 

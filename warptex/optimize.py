@@ -99,13 +99,15 @@ class _ViewBatch:
         self.P = V * H * W
         uvm = engine.uv_map(cameras)
         self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
-        cov = self.coverage.numpy().reshape(V, H, W)
-        blind = [int(index[v]) for v in range(V) if not (cov[v] * target_mask[v]).any()]
-        if blind:
-            raise WarptexError(f"camera(s) {blind} see nothing of the asset (no covered pixel inside the target mask)")
         self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device)
         self.loss = PixelLoss(V, H, W, device)
         self.grids = DeformationGrids(target_rgb, target_mask, config.grid_size, device)
+        # Identity grids: the weight is coverage x mask; only its V per-view sums come back.
+        _, weight = self.grids.warp(self.coverage)
+        _, seen = self.loss.view_sums(weight)
+        blind = [int(index[v]) for v in range(V) if not seen[v] > 0]
+        if blind:
+            raise WarptexError(f"camera(s) {blind} see nothing of the asset (no covered pixel inside the target mask)")
         beta1, beta2 = config.adam_betas
         self.s = wp.zeros(self.P, dtype=wp.float32, device=device)
         self.s_adam = Adam(self.s, beta1, beta2, config.adam_eps)
@@ -115,7 +117,7 @@ class _ViewBatch:
 
 def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None = None,
              textures: Textures | None = None, device: str | None = None, progress: bool = False,
-             callback=None, profile: bool = True) -> OptimizeResult:
+             callback=None, profile: bool = False) -> OptimizeResult:
     """Optimize the engine's texture maps so that its renders match `targets`.
 
     engine:   any object with `textures`, `render(cameras, textures)` and `uv_map(cameras)`.
@@ -148,8 +150,9 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     order = np.arange(V) if k == V else np.random.default_rng(config.seed).permutation(V)
     groups = [np.sort(order[i:i + k]) for i in range(0, V, k)]
     layouts = {n: start.layouts[n] for n in names}
-    batches = [_ViewBatch(engine, cameras if len(g) == V else cameras[g], g, target_rgb[g], target_mask[g],
-                          config, layouts, device) for g in groups]
+    batches = [_ViewBatch(engine, cameras, g, target_rgb, target_mask, config, layouts, device) if len(g) == V
+               else _ViewBatch(engine, cameras[g], g, target_rgb[g], target_mask[g], config, layouts, device)
+               for g in groups]
 
     params = {n: wp.array(start[n], dtype=wp.float32, device=device) for n in names}
     # Maps that are not optimized still come from the starting textures, not the asset's own;
