@@ -36,3 +36,11 @@ def alpha_channel(image: wp.array(dtype=wp.vec4), out: wp.array(dtype=float)):
     """out = image.w, dim = P (the supersampled coverage of a render)."""
     p = wp.tid()
     out[p] = image[p][3]
+
+
+@wp.kernel(enable_backward=False)
+def clamp_rgb(image: wp.array(dtype=wp.vec4)):
+    """rgb = clamp(rgb, 0, 1) in place, dim = P: an 8-bit (LDR) framebuffer saturates."""
+    p = wp.tid()
+    c = image[p]
+    image[p] = wp.vec4(wp.clamp(c[0], 0.0, 1.0), wp.clamp(c[1], 0.0, 1.0), wp.clamp(c[2], 0.0, 1.0), c[3])

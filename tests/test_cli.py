@@ -91,14 +91,12 @@ def test_rendered_targets_read_back_as_the_render(dataset):
     from warptex.engine import Renderer
 
     cameras, frames = load_cameras(dataset / "transforms.json")
-    render = Renderer(default_scene(), supersample=2, device="cpu").render_numpy(cameras)
+    # the CLI's engine is LDR (saturates per sample, as an 8-bit framebuffer) unless --hdr
+    render = Renderer(default_scene(), supersample=2, device="cpu", ldr=True).render_numpy(cameras)
     targets, masks = read_targets(cameras, frames, dataset / "transforms.json")
     assert targets.shape == (VIEWS, SIZE, SIZE, 3) and masks.shape == (VIEWS, SIZE, SIZE)
     np.testing.assert_allclose(masks, render[..., 3], atol=0.5 / 255 + 1e-6)
-    # 8-bit PNGs clip the render's highlights (linear values above 1) to 1 before the alpha
-    alpha = render[..., 3:]
-    ldr = np.minimum(render[..., :3] / np.maximum(alpha, 1e-6), 1.0) * alpha
-    np.testing.assert_allclose(targets, ldr, atol=0.02)
+    np.testing.assert_allclose(targets, render[..., :3], atol=0.02)
     exr_json = dataset.parent / "exr.json"
     meta = json.loads((dataset / "transforms.json").read_text())
     for frame in meta["frames"]:

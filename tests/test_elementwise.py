@@ -31,3 +31,27 @@ def test_uv_map_material_and_alpha(device, rng):
     wp.launch(elementwise.alpha_channel, dim=P, inputs=[wp.array(img, dtype=wp.vec4, device=device)],
               outputs=[alpha], device=device)
     np.testing.assert_array_equal(alpha.numpy(), img[:, 3])
+
+
+def test_clamp_rgb_and_ldr_engine(device, rng):
+    img = (rng.random((40, 4), dtype=np.float32) * 4 - 1).astype(np.float32)
+    a = wp.array(img, dtype=wp.vec4, device=device)
+    wp.launch(elementwise.clamp_rgb, dim=40, inputs=[a], device=device)
+    expect = img.copy()
+    expect[:, :3] = np.clip(expect[:, :3], 0, 1)
+    np.testing.assert_array_equal(a.numpy(), expect)
+
+    from warptex.cameras import fibonacci_cameras
+    from warptex.engine import Renderer
+    from warptex.procedural import default_scene
+
+    scene = default_scene(texture_size=48, stand=False)
+    c, r = scene.bounding_sphere()
+    cams = fibonacci_cameras(c, r, 3, 48, 48)
+    from warptex.lights import LightRig
+
+    rig = LightRig(directions=[(0.0, 1.0, 0.5)], colors=[(6.0, 6.0, 6.0)], ambient=(0.1, 0.1, 0.1))
+    hdr = Renderer(scene, lights=rig, device=device).render(cams).numpy()
+    ldr = Renderer(scene, lights=rig, device=device, ldr=True).render(cams).numpy()
+    assert hdr[..., :3].max() > 1.0
+    np.testing.assert_allclose(ldr[..., :3], np.clip(hdr[..., :3], 0, 1), atol=1e-6)

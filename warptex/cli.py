@@ -51,6 +51,7 @@ def _add_render(sub):
     p.add_argument("--resolution", type=_resolution, default=None, help="image size for --views (default 512)")
     p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon")
     p.add_argument("--supersample", type=_positive_int, default=2, help="anti-aliasing factor (default 2)")
+    p.add_argument("--hdr", action="store_true", help="linear HDR frame (default: saturate to [0,1] like an 8-bit framebuffer)")
     p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
     p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
     p.add_argument("--out", required=True, help="output folder")
@@ -74,6 +75,7 @@ def _add_optimize(sub):
     p.add_argument("--maps", default=None, help="comma-separated maps to optimize (default all)")
     p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon")
     p.add_argument("--supersample", type=_positive_int, default=1, help="anti-aliasing factor (default 1)")
+    p.add_argument("--hdr", action="store_true", help="linear HDR engine (default: saturate to [0,1], for 8-bit targets)")
     p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
     p.add_argument("--init", default="asset", choices=INIT_METHODS,

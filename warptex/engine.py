@@ -45,12 +45,14 @@ class Renderer:
     lights:      LightRig (default: `default_light_rig()`, a 3-light studio rig + ambient)
     supersample: anti-aliasing factor k (k x k samples per pixel, box-resolved)
     exposure:    EV stops;  tonemap: "none" | "aces"
+    ldr:         clamp the frame to [0, 1] like an 8-bit framebuffer (to match LDR targets such
+                 as PNGs; off = linear HDR values, highlights may exceed 1)
     device:      Warp device string; None = CUDA when present, else CPU
     """
 
     def __init__(self, scene, shader="standard", lights: LightRig | None = None, supersample: int = 1,
                  device: str | None = None, exposure: float = 0.0, tonemap: str = "none",
-                 cull_backfaces: bool = False):
+                 cull_backfaces: bool = False, ldr: bool = False):
         from .errors import WarptexError
 
         if supersample < 1:
@@ -63,6 +65,7 @@ class Renderer:
         self.exposure = float(exposure)
         self.tonemap = TONEMAPS[tonemap]
         self.cull_backfaces = cull_backfaces
+        self.ldr = bool(ldr)
         self.lights = lights or default_light_rig()
         self._lights = self.lights.to_warp(self.device)
         try:
@@ -158,6 +161,8 @@ class Renderer:
                           self._maps["metallic"].struct, self._base_color_factor, self._metallic_factor,
                           self._roughness_factor, self._emissive_factor, self._lights, self.exposure,
                           self.tonemap, shaded])
+        if self.ldr:  # per sample, before the resolve, as an LDR render target would
+            wp.launch(elementwise.clamp_rgb, dim=n_samples, device=self.device, inputs=[shaded])
         shape = (len(cameras), cameras.height, cameras.width)
         if k == 1:
             return shaded.reshape(shape)
