@@ -112,6 +112,15 @@ def sample_target_mask(target_mask: wp.array(dtype=float), view: int, height: in
     return top * (1.0 - fy) + bottom * fy
 
 
+@wp.func
+def warped_position(grids: wp.array(dtype=wp.vec2), p: int, g: int, height: int, width: int) -> wp.vec2:
+    """Where pixel p samples its target: its centre plus the upsampled grid offset (target px)."""
+    x = p % width
+    y = (p / width) % height
+    o = upsample_grid(grids, p / (width * height), g, height, width, x, y)
+    return wp.vec2(float(x) + o[0], float(y) + o[1])
+
+
 @wp.kernel(enable_backward=False)
 def warp_targets(
     target_rgb: wp.array(dtype=wp.vec3),  # [P] linear RGB
@@ -125,12 +134,10 @@ def warp_targets(
 ):
     """dim = P. The texture loss should weight each pixel by warped_mask."""
     p = wp.tid()
-    x = p % width
-    y = (p / width) % height
     view = p / (width * height)
-    o = upsample_grid(grids, view, g, height, width, x, y)
-    sx = float(x) + o[0]
-    sy = float(y) + o[1]
+    q = warped_position(grids, p, g, height, width)
+    sx = q[0]
+    sy = q[1]
     warped_rgb[p] = sample_target_rgb(target_rgb, view, height, width, sx, sy)
     warped_mask[p] = sample_target_mask(target_mask, view, height, width, sx, sy)
 
@@ -185,12 +192,10 @@ def grid_pixel_gradient(
     if coverage <= 0.0:
         pixel_gradient[p] = wp.vec2(0.0, 0.0)
         return
-    x = p % width
-    y = (p / width) % height
     view = p / (width * height)
-    o = upsample_grid(grids, view, g, height, width, x, y)
-    sx = float(x) + o[0]
-    sy = float(y) + o[1]
+    q = warped_position(grids, p, g, height, width)
+    sx = q[0]
+    sy = q[1]
     m = wp.min(
         wp.min(sample_target_mask(target_mask, view, height, width, sx + delta, sy), sample_target_mask(target_mask, view, height, width, sx - delta, sy)),
         wp.min(sample_target_mask(target_mask, view, height, width, sx, sy + delta), sample_target_mask(target_mask, view, height, width, sx, sy - delta)),

@@ -87,7 +87,6 @@ class FiniteDifferenceEstimator:
         self.device = device
         self.min_weight = float(min_weight)
         self.maps = {name: _MapTables(layout, device) for name, layout in layouts.items()}
-        self.weight = None
 
     def perturbed(self, name, texels: wp.array, seed, step, map_id, eps, sign) -> wp.array:
         """T + sign * eps * Z into a buffer owned by the estimator (one per map and sign)."""
@@ -122,7 +121,3 @@ class FiniteDifferenceEstimator:
                           t.level_offset, t.level_width, t.level_height, t.levels, t.channels, 0,
                           self.min_weight], outputs=[t.grad, t.grad_weight])
         return t.grad
-
-    def texel_weight(self, name) -> np.ndarray:
-        """W_t per level-0 texel of a map ([layout.size // C]): how much the views see each texel."""
-        return self.maps[name].grad_weight.numpy()

@@ -287,9 +287,11 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
         timed("adam", grid_adam.step, grids.gradient_flat, grid_lr_px)
     warped, weight = grids.warp(coverage)
     if not phase.texture:
-        w, ycc = grid_space
-        total = timed("loss", loss.evaluate, image, image, None, warped, weight, s, w, ycc,
-                      int(config.use_uncertainty), config.eps_stab, config.eps, False)
+        # Alignment changes no map: the loss is evaluated only on logged steps, for the history.
+        if loss.want_value:
+            w, ycc = grid_space
+            total = timed("loss", loss.evaluate, image, image, None, warped, weight, s, w, ycc,
+                          int(config.use_uncertainty), config.eps_stab, config.eps, False)
         return {"loss": total, "image": image}
     for k, name in enumerate(names):
         if k > 0:
