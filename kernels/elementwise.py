@@ -44,3 +44,24 @@ def clamp_rgb(image: wp.array(dtype=wp.vec4)):
     p = wp.tid()
     c = image[p]
     image[p] = wp.vec4(wp.clamp(c[0], 0.0, 1.0), wp.clamp(c[1], 0.0, 1.0), wp.clamp(c[2], 0.0, 1.0), c[3])
+
+
+@wp.kernel(enable_backward=False)
+def fill_per_view(values: wp.array(dtype=float), pixels_per_view: int, out: wp.array(dtype=float)):
+    """out[p] = values[p // pixels_per_view], dim = P (e.g. each view's initial log-variance),
+    without building and uploading a [P] host array."""
+    p = wp.tid()
+    out[p] = values[p // pixels_per_view]
+
+
+@wp.kernel(enable_backward=False)
+def check_finite(values: wp.array(dtype=float), lo: float, hi: float, slot: int, bad: wp.array(dtype=wp.int32)):
+    """dim = n. Counts NaN / inf values into bad[slot]; clamps the finite ones to [lo, hi] in
+    place when lo <= hi (masks live in [0, 1]). Checking uploaded inputs here costs a read of
+    the device copy instead of host passes over hundreds of MB."""
+    i = wp.tid()
+    x = values[i]
+    if not wp.isfinite(x):
+        wp.atomic_add(bad, slot, 1)
+    elif lo <= hi:
+        values[i] = wp.clamp(x, lo, hi)

@@ -62,6 +62,70 @@ def pixel_loss(
 
 
 @wp.kernel(enable_backward=False)
+def pixel_loss_update(
+    image: wp.array(dtype=wp.vec4),  # [P] as pixel_loss
+    image_plus: wp.array(dtype=wp.vec4),
+    image_minus: wp.array(dtype=wp.vec4),
+    target: wp.array(dtype=wp.vec3),
+    target_weight: wp.array(dtype=float),
+    log_variance: wp.array(dtype=float),  # [P] s, updated in place when update = 1
+    s_m: wp.array(dtype=float),  # [P] Adam first moment of s, updated in place
+    s_v: wp.array(dtype=float),  # [P] Adam second moment of s, updated in place
+    colour_weights: wp.vec3,
+    ycocg: int,
+    use_uncertainty: int,
+    eps_stab: float,
+    eps: float,
+    central: int,
+    update: int,  # 1: one Adam step on s with the gradient w * dL/ds (needs use_uncertainty = 1)
+    lr: float,
+    beta1: float,
+    beta2: float,
+    adam_eps: float,
+    bias1: float,  # 1 - beta1^t (kernels/adam.adam_step's bias correction, t = 1-based step)
+    bias2: float,  # 1 - beta2^t
+    want_loss: int,  # 0: `loss` is not written (it is only read on logged steps)
+    loss: wp.array(dtype=float),  # [P] out: w * L_p (when want_loss = 1)
+    response: wp.array(dtype=float),  # [P] out: d_p
+):
+    """pixel_loss fused with the uncertainty's Adam step (kernels/adam.adam_step on s with the
+    gradient pixel_loss writes to grad_log_variance), one pass over the pixels instead of three.
+    The loss and the response use s before the update. Pixels of weight 0 keep s and its moments
+    as they are (their gradient is 0; with Adam that only differs from a dense step where a pixel
+    once had weight and lost it, where s no longer counts)."""
+    p = wp.tid()
+    w = target_weight[p]
+    if w == 0.0:
+        if want_loss != 0:
+            loss[p] = 0.0
+        response[p] = 0.0
+        return
+    i = image[p]
+    rgb = wp.vec3(i[0], i[1], i[2])
+    e = rgb - target[p]
+    s = float(0.0)
+    if use_uncertainty != 0:
+        s = log_variance[p]
+    g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
+    ip = image_plus[p]
+    if central != 0:
+        im = image_minus[p]
+        di = (wp.vec3(ip[0], ip[1], ip[2]) - wp.vec3(im[0], im[1], im[2])) / (2.0 * eps)
+    else:
+        di = (wp.vec3(ip[0], ip[1], ip[2]) - rgb) / eps
+    if want_loss != 0:
+        loss[p] = w * robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
+    response[p] = w * wp.dot(g, di)
+    if update != 0 and use_uncertainty != 0:
+        gs = w * robust_loss_grad_s(e, s, colour_weights, ycocg, eps_stab)
+        mi = beta1 * s_m[p] + (1.0 - beta1) * gs
+        vi = beta2 * s_v[p] + (1.0 - beta2) * gs * gs
+        s_m[p] = mi
+        s_v[p] = vi
+        log_variance[p] = s - lr * (mi / bias1) / (wp.sqrt(vi / bias2) + adam_eps)
+
+
+@wp.kernel(enable_backward=False)
 def view_sums(
     loss: wp.array(dtype=float),  # [P] w * L_p from pixel_loss
     target_weight: wp.array(dtype=float),  # [P]

@@ -39,6 +39,19 @@ The four mip tables are exactly the int32 arrays of warptex.texture_set.TextureS
 (level_offset, level_width, level_height, levels), so the engine and the scatter share them.
 texel_weight depends only on the uv map and the weights: accumulate it once and pass
 accumulate_weight = 0 afterwards to halve the atomics.
+
+The fast path (`scatter_response_parents`, every step after the first). For a minified pixel
+(f > 0) on a level with even sizes (w = 2 w', h = 2 h'), the level-l support is exactly the set of
+level-l children of the pixel's 2x2 bilinear taps at level l + 1 (the level-l taps x0, x0 + 1 lie
+in [2 j0, 2 j0 + 3] because s_l = 2 s_(l+1) + 0.5), and every child has c > 0 when the level-(l+1)
+weights are strictly inside (0, 1). So instead of up to 16 atomics into level l, the pixel adds
+d_p once to each of its <= 4 level-(l+1) taps in a second pyramid `parent_response`, and
+`gather_gradient` reads parent_response at a texel's level-(l+1) ancestor as part of its level-l
+value (times Zbar^l, as before). A magnified pixel (f = 0) adds d_p to its <= 4 positive-weight
+taps at level l; anything else (odd or 1-wide levels, a weight of exactly 0 at level l + 1) takes
+the exact general path into texel_response. Same estimator, same values up to the order of the
+float sums, about 4 atomics per pixel instead of 16 (the scatter was 2.1 of the 5.1 s of the
+paper workload on an H200 before).
 """
 import warp as wp
 
@@ -196,6 +209,91 @@ def scatter_response(
                     wp.atomic_add(texel_weight, k, wgt * c)
 
 
+@wp.func
+def _add_level_support(texel_response: wp.array(dtype=float), base: int, w: int, h: int, u: float, v: float,
+                       w_next: int, h_next: int, use_next: int, f: float, d: float):
+    """The general (deduplicated union) support of one pixel at level l, unweighted: d_p into
+    every level-l texel with c > 0 (scatter_response's loop with footprint_weighted = 0)."""
+    xi, xa, xb, nx = _axis_support(u, w, w_next, use_next)
+    yi, ya, yb, ny = _axis_support(v, h, h_next, use_next)
+    for j in range(ny):
+        for i in range(nx):
+            c = (1.0 - f) * xa[i] * ya[j] + f * xb[i] * yb[j]
+            if c > 0.0:
+                wp.atomic_add(texel_response, base + yi[j] * w + xi[i], d)
+
+
+@wp.kernel(enable_backward=False)
+def scatter_response_parents(
+    response: wp.array(dtype=float),  # [P] d_p
+    material: wp.array(dtype=wp.int32),  # [P] -1 = skip
+    uv: wp.array(dtype=wp.vec2),  # [P]
+    uv_dx: wp.array(dtype=wp.vec2),  # [P]
+    uv_dy: wp.array(dtype=wp.vec2),  # [P]
+    weight: wp.array(dtype=float),  # [P]
+    level_offset: wp.array2d(dtype=wp.int32),
+    level_width: wp.array2d(dtype=wp.int32),
+    level_height: wp.array2d(dtype=wp.int32),
+    levels: wp.array(dtype=wp.int32),
+    channels: int,
+    texel_response: wp.array(dtype=float),  # [mip.size // C] out, accumulated: zero it first
+    parent_response: wp.array(dtype=float),  # [mip.size // C] out, accumulated: zero it first
+):
+    """The unweighted scatter (footprint_weighted = 0) without the weight accumulation, in the
+    fast form of the module docstring. Launch dim = P; texel layouts as scatter_response."""
+    p = wp.tid()
+    m = material[p]
+    if m < 0:
+        return
+    n_levels = levels[m]
+    if n_levels == 0:
+        return
+    if weight[p] == 0.0:
+        return
+    d = response[p]
+    if d == 0.0:
+        return
+    lam = mip_lambda(uv_dx[p], uv_dy[p], level_width[m, 0], level_height[m, 0], n_levels)
+    lv = int(wp.floor(lam))
+    f = lam - float(lv)
+    w = level_width[m, lv]
+    h = level_height[m, lv]
+    q = uv[p]
+    u = q[0] - wp.floor(q[0])
+    v = q[1] - wp.floor(q[1])
+    if f > 0.0:
+        w_next = level_width[m, lv + 1]
+        h_next = level_height[m, lv + 1]
+        if w == 2 * w_next and h == 2 * h_next:
+            x0, x1, tx = _bilinear_taps(u, w_next)
+            y0, y1, ty = _bilinear_taps(v, h_next)
+            if (x0 == x1 or tx > 0.0) and (y0 == y1 or ty > 0.0):
+                base = level_offset[m, lv + 1] // channels
+                wp.atomic_add(parent_response, base + y0 * w_next + x0, d)
+                if x1 != x0:
+                    wp.atomic_add(parent_response, base + y0 * w_next + x1, d)
+                if y1 != y0:
+                    wp.atomic_add(parent_response, base + y1 * w_next + x0, d)
+                    if x1 != x0:
+                        wp.atomic_add(parent_response, base + y1 * w_next + x1, d)
+                return
+        _add_level_support(texel_response, level_offset[m, lv] // channels, w, h, u, v, w_next, h_next, 1, f, d)
+        return
+    # Magnified (or exactly on a level): the bilinear taps with a positive weight.
+    x0, x1, tx = _bilinear_taps(u, w)
+    y0, y1, ty = _bilinear_taps(v, h)
+    base = level_offset[m, lv] // channels
+    has_x1 = x1 != x0 and tx > 0.0
+    has_y1 = y1 != y0 and ty > 0.0
+    wp.atomic_add(texel_response, base + y0 * w + x0, d)
+    if has_x1:
+        wp.atomic_add(texel_response, base + y0 * w + x1, d)
+    if has_y1:
+        wp.atomic_add(texel_response, base + y1 * w + x0, d)
+        if has_x1:
+            wp.atomic_add(texel_response, base + y1 * w + x1, d)
+
+
 @wp.kernel(enable_backward=False)
 def perturbation_mip_level(
     seed: int,
@@ -247,7 +345,8 @@ def perturbation_mip_level(
 
 @wp.kernel(enable_backward=False)
 def gather_gradient(
-    texel_response: wp.array(dtype=float),  # [mip.size // C] from scatter_response
+    texel_response: wp.array(dtype=float),  # [mip.size // C] from scatter_response(_parents)
+    parent_response: wp.array(dtype=float),  # [mip.size // C] from scatter_response_parents (or zeros)
     texel_weight: wp.array(dtype=float),  # [mip.size // C]
     perturbation_mip: wp.array(dtype=float),  # [mip.size] from perturbation_mip_level
     seed: int,
@@ -264,7 +363,9 @@ def gather_gradient(
     grad_weight: wp.array(dtype=float),  # [layout.size // C] out, W_t
 ):
     """Push the pyramid down to level 0 (gather form: each texel walks up its ancestors), times
-    Z / Zbar, normalized by the summed footprint weight. Launch dim = (M, max_m width_m * height_m)."""
+    Z / Zbar, normalized by the summed footprint weight. The level-l value of a texel is
+    texel_response at its level-l ancestor plus parent_response at its level-(l+1) ancestor (the
+    fast scatter's entries, see the module docstring). Launch dim = (M, max_m width_m * height_m)."""
     m, i = wp.tid()
     n_levels = levels[m]
     if n_levels == 0:
@@ -276,10 +377,10 @@ def gather_gradient(
     k0 = off0 // channels + i
     r0 = texel_response[k0]
     wsum = texel_weight[k0]
-    acc = wp.vec3(0.0)
-    if r0 != 0.0:
-        for c in range(channels):
-            acc[c] = r0 * rademacher(seed, step, map_id, off0 + i * channels + c)
+    z = wp.vec3(0.0)  # Zbar^l at the level-l ancestor (Z itself at level 0)
+    for c in range(channels):
+        z[c] = rademacher(seed, step, map_id, off0 + i * channels + c)
+    acc = z * r0
     x = i % w0
     y = i // w0
     box = float(1.0)  # D^l[anc_l(t), t], the box-filter weight of t in its level-l ancestor
@@ -298,14 +399,16 @@ def gather_gradient(
         if x >= w or y >= h:
             break
         k = level_offset[m, lv] // channels + y * w + x
+        # Pixels of level lv - 1 that went through their parent taps: times Zbar^(lv-1).
+        acc = acc + z * parent_response[k]
         r = texel_response[k]
         wsum += texel_weight[k] * box
-        if r != 0.0:
-            if footprint_weighted != 0:
-                r = r * box
-            zo = level_offset[m, lv] + (y * w + x) * channels
-            for c in range(channels):
-                acc[c] = acc[c] + r * perturbation_mip[zo + c]
+        if footprint_weighted != 0:
+            r = r * box
+        zo = level_offset[m, lv] + (y * w + x) * channels
+        for c in range(channels):
+            z[c] = perturbation_mip[zo + c]
+        acc = acc + z * r
     grad_weight[k0] = wsum
     scale = float(0.0)
     if wsum > 0.0:

@@ -55,3 +55,27 @@ def test_clamp_rgb_and_ldr_engine(device, rng):
     ldr = Renderer(scene, lights=rig, device=device, ldr=True).render(cams).numpy()
     assert hdr[..., :3].max() > 1.0
     np.testing.assert_allclose(ldr[..., :3], np.clip(hdr[..., :3], 0, 1), atol=1e-6)
+
+
+def test_fill_per_view(device):
+    values = np.float32([0.5, -2.0, 3.0])
+    out = wp.zeros(3 * 7, dtype=float, device=device)
+    wp.launch(elementwise.fill_per_view, dim=21, device=device, inputs=[wp.array(values, device=device), 7],
+              outputs=[out])
+    np.testing.assert_array_equal(out.numpy(), np.repeat(values, 7))
+
+
+def test_check_finite_counts_and_clamps(device):
+    a = np.float32([0.5, np.nan, 2.0, -1.0, np.inf, -np.inf, 0.25])
+    arr = wp.array(a, device=device)
+    bad = wp.zeros(2, dtype=wp.int32, device=device)
+    wp.launch(elementwise.check_finite, dim=len(a), device=device, inputs=[arr, 0.0, 1.0, 1, bad])
+    assert bad.numpy().tolist() == [0, 3]
+    got = arr.numpy()
+    ok = np.isfinite(a)
+    np.testing.assert_array_equal(got[ok], np.clip(a[ok], 0, 1))
+    # lo > hi: count only, values untouched.
+    b = wp.array(np.float32([3.0, -4.0]), device=device)
+    wp.launch(elementwise.check_finite, dim=2, device=device, inputs=[b, 1.0, -1.0, 0, bad])
+    assert bad.numpy().tolist() == [0, 3]
+    np.testing.assert_array_equal(b.numpy(), [3.0, -4.0])

@@ -51,3 +51,35 @@ def test_pixel_loss_matches_reference(ycocg, colour_w, use_uncertainty, central,
     rl, rw = R.view_sums(out[0].numpy(), weight, V)
     np.testing.assert_allclose(view_loss.numpy(), rl, rtol=1e-5)
     np.testing.assert_allclose(view_weight.numpy(), rw, rtol=1e-5)
+
+
+@pytest.mark.parametrize("update", [0, 1])
+@pytest.mark.parametrize("central", [0, 1])
+def test_pixel_loss_update_is_loss_then_adam(update, central, device, rng):
+    """The fused kernel = pixel_loss, then adam_step on s with its grad_log_variance (pixels of
+    weight 0 excepted: their s and moments stay)."""
+    image, image_plus, image_minus, target, weight, s = _inputs(rng)
+    eps, eps_stab, colour_w = 1e-3, 1e-4, (0.1, 1.0, 1.0)
+    lr, b1, b2, adam_eps, t = 3e-2, 0.9, 0.999, 1e-8, 3
+    m0 = rng.normal(0, 1e-2, P).astype(np.float32)
+    v0 = rng.uniform(0, 1e-3, P).astype(np.float32)
+    arr = lambda a, dt: wp.array(a, dtype=dt, device=device)  # noqa: E731
+    s_arr, m_arr, v_arr = arr(s, float), arr(m0, float), arr(v0, float)
+    loss, response = wp.zeros(P, dtype=float, device=device), wp.zeros(P, dtype=float, device=device)
+    wp.launch(K.pixel_loss_update, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
+                      arr(weight, float), s_arr, m_arr, v_arr, wp.vec3(*colour_w), 1, 1, eps_stab, eps, central,
+                      update, lr, b1, b2, adam_eps, 1 - b1**t, 1 - b2**t, 1], outputs=[loss, response])
+    exp_loss, exp_d, exp_ds = R.pixel_loss(image, image_plus, image_minus, target, weight, s, colour_w, 1, 1,
+                                           eps_stab, eps, central)
+    np.testing.assert_allclose(loss.numpy(), exp_loss, rtol=1e-5, atol=1e-5 * np.abs(exp_loss).max())
+    np.testing.assert_allclose(response.numpy(), exp_d, rtol=1e-5, atol=1e-5 * np.abs(exp_d).max())
+    exp_s, exp_m, exp_v = s.copy(), m0.copy(), v0.copy()
+    if update:
+        on = weight > 0
+        ps, pm, pv = R.adam(s, exp_ds, m0, v0, lr, b1, b2, adam_eps, t, 1.0, -1.0)
+        exp_s[on], exp_m[on], exp_v[on] = ps[on], pm[on], pv[on]
+        assert np.abs(exp_s - s).max() > 1e-3  # the step moved s
+    np.testing.assert_allclose(s_arr.numpy(), exp_s, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(m_arr.numpy(), exp_m, rtol=1e-4, atol=1e-7)
+    np.testing.assert_allclose(v_arr.numpy(), exp_v, rtol=1e-4, atol=1e-9)

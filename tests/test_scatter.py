@@ -51,6 +51,7 @@ class Scatter:
         mip = self.buf.mip
         self.pyr_response = wp.zeros(mip.size // layout.channels, dtype=float, device=device)
         self.pyr_weight = wp.zeros_like(self.pyr_response)
+        self.pyr_parent = wp.zeros_like(self.pyr_response)
         self.zbar = wp.zeros(mip.size, dtype=float, device=device)
         self.grad = wp.zeros(layout.size, dtype=float, device=device)
         self.grad_weight = wp.zeros(layout.size // layout.channels, dtype=float, device=device)
@@ -58,20 +59,27 @@ class Scatter:
         self.rows = self.buf.levels.shape[0]
 
     def __call__(self, response, material, uv, uv_dx, uv_dy, weight, step, footprint_weighted=0,
-                 min_weight=0.0, accumulate_weight=1):
+                 min_weight=0.0, accumulate_weight=1, parents=False):
+        """parents: use scatter_response_parents (the fast path; no weight accumulation)."""
         dev, C = self.device, self.layout.channels
         self.pyr_response.zero_()
+        self.pyr_parent.zero_()
         if accumulate_weight:
             self.pyr_weight.zero_()
-        wp.launch(S.scatter_response, dim=len(material), device=dev,
-                  inputs=[response, material, uv, uv_dx, uv_dy, weight, *self.tables, C, footprint_weighted,
-                          accumulate_weight],
-                  outputs=[self.pyr_response, self.pyr_weight])
+        if parents:
+            wp.launch(S.scatter_response_parents, dim=len(material), device=dev,
+                      inputs=[response, material, uv, uv_dx, uv_dy, weight, *self.tables, C],
+                      outputs=[self.pyr_response, self.pyr_parent])
+        else:
+            wp.launch(S.scatter_response, dim=len(material), device=dev,
+                      inputs=[response, material, uv, uv_dx, uv_dy, weight, *self.tables, C, footprint_weighted,
+                              accumulate_weight],
+                      outputs=[self.pyr_response, self.pyr_weight])
         for lv in range(1, self.buf.max_levels):
             wp.launch(S.perturbation_mip_level, dim=(self.rows, self.buf._level_texels[lv]), device=dev,
                       inputs=[SEED, step, MAP_ID, lv, *self.tables, C], outputs=[self.zbar])
         wp.launch(S.gather_gradient, dim=(self.rows, self.buf._level_texels[0]), device=dev,
-                  inputs=[self.pyr_response, self.pyr_weight, self.zbar, SEED, step, MAP_ID, *self.tables, C,
+                  inputs=[self.pyr_response, self.pyr_parent, self.pyr_weight, self.zbar, SEED, step, MAP_ID, *self.tables, C,
                           footprint_weighted, min_weight],
                   outputs=[self.grad, self.grad_weight])
         return self.grad.numpy(), self.grad_weight.numpy()
@@ -107,6 +115,31 @@ def test_scatter_matches_reference(name, footprint_weighted, device, rng):
     rgrad2, _ = R.scatter_gradient(*pix, layout, SEED, 4, MAP_ID, footprint_weighted, min_weight=0.05)
     np.testing.assert_allclose(gw2, rgw, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(grad2, rgrad2, rtol=1e-5, atol=1e-5 * np.abs(rgrad2).max())
+
+
+@pytest.mark.parametrize("name", ["base_color", "roughness"])
+def test_parent_tap_scatter_matches_reference(name, device, rng):
+    """The fast scatter (parent taps at level l + 1) gives the general scatter's gradient: on
+    power-of-two maps (the fast path), odd and non-square ones (the fallback), uvs on the seam
+    and at texel centres (weights of exactly 0)."""
+    shapes = [(16, 16), (5, 6), (4, 8), None, (8, 2)]
+    layout = make_layout(name, shapes)
+    pix = list(random_pixels(rng, 600, shapes, minified_fraction=0.7, max_lambda=4.0))
+    # Texel-centre uvs on the 16 x 16 map: bilinear weights of exactly 0 at some level.
+    pix[2][:40] = ((rng.integers(0, 16, (40, 2)) + 0.5) / 16).astype(np.float32)
+    pix[1][:40] = 0
+    scatter = Scatter(layout, device)
+    arrs = [_v(pix[0], float, device), _v(pix[1], wp.int32, device), _v(pix[2], wp.vec2, device),
+            _v(pix[3], wp.vec2, device), _v(pix[4], wp.vec2, device), _v(pix[5], float, device)]
+    scatter(*arrs, step=3, min_weight=0.05)  # the static weights, as the optimizer's first step
+    assert scatter.pyr_parent.numpy().max() == 0.0
+    for step in (3, 4):
+        grad, gw = scatter(*arrs, step=step, min_weight=0.05, accumulate_weight=0, parents=True)
+        rgrad, rgw = R.scatter_gradient(*pix, layout, SEED, step, MAP_ID, 0, min_weight=0.05)
+        np.testing.assert_allclose(gw, rgw, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(grad, rgrad, rtol=1e-5, atol=1e-5 * np.abs(rgrad).max())
+    # The fast path did carry most minified pixels (the test would pass vacuously otherwise).
+    assert (scatter.pyr_parent.numpy() != 0).sum() > 40
 
 
 def test_never_hit_texels_get_their_share(device, rng):

@@ -6,20 +6,30 @@ import numpy as np
 import warp as wp
 
 from .kernels import deformation as kernels
-from .kernels.elementwise import multiply
+from .kernels.elementwise import check_finite, multiply
 
 
 class DeformationGrids:
     """V grids of g x g offsets (dx, dy) in target pixels, 'align corners' node placement
     (kernels/deformation.py), all zero at the start (the identity warp)."""
 
-    def __init__(self, targets: np.ndarray, masks: np.ndarray, grid_size: int, device):
+    def __init__(self, targets: np.ndarray, masks: np.ndarray | None, grid_size: int, device):
+        """targets: [V,H,W,3] float32 (views of a larger array are fine); masks: [V,H,W] or None
+        (all ones), clamped to [0, 1] on the device. `nonfinite` counts the NaN / inf values of
+        the uploaded (target, mask) on the device; the caller reads it with its first sync."""
         V, H, W, _ = targets.shape
         self.V, self.H, self.W, self.g = V, H, W, int(grid_size)
         self.device = device
         P = V * H * W
-        self.target = wp.array(np.ascontiguousarray(targets.reshape(P, 3)), dtype=wp.vec3, device=device)
-        self.mask = wp.array(np.ascontiguousarray(masks.reshape(P)), dtype=float, device=device)
+        self.target = wp.array(np.ascontiguousarray(targets, np.float32).reshape(P, 3), dtype=wp.vec3, device=device)
+        if masks is None:
+            self.mask = wp.full(P, 1.0, dtype=float, device=device)
+        else:
+            self.mask = wp.array(np.ascontiguousarray(masks, np.float32).reshape(P), dtype=float, device=device)
+        self.nonfinite = wp.zeros(2, dtype=wp.int32, device=device)
+        wp.launch(check_finite, dim=3 * P, device=device, inputs=[self.target.view(float).reshape((3 * P,)), 1.0, -1.0, 0,
+                                                                  self.nonfinite])
+        wp.launch(check_finite, dim=P, device=device, inputs=[self.mask, 0.0, 1.0, 1, self.nonfinite])
         n = V * self.g * self.g
         # Adam sees the vec2 arrays as flat floats (zero-copy views).
         self.offsets = wp.zeros(n, dtype=wp.vec2, device=device)

@@ -11,11 +11,16 @@ from .kernels import scatter as scatter_kernels
 from .texture_set import MipTables
 from .textures import MapLayout
 
-_THREADS_PER_VIEW = 256
+
+def _threads_per_view(pixels: int) -> int:
+    """About 256 pixels per thread, at most 4096 threads per view: enough threads to keep a GPU's
+    memory busy (256 per view left the reduction at 1.8 ms for 36 x 1024^2 on an H200), few
+    enough that the per-thread atomics on the V outputs stay cheap."""
+    return max(1, min(4096, pixels // 256))
 
 
 class PixelLoss:
-    """Per-pixel robust loss of one step: outputs `d` (the FD response times g) and `ds`."""
+    """Per-pixel robust loss of one step: outputs `d` (the FD response times g) and `loss`."""
 
     def __init__(self, views: int, height: int, width: int, device):
         self.V, self.H, self.W = views, height, width
@@ -29,14 +34,27 @@ class PixelLoss:
         self.want_value = True  # False: skip the per-view reduction and its host read-back
 
     def evaluate(self, image, image_plus, image_minus, target, weight, log_variance, color_weights, ycocg,
-                 use_uncertainty, eps_stab, eps, central) -> float:
-        """Fills `loss`, `d`, `ds`; returns the weighted mean loss over all views (None when
-        `want_value` is off, so a GPU step never waits for the host)."""
+                 use_uncertainty, eps_stab, eps, central, update=None, lr: float = 0.0) -> float:
+        """Fills `d` (and `loss` when `want_value`); returns the weighted mean loss over all views
+        (None when `want_value` is off, so a GPU step never waits for the host).
+
+        update: the uncertainty's `Adam` (over `log_variance`): its step with rate `lr` on
+        w * dL/ds is fused into the same pass (kernels/loss.pixel_loss_update)."""
         minus = image_minus if image_minus is not None else image
-        wp.launch(loss_kernels.pixel_loss, dim=self.loss.shape[0], device=self.device,
-                  inputs=[image, image_plus, minus, target, weight, log_variance, color_weights, int(ycocg),
-                          int(use_uncertainty), float(eps_stab), float(eps), int(bool(central))],
-                  outputs=[self.loss, self.d, self.ds])
+        step = update is not None and bool(use_uncertainty)
+        if step:
+            update.t += 1
+            b1, b2, t = update.beta1, update.beta2, update.t
+            moments = [update.m, update.v]
+            adam = [float(lr), b1, b2, update.eps, 1.0 - b1**t, 1.0 - b2**t]
+        else:
+            moments = [self.ds, self.ds]  # not read
+            adam = [0.0, 0.9, 0.999, 1e-8, 1.0, 1.0]
+        wp.launch(loss_kernels.pixel_loss_update, dim=self.loss.shape[0], device=self.device,
+                  inputs=[image, image_plus, minus, target, weight, log_variance, *moments, color_weights, int(ycocg),
+                          int(use_uncertainty), float(eps_stab), float(eps), int(bool(central)), int(step), *adam,
+                          int(self.want_value)],
+                  outputs=[self.loss, self.d])
         if not self.want_value:
             return None
         view_loss, view_weight = self.view_sums(weight)
@@ -46,8 +64,9 @@ class PixelLoss:
         """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""
         self.view_loss.zero_()
         self.view_weight.zero_()
-        wp.launch(loss_kernels.view_sums, dim=self.V * _THREADS_PER_VIEW, device=self.device,
-                  inputs=[self.loss, weight, self.H * self.W, _THREADS_PER_VIEW],
+        threads = _threads_per_view(self.H * self.W)
+        wp.launch(loss_kernels.view_sums, dim=self.V * threads, device=self.device,
+                  inputs=[self.loss, weight, self.H * self.W, threads],
                   outputs=[self.view_loss, self.view_weight])
         return self.view_loss.numpy(), self.view_weight.numpy()
 
@@ -68,6 +87,7 @@ class _MapTables(MipTables):
         C = layout.channels
         self.texel_response = wp.zeros(max(self.mip.size // C, 1), dtype=float, device=device)
         self.texel_weight = wp.zeros_like(self.texel_response)
+        self.parent_response = wp.zeros_like(self.texel_response)
         self.perturbation_mip = wp.zeros(max(self.mip.size, 1), dtype=float, device=device)
         self.grad = wp.zeros(max(layout.size, 1), dtype=float, device=device)
         self.grad_weight = wp.zeros(max(layout.size // C, 1), dtype=float, device=device)
@@ -99,25 +119,29 @@ class FiniteDifferenceEstimator:
         return out
 
     def texture_gradient(self, name, response: wp.array, weight: wp.array, seed, step, map_id) -> wp.array:
-        """Scatter `response` (d_p, already times the pixel weight) into the map's texel gradient."""
+        """Scatter `response` (d_p, already times the pixel weight) into the map's texel gradient.
+
+        The first call also accumulates the static texel weights (the general scatter); later
+        calls take the fast parent-tap form (kernels/scatter.py), about 4 atomics per pixel."""
         t = self.maps[name]
         uvm = self.uv_map
         t.texel_response.zero_()
-        first = not t.weight_ready
-        if first:
+        t.parent_response.zero_()
+        tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
+        geometry = [response, uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, weight]
+        if not t.weight_ready:
             t.texel_weight.zero_()
-        wp.launch(scatter_kernels.scatter_response, dim=response.shape[0], device=self.device,
-                  inputs=[response, uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, weight, t.level_offset,
-                          t.level_width, t.level_height, t.levels, t.channels, 0, int(first)],
-                  outputs=[t.texel_response, t.texel_weight])
-        t.weight_ready = True
+            wp.launch(scatter_kernels.scatter_response, dim=response.shape[0], device=self.device,
+                      inputs=[*geometry, *tables, 0, 1], outputs=[t.texel_response, t.texel_weight])
+            t.weight_ready = True
+        else:
+            wp.launch(scatter_kernels.scatter_response_parents, dim=response.shape[0], device=self.device,
+                      inputs=[*geometry, *tables], outputs=[t.texel_response, t.parent_response])
         for lv in range(1, t.max_levels):
             wp.launch(scatter_kernels.perturbation_mip_level, dim=(t.rows, t.level_texels[lv]), device=self.device,
-                      inputs=[int(seed), int(step), int(map_id), lv, t.level_offset, t.level_width,
-                              t.level_height, t.levels, t.channels], outputs=[t.perturbation_mip])
+                      inputs=[int(seed), int(step), int(map_id), lv, *tables], outputs=[t.perturbation_mip])
         wp.launch(scatter_kernels.gather_gradient, dim=(t.rows, t.level_texels[0] if t.max_levels else 1),
                   device=self.device,
-                  inputs=[t.texel_response, t.texel_weight, t.perturbation_mip, int(seed), int(step), int(map_id),
-                          t.level_offset, t.level_width, t.level_height, t.levels, t.channels, 0,
-                          self.min_weight], outputs=[t.grad, t.grad_weight])
+                  inputs=[t.texel_response, t.parent_response, t.texel_weight, t.perturbation_mip, int(seed),
+                          int(step), int(map_id), *tables, 0, self.min_weight], outputs=[t.grad, t.grad_weight])
         return t.grad

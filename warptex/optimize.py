@@ -22,21 +22,20 @@ from .errors import WarptexError
 from .estimator import FiniteDifferenceEstimator, PixelLoss
 from .adam import Adam
 from .deformation import DeformationGrids
+from .kernels.elementwise import fill_per_view
 from .textures import MAP_NAMES, MAP_RANGE, Textures
 
 
 @dataclass
 class OptimizeResult:
-    """What `optimize` returns: numpy arrays, ready to save or inspect."""
+    """What `optimize` returns: numpy arrays, ready to save or inspect.
+
+    `uncertainty`, `grids` and `warped_targets` stay on the device until first read (at 36 x
+    1024^2 they are 600 MB, whose copy to pageable host memory took longer than 50 optimization
+    steps on an H200); the maps in `textures` are always copied."""
 
     textures: Textures
     """The optimized maps (same layout as the input)."""
-    uncertainty: np.ndarray
-    """[V,H,W] float32 log-variance s = log sigma^2 per view and pixel."""
-    grids: np.ndarray
-    """[V,g,g,2] float32 deformation-grid offsets in target pixels (dx, dy)."""
-    warped_targets: np.ndarray
-    """[V,H,W,3] float32 targets warped by the final grids."""
     history: dict = field(default_factory=dict)
     """Per logged step: step, phase, loss, seconds."""
     config: OptimizeConfig | None = None
@@ -44,6 +43,29 @@ class OptimizeResult:
     interrupted: bool = False
     timings: dict = field(default_factory=dict)
     """Seconds spent per stage (render, loss, grid, scatter, adam), synchronized per stage."""
+    _device_state: object = field(default=None, repr=False)
+    _arrays: dict | None = field(default=None, repr=False)
+
+    def _fetch(self, name):
+        if self._arrays is None:
+            self._arrays = self._device_state()
+            self._device_state = None  # the device buffers can go
+        return self._arrays[name]
+
+    @property
+    def uncertainty(self) -> np.ndarray:
+        """[V,H,W] float32 log-variance s = log sigma^2 per view and pixel."""
+        return self._fetch("uncertainty")
+
+    @property
+    def grids(self) -> np.ndarray:
+        """[V,g,g,2] float32 deformation-grid offsets in target pixels (dx, dy)."""
+        return self._fetch("grids")
+
+    @property
+    def warped_targets(self) -> np.ndarray:
+        """[V,H,W,3] float32 targets warped by the final grids."""
+        return self._fetch("warped_targets")
 
 
 def _as_pixels(array, device, dtype, count: int, what: str):
@@ -66,42 +88,50 @@ def _as_pixels(array, device, dtype, count: int, what: str):
 
 
 def _check_inputs(cameras, targets, masks):
-    targets = np.asarray(targets, np.float32)
+    """Shapes only; the values (NaN / inf, mask range) are checked on the device after the
+    upload (DeformationGrids), which is much cheaper than host passes at 36 x 1024^2.
+    Returns (rgb [V,H,W,3] float32, possibly a view; mask [V,H,W] or None; what the mask is)."""
+    targets = np.asarray(targets)
+    if targets.dtype != np.float32:
+        targets = targets.astype(np.float32)
     V, H, W = len(cameras), cameras.height, cameras.width
     if targets.ndim != 4 or targets.shape[3] not in (3, 4):
         raise WarptexError(f"targets must be [V,H,W,3|4], got shape {targets.shape}")
     if targets.shape[:3] != (V, H, W):
         raise WarptexError(f"targets are {targets.shape[0]} views of {targets.shape[2]}x{targets.shape[1]}, "
                            f"cameras are {V} views of {W}x{H}")
-    if not np.isfinite(targets).all():
-        raise WarptexError("targets contain NaN or infinite values")
-    m = np.ones((V, H, W), np.float32)
-    if targets.shape[3] == 4:
-        m *= np.clip(targets[..., 3], 0, 1)
+    mask, what = (targets[..., 3], "targets") if targets.shape[3] == 4 else (None, "masks")
     if masks is not None:
         masks = np.asarray(masks, np.float32)
         if masks.shape != (V, H, W):
             raise WarptexError(f"masks must be [V,H,W] = {(V, H, W)}, got {masks.shape}")
-        if not np.isfinite(masks).all():
-            raise WarptexError("masks contain NaN or infinite values")
-        m *= np.clip(masks, 0, 1)
-    return np.ascontiguousarray(targets[..., :3]), m
+        if mask is None:
+            mask = masks
+        else:
+            # NaN in either survives the product (NaN * 0 = NaN), so the device check still sees it.
+            mask, what = np.clip(mask, 0, 1) * np.clip(masks, 0, 1), "targets or masks"
+    return targets[..., :3], mask, what
 
 
 class _ViewBatch:
     """The per-view state of one batch of views rendered together: the uv map, the uncertainty
     maps and grids with their Adam states, the loss buffers, and the batch's last render."""
 
-    def __init__(self, engine, cameras, index, target_rgb, target_mask, config, layouts, device):
+    def __init__(self, engine, cameras, index, target_rgb, target_mask, mask_name, config, layouts, device):
         self.cameras = cameras
         self.index = index  # the batch's views, in the caller's numbering
         V, H, W = len(cameras), cameras.height, cameras.width
         self.P = V * H * W
+        self.grids = DeformationGrids(target_rgb, target_mask, config.grid_size, device)
+        bad_target, bad_mask = (int(x) for x in self.grids.nonfinite.numpy())
+        if bad_target:
+            raise WarptexError(f"targets contain NaN or infinite values ({bad_target} of them)")
+        if bad_mask:
+            raise WarptexError(f"{mask_name} contain NaN or infinite values ({bad_mask} of them)")
         uvm = engine.uv_map(cameras)
         self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
         self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device)
         self.loss = PixelLoss(V, H, W, device)
-        self.grids = DeformationGrids(target_rgb, target_mask, config.grid_size, device)
         # Identity grids: the weight is coverage x mask; only its V per-view sums come back.
         _, weight = self.grids.warp(self.coverage)
         _, seen = self.loss.view_sums(weight)
@@ -134,7 +164,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     that take turns, one batch per step; each batch keeps its own uncertainty maps and grids.
     """
     config = config or OptimizeConfig()
-    target_rgb, target_mask = _check_inputs(cameras, targets, masks)
+    target_rgb, target_mask, mask_name = _check_inputs(cameras, targets, masks)
     device = device or getattr(engine, "device", None) or "cpu"
     start = textures if textures is not None else engine.textures
     V, H, W = len(cameras), cameras.height, cameras.width
@@ -150,8 +180,10 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     order = np.arange(V) if k == V else np.random.default_rng(config.seed).permutation(V)
     groups = [np.sort(order[i:i + k]) for i in range(0, V, k)]
     layouts = {n: start.layouts[n] for n in names}
-    batches = [_ViewBatch(engine, cameras, g, target_rgb, target_mask, config, layouts, device) if len(g) == V
-               else _ViewBatch(engine, cameras[g], g, target_rgb[g], target_mask[g], config, layouts, device)
+    batches = [_ViewBatch(engine, cameras, g, target_rgb, target_mask, mask_name, config, layouts, device)
+               if len(g) == V else
+               _ViewBatch(engine, cameras[g], g, target_rgb[g], None if target_mask is None else target_mask[g],
+                          mask_name, config, layouts, device)
                for g in groups]
 
     params = {n: wp.array(start[n], dtype=wp.float32, device=device) for n in names}
@@ -203,7 +235,8 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                 s_init = np.log(np.maximum(per_view, 1e-8)).astype(np.float32)
             else:
                 s_init = np.full(len(batch.index), config.uncertainty_init, np.float32)
-            batch.s.assign(np.repeat(s_init, H * W))
+            wp.launch(fill_per_view, dim=batch.P, device=device,
+                      inputs=[wp.array(s_init, dtype=float, device=device), H * W], outputs=[batch.s])
 
     phases = config.phases()
     history = {"step": [], "phase": [], "loss": [], "objective": [], "seconds": []}
@@ -255,24 +288,26 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     for n in names:
         out.data[n] = params[n].numpy().copy()
     g = config.grid_size
-    uncertainty = np.zeros((V, H, W), np.float32)
-    grids_out = np.zeros((V, g, g, 2), np.float32)
-    warped_out = np.zeros((V, H, W, 3), np.float32)
-    for batch in batches:
-        warped, _ = batch.grids.warp(batch.coverage)
-        uncertainty[batch.index] = batch.s.numpy().reshape(-1, H, W)
-        grids_out[batch.index] = batch.grids.offsets_numpy()
-        warped_out[batch.index] = warped.numpy().reshape(-1, H, W, 3)
+    # Only the arrays the result needs stay referenced (not the batches' other buffers).
+    kept = [(batch.index, batch.s, batch.grids.offsets_flat, batch.grids.warp(batch.coverage)[0]) for batch in batches]
+
+    def device_state():
+        arrays = {"uncertainty": np.zeros((V, H, W), np.float32), "grids": np.zeros((V, g, g, 2), np.float32),
+                  "warped_targets": np.zeros((V, H, W, 3), np.float32)}
+        for index, s, offsets, warped in kept:
+            arrays["uncertainty"][index] = s.numpy().reshape(-1, H, W)
+            arrays["grids"][index] = offsets.numpy().reshape(-1, g, g, 2)
+            arrays["warped_targets"][index] = warped.numpy().reshape(-1, H, W, 3)
+        return arrays
+
     return OptimizeResult(
         textures=out,
-        uncertainty=uncertainty,
-        grids=grids_out,
-        warped_targets=warped_out,
         history=history,
         config=config,
         steps_done=steps_done,
         interrupted=interrupted,
         timings=timings,
+        _device_state=device_state,
     )
 
 
@@ -304,11 +339,11 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
             minus = estimator.perturbed(name, params[name], config.seed, step, map_id, config.eps, -1.0)
             image_minus = timed("render", render, {**params, name: minus})
         w, ycc = color_space(name)
+        # The uncertainty's Adam step runs inside the loss pass (s is read there anyway).
         value = timed("loss", loss.evaluate, image, image_plus, image_minus, warped, weight, s, w, ycc,
-                      int(config.use_uncertainty), config.eps_stab, config.eps, config.central)
+                      int(config.use_uncertainty), config.eps_stab, config.eps, config.central,
+                      s_adam if phase.uncertainty else None, config.uncertainty_lr)
         total = value if total is None else total
-        if phase.uncertainty:
-            timed("adam", s_adam.step, loss.ds, config.uncertainty_lr)
         grad = timed("scatter", estimator.texture_gradient, name, loss.d, weight, config.seed, step, map_id)
         timed("adam", tex_adam[name].step, grad, config.texture_lr * lr_scale)
     # The maps changed: the next step (and the next map's baseline) needs a fresh render.
