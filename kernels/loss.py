@@ -12,6 +12,20 @@ from .robust import robust_loss, robust_loss_grad_e, robust_loss_grad_s
 wp.set_module_options({"enable_backward": False})
 
 
+@wp.func
+def fd_response(image_plus: wp.array(dtype=wp.vec4), image_minus: wp.array(dtype=wp.vec4), p: int, rgb: wp.vec3,
+                g: wp.vec3, eps: float, central: int) -> float:
+    """g . dI_p: the loss gradient along the engine's finite-difference response at pixel p
+    (image_minus is read only for the central difference)."""
+    ip = image_plus[p]
+    if central != 0:
+        im = image_minus[p]
+        di = (wp.vec3(ip[0], ip[1], ip[2]) - wp.vec3(im[0], im[1], im[2])) / (2.0 * eps)
+    else:
+        di = (wp.vec3(ip[0], ip[1], ip[2]) - rgb) / eps
+    return wp.dot(g, di)
+
+
 @wp.kernel(enable_backward=False)
 def pixel_loss(
     image: wp.array(dtype=wp.vec4),  # [P] render at T: rgb (+ coverage in w, unused here)
@@ -47,14 +61,8 @@ def pixel_loss(
     if use_uncertainty != 0:
         s = log_variance[p]
     g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
-    ip = image_plus[p]
-    if central != 0:
-        im = image_minus[p]
-        di = (wp.vec3(ip[0], ip[1], ip[2]) - wp.vec3(im[0], im[1], im[2])) / (2.0 * eps)
-    else:
-        di = (wp.vec3(ip[0], ip[1], ip[2]) - rgb) / eps
     loss[p] = w * robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
-    response[p] = w * wp.dot(g, di)
+    response[p] = w * fd_response(image_plus, image_minus, p, rgb, g, eps, central)
     if use_uncertainty != 0:
         grad_log_variance[p] = w * robust_loss_grad_s(e, s, colour_weights, ycocg, eps_stab)
     else:
@@ -107,15 +115,9 @@ def pixel_loss_update(
     if use_uncertainty != 0:
         s = log_variance[p]
     g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
-    ip = image_plus[p]
-    if central != 0:
-        im = image_minus[p]
-        di = (wp.vec3(ip[0], ip[1], ip[2]) - wp.vec3(im[0], im[1], im[2])) / (2.0 * eps)
-    else:
-        di = (wp.vec3(ip[0], ip[1], ip[2]) - rgb) / eps
     if want_loss != 0:
         loss[p] = w * robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
-    response[p] = w * wp.dot(g, di)
+    response[p] = w * fd_response(image_plus, image_minus, p, rgb, g, eps, central)
     if update != 0 and use_uncertainty != 0:
         gs = w * robust_loss_grad_s(e, s, colour_weights, ycocg, eps_stab)
         mi = beta1 * s_m[p] + (1.0 - beta1) * gs

@@ -150,3 +150,98 @@ def sample_trilinear(ts: TextureSet, material: int, uv: wp.vec2, uv_dx: wp.vec2,
         c1 = sample_bilinear(ts, material, l0 + 1, uv)
         return c0 + (c1 - c0) * t
     return c0
+
+
+@wp.func
+def same_chain(a: TextureSet, b: TextureSet, material: int) -> bool:
+    """Whether two maps of `material` have the same level-0 size (hence the same mip chain), so
+    their trilinear samples share the level of detail, the taps and the weights."""
+    if b.levels[material] != a.levels[material]:
+        return False
+    return b.level_width[material, 0] == a.level_width[material, 0] and (
+        b.level_height[material, 0] == a.level_height[material, 0])
+
+
+@wp.func
+def blend_level(ts: TextureSet, material: int, level: int, i00: int, i10: int, i01: int, i11: int,
+                tx: float, ty: float) -> wp.vec3:
+    """The bilinear blend of four texel indices of `level` (sample_bilinear's last step)."""
+    base = ts.level_offset[material, level]
+    c00 = fetch_texel(ts, base, i00)
+    c10 = fetch_texel(ts, base, i10)
+    c01 = fetch_texel(ts, base, i01)
+    c11 = fetch_texel(ts, base, i11)
+    top = c00 + (c10 - c00) * tx
+    bottom = c01 + (c11 - c01) * tx
+    return top + (bottom - top) * ty
+
+
+@wp.func
+def level_taps(level_width: int, level_height: int, uv: wp.vec2):
+    """sample_bilinear's wrapped taps at one level: the texel indices (00, 10, 01, 11) of the 2x2
+    footprint and the blend weights (tx, ty)."""
+    w = level_width
+    h = level_height
+    u = uv[0] - wp.floor(uv[0])
+    v = uv[1] - wp.floor(uv[1])
+    sx = u * float(w) - 0.5
+    sy = v * float(h) - 0.5
+    fx = wp.floor(sx)
+    fy = wp.floor(sy)
+    x0 = int(fx)
+    y0 = int(fy)
+    if x0 < 0:
+        x0 = x0 + w
+    if y0 < 0:
+        y0 = y0 + h
+    x1 = x0 + 1
+    y1 = y0 + 1
+    if x1 >= w:
+        x1 = x1 - w
+    if y1 >= h:
+        y1 = y1 - h
+    return wp.vec4i(y0 * w + x0, y0 * w + x1, y1 * w + x0, y1 * w + x1), wp.vec2(sx - fx, sy - fy)
+
+
+@wp.func
+def sample_material_maps(base_map: TextureSet, rough_map: TextureSet, metal_map: TextureSet, material: int,
+                         uv: wp.vec2, uv_dx: wp.vec2, uv_dy: wp.vec2):
+    """(base colour vec3, roughness, metallic): the three `sample_trilinear`s, bit for bit, with
+    the level of detail and the taps computed once for the maps that share base colour's chain
+    (glTF keeps roughness and metallic in one texture, usually of the base colour's size), so the
+    common case does one set of index arithmetic instead of three."""
+    if material < 0 or base_map.levels[material] == 0:
+        return (sample_trilinear(base_map, material, uv, uv_dx, uv_dy),
+                sample_trilinear(rough_map, material, uv, uv_dx, uv_dy)[0],
+                sample_trilinear(metal_map, material, uv, uv_dx, uv_dy)[0])
+    share_r = same_chain(base_map, rough_map, material)
+    share_m = same_chain(base_map, metal_map, material)
+    lam = mip_lambda(base_map, material, uv_dx, uv_dy)
+    l0 = int(wp.floor(lam))
+    t = lam - float(l0)
+    n_levels = base_map.levels[material]
+    lv = wp.clamp(l0, 0, n_levels - 1)
+    taps, f = level_taps(base_map.level_width[material, lv], base_map.level_height[material, lv], uv)
+    base = blend_level(base_map, material, lv, taps[0], taps[1], taps[2], taps[3], f[0], f[1])
+    rough = float(1.0)
+    metal = float(1.0)
+    if share_r:
+        rough = blend_level(rough_map, material, lv, taps[0], taps[1], taps[2], taps[3], f[0], f[1])[0]
+    if share_m:
+        metal = blend_level(metal_map, material, lv, taps[0], taps[1], taps[2], taps[3], f[0], f[1])[0]
+    if t > 0.0:
+        lv = wp.clamp(l0 + 1, 0, n_levels - 1)
+        taps, f = level_taps(base_map.level_width[material, lv], base_map.level_height[material, lv], uv)
+        base1 = blend_level(base_map, material, lv, taps[0], taps[1], taps[2], taps[3], f[0], f[1])
+        base = base + (base1 - base) * t
+        if share_r:
+            rough1 = blend_level(rough_map, material, lv, taps[0], taps[1], taps[2], taps[3], f[0], f[1])[0]
+            rough = rough + (rough1 - rough) * t
+        if share_m:
+            metal1 = blend_level(metal_map, material, lv, taps[0], taps[1], taps[2], taps[3], f[0], f[1])[0]
+            metal = metal + (metal1 - metal) * t
+    if not share_r:
+        rough = sample_trilinear(rough_map, material, uv, uv_dx, uv_dy)[0]
+    if not share_m:
+        metal = sample_trilinear(metal_map, material, uv, uv_dx, uv_dy)[0]
+    return base, rough, metal

@@ -145,6 +145,30 @@ def _axis_support(u: float, size: int, size_next: int, use_next: int):
     return idx, a, b, n
 
 
+@wp.func
+def _add_level_support(texel_response: wp.array(dtype=float), texel_weight: wp.array(dtype=float), base: int,
+                       w: int, h: int, u: float, v: float, w_next: int, h_next: int, use_next: int, f: float,
+                       d: float, wgt: float, footprint_weighted: int, accumulate_weight: int):
+    """The general support of one pixel at level l (the deduplicated union of its level-l taps
+    and the level-l children of its level-(l+1) taps): d_p (or c * d_p) into every level-l texel
+    with c > 0, and wgt * c into texel_weight when accumulate_weight = 1."""
+    xi, xa, xb, nx = _axis_support(u, w, w_next, use_next)
+    yi, ya, yb, ny = _axis_support(v, h, h_next, use_next)
+    for j in range(ny):
+        for i in range(nx):
+            # Trilinear weight of level-l texel (x, y): level l directly plus level l + 1 through
+            # the box filter, i.e. c_k with S_pt = c_k * D^l[k, t].
+            c = (1.0 - f) * xa[i] * ya[j] + f * xb[i] * yb[j]
+            if c > 0.0:
+                k = base + yi[j] * w + xi[i]
+                if footprint_weighted != 0:
+                    wp.atomic_add(texel_response, k, c * d)
+                else:
+                    wp.atomic_add(texel_response, k, d)
+                if accumulate_weight != 0:
+                    wp.atomic_add(texel_weight, k, wgt * c)
+
+
 @wp.kernel(enable_backward=False)
 def scatter_response(
     response: wp.array(dtype=float),  # [P] d_p from kernels/loss.pixel_loss (already times weight)
@@ -191,36 +215,8 @@ def scatter_response(
     q = uv[p]
     u = q[0] - wp.floor(q[0])
     v = q[1] - wp.floor(q[1])
-    xi, xa, xb, nx = _axis_support(u, w, w_next, use_next)
-    yi, ya, yb, ny = _axis_support(v, h, h_next, use_next)
-    base = level_offset[m, lv] // channels
-    for j in range(ny):
-        for i in range(nx):
-            # Trilinear weight of level-l texel (x, y): level l directly plus level l + 1 through
-            # the box filter, i.e. c_k with S_pt = c_k * D^l[k, t].
-            c = (1.0 - f) * xa[i] * ya[j] + f * xb[i] * yb[j]
-            if c > 0.0:
-                k = base + yi[j] * w + xi[i]
-                if footprint_weighted != 0:
-                    wp.atomic_add(texel_response, k, c * d)
-                else:
-                    wp.atomic_add(texel_response, k, d)
-                if accumulate_weight != 0:
-                    wp.atomic_add(texel_weight, k, wgt * c)
-
-
-@wp.func
-def _add_level_support(texel_response: wp.array(dtype=float), base: int, w: int, h: int, u: float, v: float,
-                       w_next: int, h_next: int, use_next: int, f: float, d: float):
-    """The general (deduplicated union) support of one pixel at level l, unweighted: d_p into
-    every level-l texel with c > 0 (scatter_response's loop with footprint_weighted = 0)."""
-    xi, xa, xb, nx = _axis_support(u, w, w_next, use_next)
-    yi, ya, yb, ny = _axis_support(v, h, h_next, use_next)
-    for j in range(ny):
-        for i in range(nx):
-            c = (1.0 - f) * xa[i] * ya[j] + f * xb[i] * yb[j]
-            if c > 0.0:
-                wp.atomic_add(texel_response, base + yi[j] * w + xi[i], d)
+    _add_level_support(texel_response, texel_weight, level_offset[m, lv] // channels, w, h, u, v, w_next, h_next,
+                       use_next, f, d, wgt, footprint_weighted, accumulate_weight)
 
 
 @wp.kernel(enable_backward=False)
@@ -277,7 +273,8 @@ def scatter_response_parents(
                     if x1 != x0:
                         wp.atomic_add(parent_response, base + y1 * w_next + x1, d)
                 return
-        _add_level_support(texel_response, level_offset[m, lv] // channels, w, h, u, v, w_next, h_next, 1, f, d)
+        _add_level_support(texel_response, texel_response, level_offset[m, lv] // channels, w, h, u, v, w_next,
+                           h_next, 1, f, d, 1.0, 0, 0)
         return
     # Magnified (or exactly on a level): the bilinear taps with a positive weight.
     x0, x1, tx = _bilinear_taps(u, w)

@@ -6,7 +6,7 @@ import warp as wp
 wp.set_module_options({"enable_backward": False})
 
 from .post import post_process  # noqa: E402
-from .sampling import TextureSet, sample_trilinear  # noqa: E402
+from .sampling import TextureSet, sample_material_maps  # noqa: E402
 
 
 @wp.struct
@@ -137,12 +137,12 @@ def make_shade_kernel(shader_func):
         view_dir = wp.normalize(camera_centers[v] - surface.position)
 
         bcf = base_color_factor[m]
-        base = sample_trilinear(base_color_map, m, t, tdx, tdy)
+        base, rough, metal = sample_material_maps(base_color_map, roughness_map, metallic_map, m, t, tdx, tdy)
         mat = MaterialSample()
         mat.base_color = wp.vec3(base[0] * bcf[0], base[1] * bcf[1], base[2] * bcf[2])
         mat.alpha = bcf[3]
-        mat.roughness = sample_trilinear(roughness_map, m, t, tdx, tdy)[0] * roughness_factor[m]
-        mat.metallic = sample_trilinear(metallic_map, m, t, tdx, tdy)[0] * metallic_factor[m]
+        mat.roughness = rough * roughness_factor[m]
+        mat.metallic = metal * metallic_factor[m]
         mat.emissive = emissive_factor[m]
         mat.occlusion = 1.0
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warptex.kernels.sampling import TextureSet, sample_bilinear, sample_trilinear
+from warptex.kernels.sampling import TextureSet, sample_bilinear, sample_material_maps, sample_trilinear
 from warptex.reference import shading as ref
 from warptex.texture_set import TextureSetBuffer
 from warptex.textures import make_layout
@@ -32,6 +32,28 @@ def trilinear_kernel(
 ):
     i = wp.tid()
     out[i] = sample_trilinear(ts, material[i], uv[i], uv_dx[i], uv_dy[i])
+
+
+@wp.kernel(enable_backward=False)
+def material_maps_kernel(
+    base: TextureSet,
+    rough: TextureSet,
+    metal: TextureSet,
+    material: wp.array(dtype=wp.int32),
+    uv: wp.array(dtype=wp.vec2),
+    uv_dx: wp.array(dtype=wp.vec2),
+    uv_dy: wp.array(dtype=wp.vec2),
+    shared: wp.array(dtype=wp.vec3),
+    separate: wp.array(dtype=wp.vec3),
+):
+    i = wp.tid()
+    m = material[i]
+    b, r, mt = sample_material_maps(base, rough, metal, m, uv[i], uv_dx[i], uv_dy[i])
+    shared[2 * i] = b
+    shared[2 * i + 1] = wp.vec3(r, mt, 0.0)
+    separate[2 * i] = sample_trilinear(base, m, uv[i], uv_dx[i], uv_dy[i])
+    separate[2 * i + 1] = wp.vec3(sample_trilinear(rough, m, uv[i], uv_dx[i], uv_dy[i])[0],
+                                  sample_trilinear(metal, m, uv[i], uv_dx[i], uv_dy[i])[0], 0.0)
 
 
 # Odd and degenerate sizes on purpose: 7x5 (odd both ways), none, 1x6 (clamped child), 8x8.
@@ -108,3 +130,31 @@ def test_empty_layout_gives_valid_struct(device, rng):
     wp.launch(trilinear_kernel, dim=n, device=device, inputs=[
         buf.struct, wp.array(np.arange(n, dtype=np.int32) % 2, device=device), uv, uv, uv, out])
     np.testing.assert_array_equal(out.numpy(), 1.0)
+
+
+def test_material_maps_sampler_is_the_three_trilinear_samples(device, rng):
+    """The shared-taps sampler of the shading kernel returns exactly (bit for bit) the three
+    separate trilinear samples: maps of the same size (shared), of other sizes, absent ones."""
+    base_shapes = [(8, 8), (5, 7), None, (8, 8), (16, 4)]
+    rough_shapes = [(8, 8), (5, 7), (4, 4), None, (8, 8)]
+    metal_shapes = [(4, 4), (5, 7), None, (8, 8), (16, 4)]
+    sets = []
+    for name, shapes in (("base_color", base_shapes), ("roughness", rough_shapes), ("metallic", metal_shapes)):
+        layout = make_layout(name, shapes)
+        buf = TextureSetBuffer(layout, device)
+        buf.upload(rng.uniform(0, 1, layout.size).astype(np.float32))
+        sets.append(buf)
+    n = 400
+    material = rng.integers(-1, len(base_shapes), n).astype(np.int32)
+    uv = rng.uniform(-1.5, 2.5, (n, 2)).astype(np.float32)
+    scale = (2.0 ** rng.uniform(-3, 4, n) / 8).astype(np.float32)
+    uv_dx = np.stack([scale, scale * rng.uniform(-0.5, 0.5, n)], 1).astype(np.float32)
+    uv_dy = np.stack([scale * rng.uniform(-0.5, 0.5, n), scale], 1).astype(np.float32)
+    shared = wp.zeros(2 * n, dtype=wp.vec3, device=device)
+    separate = wp.zeros(2 * n, dtype=wp.vec3, device=device)
+    wp.launch(material_maps_kernel, dim=n, device=device,
+              inputs=[*(b.struct for b in sets), wp.array(material, dtype=wp.int32, device=device),
+                      wp.array(uv, dtype=wp.vec2, device=device), wp.array(uv_dx, dtype=wp.vec2, device=device),
+                      wp.array(uv_dy, dtype=wp.vec2, device=device)], outputs=[shared, separate])
+    np.testing.assert_array_equal(shared.numpy(), separate.numpy())
+    assert np.unique(shared.numpy()[1::2, 0]).size > 50  # real samples, not the 1.0 fallback

@@ -11,7 +11,7 @@ import warp as wp
 
 from .config import preset
 from .corrupt import CorruptionConfig
-from .engine import Renderer
+from .engine import TONEMAPS, Renderer
 from .optimize import optimize
 from .synthetic import DegradeConfig, evaluate, make_case
 
@@ -193,8 +193,139 @@ def suite_init(size, device, asset=None, progress=False, with_flip=True):
     return rows, case.corruption
 
 
+def _speed_config(size: BenchSize):
+    return preset("multiphase", steps=size.steps, texture_lr=size.texture_lr, grid_lr=size.grid_lr,
+                  uncertainty_lr=size.uncertainty_lr, grid_size=size.grid_size, lr_decay=size.lr_decay,
+                  maps=("base_color",), log_every=size.steps)
+
+
+def _timed_fresh_run(renderer, cameras, targets, masks, config, start, device, progress=False):
+    """(wall s, result, peak bytes or None, whether the peak is this run's alone) of one optimize
+    call on a fresh engine built before the clock starts (asset loading excluded): the G-buffer
+    and uv map of the cameras are computed inside the timed region. Kernels must be compiled."""
+    from .profiling import peak_memory, reset_peak_memory
+
+    fresh = Renderer(renderer.scene, shader=renderer.shader_name, device=device, exposure=renderer.exposure,
+                     tonemap={v: k for k, v in TONEMAPS.items()}[renderer.tonemap], ldr=renderer.ldr)
+    wp.synchronize_device(device)
+    own_peak = reset_peak_memory(device)
+    t0 = time.perf_counter()
+    result = optimize(fresh, cameras, targets, masks, config, textures=start, progress=progress)
+    wp.synchronize_device(device)
+    return time.perf_counter() - t0, result, peak_memory(device), own_peak
+
+
+def suite_speed(size, device, asset=None, progress=False, with_flip=True):
+    """Issue 6's measurement on one workload: `multiphase` wall time on a fresh engine (G-buffer
+    setup included; kernel compilation and asset loading excluded by a 2-step warm-up and by
+    building the engine before the clock starts), the run's peak mempool memory, the quality it
+    reaches, then a second fresh run under CUDA activity timing for the stage breakdown and the
+    achieved bandwidth (`report` of the first row; the CPU backend has no per-kernel timing)."""
+    from .profiling import (Workload, bandwidth_table, bytes_per_step, copy_bandwidth, datasheet_bandwidth,
+                            stage_times)
+    from .textures import mip_layout
+
+    renderer, case = make(size, device, asset=asset)
+    config = _speed_config(size)
+    optimize(renderer, case.train, case.targets, case.masks, replace(config, steps=2), textures=case.start_textures)
+    wall, result, peak, own_peak = _timed_fresh_run(renderer, case.train, case.targets, case.masks, config,
+                                                    case.start_textures, device, progress)
+    V, H, W = len(case.train), case.train.height, case.train.width
+    row = {"method": "multiphase, fresh engine (G-buffer setup timed)",
+           **evaluate(case, result.textures, with_flip=with_flip),
+           "wall_s": wall, "steps_per_s": config.steps / wall, "pixels": V * H * W}
+    if peak is not None:
+        row["peak_gpu_bytes"] = peak
+        row["peak_is_this_run"] = own_peak
+
+    holder = {}
+
+    def profiled():
+        holder["wall"] = _timed_fresh_run(renderer, case.train, case.targets, case.masks, config,
+                                          case.start_textures, device)[0]
+
+    _, stage_ms, activities = stage_times(profiled, device)
+    material = renderer.uv_map(case.train).material.numpy()
+    covered = material >= 0
+    layouts = case.start_textures.layouts
+    workload = Workload(pixels=V * H * W, covered=int(covered.sum()),
+                        weighted=int((covered & (case.masks.reshape(-1) > 0)).sum()),
+                        map_floats=layouts["base_color"].size, mip_floats=mip_layout(layouts["base_color"]).size,
+                        sampled_floats=sum(layouts[n].size for n in layouts if layouts[n].size))
+    texture_steps = sum(p.stop - p.start for p in config.phases() if p.texture)
+    row["stage_gpu_ms"] = stage_ms
+    row["texture_steps"] = texture_steps
+    row["top_activities"] = sorted(([k, n, ms] for k, (n, ms) in activities.items()), key=lambda r: -r[2])[:15]
+    if stage_ms:
+        peak_bw = datasheet_bandwidth(device)
+        copy_rate = copy_bandwidth(device)
+        row["datasheet_bandwidth"] = peak_bw
+        row["copy_bandwidth"] = copy_rate
+        per_stage = {k: v for k, v in stage_ms.items() if k != "grid"}
+        table = bandwidth_table(per_stage, texture_steps, bytes_per_step(workload), peak_bw, copy_rate)
+        ref = f"datasheet {peak_bw / 1e12:.2f} TB/s" if peak_bw else "no datasheet figure"
+        row["report"] = (f"Stage breakdown of a second fresh run ({holder['wall']:.2f} s under CUDA activity "
+                         f"timing; GPU ms per texture step, {texture_steps} of {config.steps} steps; grid "
+                         f"{stage_ms.get('grid', 0.0):.1f} ms in all; setup = rasterization, uploads, checks):\n\n"
+                         f"{table}\n\nCard: {_device_name(device)}, {ref}, measured copy "
+                         f"{copy_rate / 1e12:.2f} TB/s; {workload.covered / workload.pixels:.0%} of pixels covered.")
+    return [row], case.corruption
+
+
+def scaling_cases(size: BenchSize) -> list[tuple[int, int, int]]:
+    """(texture, views, image) cases around a workload: views x1/4..x2, image x1/2..x2, texture
+    x1/2..x2, and the largest texture with the most views (4096^2 x 72 for `paper`)."""
+    t, v, r = size.texture, size.views, size.resolution
+    cases = [(t, max(1, v // 4), r), (t, max(1, v // 2), r), (t, v, r), (t, 2 * v, r),
+             (t, v, max(16, r // 2)), (t, v, 2 * r), (max(48, t // 2), v, r), (2 * t, v, r), (2 * t, 2 * v, r)]
+    return list(dict.fromkeys(cases))
+
+
+def suite_scaling(size, device, asset=None, progress=False, with_flip=True, cases=None):
+    """Wall time of `multiphase` against views, image size and texture size (fresh engine per
+    case, clean renders as targets: the loop's cost does not depend on their content), with each
+    run's peak mempool memory. Rows carry texture / views / image; `with_flip` is unused."""
+    from .cameras import fibonacci_cameras
+    from .procedural import default_scene
+
+    rows = []
+    scenes = {}
+    config = _speed_config(size)
+    for tex, views, res in cases or scaling_cases(size):
+        if tex not in scenes:
+            scenes[tex] = default_scene(texture_size=tex, stand=False)
+        renderer = Renderer(scenes[tex], device=device)
+        c, radius = scenes[tex].bounding_sphere()
+        cams = fibonacci_cameras(c, radius, views, res, res)
+        targets = renderer.render_numpy(cams)
+        optimize(renderer, cams, targets[..., :3], targets[..., 3], replace(config, steps=2))
+        wall, _, peak, own = _timed_fresh_run(renderer, cams, targets[..., :3], targets[..., 3], config, None,
+                                              device, progress)
+        del targets
+        row = {"method": f"{tex}^2 texture, {views} x {res}^2", "texture": tex, "views": views, "image": res,
+               "wall_s": wall, "steps_per_s": config.steps / wall, "ms_per_step": 1e3 * wall / config.steps}
+        if peak is not None:
+            row["peak_gpu_bytes"] = peak
+            row["peak_is_this_run"] = own
+        rows.append(row)
+    return rows, {}
+
+
+def scaling_table(rows) -> str:
+    lines = ["| texture | views | image | wall s | ms per step | peak GPU MiB |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        peak = r.get("peak_gpu_bytes")
+        lines.append(f"| {r['texture']}^2 | {r['views']} | {r['image']}^2 | {r['wall_s']:.2f} | "
+                     f"{r['ms_per_step']:.2f} | {peak / 2**20:.0f} |" if peak else
+                     f"| {r['texture']}^2 | {r['views']} | {r['image']}^2 | {r['wall_s']:.2f} | "
+                     f"{r['ms_per_step']:.2f} | – |")
+    return "\n".join(lines)
+
+
 SUITES = ("table1", "eps", "grid", "views", "gap", "init")
 """What `--suite all` runs, in this order."""
+TIMING_SUITES = ("speed", "scaling")
+"""Speed suites (issue 6), run on their own: `--suite speed`, `--suite scaling`."""
 
 
 def markdown_table(rows, columns=METRIC_COLUMNS) -> str:
@@ -235,9 +366,9 @@ def bench_main(args) -> None:
     if getattr(args, "steps", None):
         size = replace(size, steps=args.steps)
     suites = SUITES if args.suite == "all" else (args.suite,)
-    unknown = [x for x in suites if x not in SUITES]
+    unknown = [x for x in suites if x not in SUITES + TIMING_SUITES]
     if unknown:
-        raise ValueError(f"unknown suite {unknown[0]!r}; choose {', '.join(SUITES)} or all")
+        raise ValueError(f"unknown suite {unknown[0]!r}; choose {', '.join(SUITES + TIMING_SUITES)} or all")
     assets = getattr(args, "assets", None) or [None]
     progress = not getattr(args, "quiet", False)
     out = {"device": _device_name(device), "size": args.size, "workload": asdict(size), "suites": {}}
@@ -250,14 +381,28 @@ def bench_main(args) -> None:
                 rows, record = suite_gap(size, device, asset, progress=progress)
             elif suite == "init":
                 rows, record = suite_init(size, device, asset, progress=progress)
+            elif suite == "speed":
+                rows, record = suite_speed(size, device, asset, progress=progress)
+            elif suite == "scaling":
+                rows, record = suite_scaling(size, device, asset, progress=progress)
             else:
                 rows, record = suite_sweep(suite, size, device, asset, progress=progress)
             name = f"{suite}:{asset or 'default'}"
             out["suites"][name] = {"rows": rows, "corruption": record, "seconds": time.perf_counter() - t0}
             print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size} — {out['device']}\n")
-            print(markdown_table(rows))
-            print()
-            print(stage_table(rows))
+            if suite == "scaling":
+                print(scaling_table(rows))
+            else:
+                print(markdown_table(rows))
+                print()
+                print(stage_table(rows))
+            for row in rows:
+                if row.get("peak_gpu_bytes"):
+                    scope = "this run" if row.get("peak_is_this_run") else "the process so far"
+                    print(f"peak GPU memory ({scope}), {row['method']}: {row['peak_gpu_bytes'] / 2**30:.2f} GiB")
+                if row.get("report"):
+                    print()
+                    print(row["report"])
             write_json(args.out, _jsonable(out))
     print(f"\nwrote {args.out}")
 
@@ -274,5 +419,6 @@ def _jsonable(obj):
     return obj
 
 
-__all__ = ["SIZES", "SUITES", "SWEEPS", "BenchSize", "run", "make", "suite_table1", "suite_sweep", "suite_gap",
-           "suite_init", "markdown_table", "stage_table", "bench_main"]
+__all__ = ["SIZES", "SUITES", "TIMING_SUITES", "SWEEPS", "BenchSize", "run", "make", "suite_table1", "suite_sweep",
+           "suite_gap", "suite_init", "suite_speed", "suite_scaling", "scaling_cases", "markdown_table",
+           "stage_table", "scaling_table", "bench_main"]

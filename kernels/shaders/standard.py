@@ -13,6 +13,13 @@ PI = wp.constant(3.14159265358979)
 
 
 @wp.func
+def pow5(x: float) -> float:
+    """x^5 by multiplication (Unity's Pow5): the general pow is a log and an exp per call."""
+    x2 = x * x
+    return x2 * x2 * x
+
+
+@wp.func
 def pbr_lighting(
     surface: SurfaceSample,
     view_dir: wp.vec3,
@@ -49,10 +56,10 @@ def pbr_lighting(
             d = nh * nh * (a2 - 1.0) + 1.0
             ndf = a2 / (PI * d * d)
             vis = 0.5 / (nl * wp.sqrt(nv * nv * (1.0 - a2) + a2) + nv * wp.sqrt(nl * nl * (1.0 - a2) + a2))
-            fresnel = f0 + (wp.vec3(1.0) - f0) * wp.pow(1.0 - lh, 5.0)
+            fresnel = f0 + (wp.vec3(1.0) - f0) * pow5(1.0 - lh)
             color = color + wp.cw_mul(lights.colors[i], diffuse_albedo + fresnel * (PI * ndf * vis)) * nl
     grazing = wp.clamp(1.0 - pr + reflectivity, 0.0, 1.0)
-    ambient_spec = (f0 + (wp.vec3(grazing) - f0) * wp.pow(1.0 - nv, 5.0)) / (a2 + 1.0)
+    ambient_spec = (f0 + (wp.vec3(grazing) - f0) * pow5(1.0 - nv)) / (a2 + 1.0)
     return color + wp.cw_mul(lights.ambient, diffuse_albedo + ambient_spec) * occlusion
 
 
