@@ -82,3 +82,37 @@ def test_bench_main_writes_valid_json(device, tmp_path, monkeypatch, capsys):
     assert "## init" in capsys.readouterr().out
     with pytest.raises(ValueError, match="unknown suite"):
         bench.bench_main(argparse.Namespace(**{**vars(args), "suite": "nope"}))
+
+
+def test_speed_suite_times_a_fresh_engine(device):
+    rows, _ = bench.suite_speed(TINY, device, with_flip=False)
+    (row,) = rows
+    assert row["wall_s"] > 0 and row["steps_per_s"] > 0 and 0 < row["texture_steps"] <= TINY.steps
+    assert math.isfinite(row["train_psnr_masked"])
+    if device == "cpu":  # no per-kernel CUDA timing on the CPU backend
+        assert row["stage_gpu_ms"] == {} and "report" not in row
+
+
+def test_scaling_suite_rows(device):
+    cases = [(48, 2, 32), (48, 3, 32)]
+    rows, _ = bench.suite_scaling(TINY, device, cases=cases)
+    assert [(r["texture"], r["views"], r["image"]) for r in rows] == cases
+    assert all(r["wall_s"] > 0 for r in rows)
+    table = bench.scaling_table(rows)
+    assert table.count("\n") == len(rows) + 1
+    assert bench.scaling_cases(bench.SIZES["paper"])[-1] == (4096, 72, 1024)
+
+
+def test_stage_names_and_byte_model():
+    from warptex import profiling
+
+    assert profiling.stage_of("forward kernel make_shade_kernel__locals__shade_eefa03a5") == "render"
+    assert profiling.stage_of("forward kernel perturbation_mip_level_2ec1") == "scatter"
+    assert profiling.stage_of("forward kernel perturb_a330") == "perturb"
+    assert profiling.stage_of("forward kernel pixel_loss_update_1") == "loss"
+    assert profiling.stage_of("memcpy HtoD") == "setup"
+    w = profiling.Workload(pixels=1000, covered=400, weighted=300, map_floats=300, mip_floats=400, sampled_floats=500)
+    model = profiling.bytes_per_step(w)
+    assert set(model) == {"render", "loss", "scatter", "perturb", "adam"} and all(v > 0 for v in model.values())
+    table = profiling.bandwidth_table({"render": 2.0, "loss": 1.0, "setup": 3.0}, 10, model, 1e12, None)
+    assert "| render |" in table and "| setup |" in table and table.splitlines()[-1].startswith("| all | 0.600")
