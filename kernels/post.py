@@ -54,7 +54,9 @@ def srgb_decode(c: wp.vec3) -> wp.vec3:
 @wp.func
 def post_process(c: wp.vec3, exposure: float, tonemap: int) -> wp.vec3:
     """rgb * 2^exposure (EV stops), then the tonemap (0 = none, 1 = ACES filmic). Output linear."""
-    e = c * wp.pow(2.0, exposure)
+    e = c
+    if exposure != 0.0:  # the same for every pixel: no pow per pixel in the common case
+        e = c * wp.pow(2.0, exposure)
     if tonemap == TONEMAP_ACES:
         return aces_filmic(e)
     return e
