@@ -15,7 +15,8 @@ import warp as wp
 
 from warptex.cameras import fibonacci_cameras
 from warptex.engine import Renderer
-from warptex.kernels.shading import LightRig, MaterialSample, SurfaceSample
+from warptex.kernels.shading import (DEFAULT_LAUNCH_BOUNDS, LightRig, MaterialSample, SurfaceSample,
+                                     make_shade_kernel, shader_by_name)
 from warptex.procedural import default_scene
 
 
@@ -29,7 +30,9 @@ def uv_only(surface: SurfaceSample, view_dir: wp.vec3, lights: LightRig, materia
     return wp.vec3(surface.uv[0], surface.uv[1], 0.0)
 
 
-def time_renders(renderer, cams, repeats, device):
+def time_renders(renderer, cams, repeats, device, block=None):
+    if block is not None:
+        renderer.shade_block_dim = block
     renderer.render(cams)
     wp.synchronize_device(device)
     t0 = time.perf_counter()
@@ -58,17 +61,27 @@ def main():
     print("| shader | ms per render | Gpx/s |")
     print("|---|---|---|")
     pixels = args.views * args.resolution**2
-    for name, shader in [("standard", "standard"), ("lambert", "lambert"), ("unlit", "unlit"),
+    for name, shader in [("standard (engine default)", "standard"), ("lambert", "lambert"), ("unlit", "unlit"),
                          ("uv only (no texture reads)", uv_only), ("constant", constant)]:
         renderer = base if shader == "standard" else Renderer(scene, shader=shader, device=device)
         ms = time_renders(renderer, cams, args.repeats, device)
         print(f"| {name} | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
+    # The standard shader under other register budgets (the engine uses DEFAULT_LAUNCH_BOUNDS).
+    func = shader_by_name("standard")
+    for label, lb, mr in (("unbounded", None, None), ("launch bounds (256, 4)", (256, 4), None),
+                          ("launch bounds (128, 6)", (128, 6), None), ("max 72 registers", None, 72)):
+        base._shade = make_shade_kernel(func, launch_bounds=lb, max_registers=mr)
+        block = lb[0] if lb else 256
+        ms = time_renders(base, cams, args.repeats, device, block)
+        print(f"| standard, {label} | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
+    base._shade = make_shade_kernel(func, launch_bounds=DEFAULT_LAUNCH_BOUNDS)
     # Without the roughness / metallic maps (their factors only): the cost of sampling them.
     lean = copy.deepcopy(scene)
     for m in lean.materials:
         m.roughness = m.metallic = None
     ms = time_renders(Renderer(lean, device=device), cams, args.repeats, device)
     print(f"| standard, base color map only | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
+    print(f"(the engine's default register budget: launch bounds {DEFAULT_LAUNCH_BOUNDS})")
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ import warp as wp
 from .device import resolve_device
 from .kernels import elementwise
 from .kernels import post as post_kernels
-from .kernels.shading import make_shade_kernel, shader_by_name
+from .kernels.shading import DEFAULT_LAUNCH_BOUNDS, make_shade_kernel, shader_by_name
 from .lights import LightRig, default_light_rig
 from .rasterizer import TileRasterizer, gbuffer
 from .texture_set import TextureSetBuffer
@@ -73,7 +73,8 @@ class Renderer:
         except ValueError as exc:
             raise WarptexError(str(exc)) from None
         self.shader_name = shader if isinstance(shader, str) else getattr(shader, "key", "custom")
-        self._shade = make_shade_kernel(func)
+        self._shade = make_shade_kernel(func, launch_bounds=DEFAULT_LAUNCH_BOUNDS)
+        self.shade_block_dim = DEFAULT_LAUNCH_BOUNDS[0]  # threads per block: at most the launch bound
         self._raster = TileRasterizer(self.device)
 
         d = self.device
@@ -155,7 +156,7 @@ class Renderer:
         gb = self._gbuffer(cameras, k)
         n_samples = gb.views * gb.height * gb.width
         shaded = wp.empty(n_samples, dtype=wp.vec4, device=self.device)
-        wp.launch(self._shade, dim=n_samples, device=self.device,
+        wp.launch(self._shade, dim=n_samples, device=self.device, block_dim=self.shade_block_dim,
                   inputs=[gb.material, gb.position, gb.normal, gb.uv, gb.uv_dx, gb.uv_dy, gb.camera_centers,
                           gb.height, gb.width, self._maps["base_color"].struct, self._maps["roughness"].struct,
                           self._maps["metallic"].struct, self._base_color_factor, self._metallic_factor,
