@@ -68,7 +68,7 @@ def main():
         print(f"| {name} | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
     # The standard shader under other register budgets (the engine uses DEFAULT_LAUNCH_BOUNDS).
     func = shader_by_name("standard")
-    for label, lb, mr in (("unbounded", None, None), ("launch bounds (256, 4)", (256, 4), None),
+    for label, lb, mr in (("unbounded", None, None), ("launch bounds (256, 3)", (256, 3), None),
                           ("launch bounds (128, 6)", (128, 6), None), ("max 72 registers", None, 72)):
         base._shade = make_shade_kernel(func, launch_bounds=lb, max_registers=mr)
         block = lb[0] if lb else 256

@@ -6,7 +6,7 @@ import warp as wp
 wp.set_module_options({"enable_backward": False})
 
 from .post import post_process  # noqa: E402
-from .sampling import TextureSet, sample_material_maps  # noqa: E402
+from .sampling import TextureSet, sample_material_maps, sample_trilinear  # noqa: E402
 
 
 @wp.struct
@@ -65,18 +65,20 @@ def shader_by_name(name):
 
 
 _SHADE_KERNELS = {}
-DEFAULT_LAUNCH_BOUNDS = (256, 3)
-"""The engine's register budget for shading kernels: 3 blocks of 256 threads per SM (the
-standard shader then fits in 80 registers on sm_90 without spills, against 94 unbounded)."""
+DEFAULT_LAUNCH_BOUNDS = (256, 4)
+"""The engine's register budget for shading kernels: 4 blocks of 256 threads per SM. The
+standard shader is latency-bound (dependent G-buffer, table and texel loads), so occupancy beats
+spill-free code: one render of 36 x 1024^2 took 2.56 ms unbounded (94 registers on sm_90), 2.07 ms
+under (256, 3) (80, no spills), 1.82 ms under (256, 4) (64, 64 B spilled), 1.83 under (128, 6)
+and 1.88 at 72 registers (examples/render_cost.py, one H100 80GB HBM3)."""
 
 
 def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
     """Kernel shading every pixel of a G-buffer with `shader_func` (cached per shader function
     and register setting).
 
-    launch_bounds / max_registers: CUDA register budget of the kernel (Warp's kernel options):
-    the standard shader needs 94 registers unbounded (sm_90), i.e. 2 blocks of 256 threads per
-    SM, 80 without spills under (256, 3).
+    launch_bounds / max_registers: CUDA register budget of the kernel (Warp's kernel options;
+    the engine uses DEFAULT_LAUNCH_BOUNDS).
 
     `shader_func(surface: SurfaceSample, view_dir: wp.vec3, lights: LightRig,
     material: MaterialSample) -> wp.vec3` returns linear rgb; view_dir is the unit vector from the
@@ -96,6 +98,11 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         lights: LightRig
         exposure: float                     EV stops (rgb * 2^exposure)
         tonemap: int                        0 none, 1 ACES filmic (kernels.post)
+        sample_cache: wp.array(vec2)  [V*H*W] (or [1] when cache_mode = 0)  raw (roughness,
+                                            metallic) samples of this G-buffer
+        cache_mode: int                     0 sample every map; 1 sample and store roughness /
+                                            metallic in sample_cache; 2 read them from it (the
+                                            engine's cache of maps unchanged since mode 1)
         out: wp.array(vec4)        [V*H*W]  (linear rgb, 1.0) on the surface, vec4(0) on background
 
     Maps are sampled trilinearly (wrap); a material without a map uses 1.0 * factor. The alpha
@@ -132,6 +139,8 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         lights: LightRig,
         exposure: float,
         tonemap: int,
+        sample_cache: wp.array(dtype=wp.vec2),
+        cache_mode: int,
         out: wp.array(dtype=wp.vec4),
     ):
         p = wp.tid()
@@ -151,7 +160,18 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         view_dir = wp.normalize(camera_centers[v] - surface.position)
 
         bcf = base_color_factor[m]
-        base, rough, metal = sample_material_maps(base_color_map, roughness_map, metallic_map, m, t, tdx, tdy)
+        base = wp.vec3(0.0)
+        rough = float(0.0)
+        metal = float(0.0)
+        if cache_mode == 2:
+            base = sample_trilinear(base_color_map, m, t, tdx, tdy)
+            cached = sample_cache[p]
+            rough = cached[0]
+            metal = cached[1]
+        else:
+            base, rough, metal = sample_material_maps(base_color_map, roughness_map, metallic_map, m, t, tdx, tdy)
+            if cache_mode == 1:
+                sample_cache[p] = wp.vec2(rough, metal)
         mat = MaterialSample()
         mat.base_color = wp.vec3(base[0] * bcf[0], base[1] * bcf[1], base[2] * bcf[2])
         mat.alpha = bcf[3]

@@ -80,10 +80,11 @@ def scene(device, rng):
                 cams=cams, maps=maps, buffers=buffers, factors=factors, lights=default_light_rig())
 
 
-def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0):
+def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0, cache_mode=0, cache=None):
     s, f = scene, scene["factors"]
     arr = lambda a, t: wp.array(a, dtype=t, device=device)  # noqa: E731
     out = wp.zeros(V * H * W, dtype=wp.vec4, device=device)
+    cache = cache if cache is not None else wp.zeros(1, dtype=wp.vec2, device=device)
     wp.launch(make_shade_kernel(shader_func), dim=V * H * W, device=device, inputs=[
         arr(s["material"], wp.int32), arr(s["position"], wp.vec3), arr(s["normal"], wp.vec3),
         arr(s["uv"], wp.vec2), arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2),
@@ -91,7 +92,7 @@ def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0):
         s["buffers"]["base_color"].struct, s["buffers"]["roughness"].struct, s["buffers"]["metallic"].struct,
         arr(f["base_color_factor"], wp.vec4), arr(f["metallic_factor"], float),
         arr(f["roughness_factor"], float), arr(f["emissive_factor"], wp.vec3),
-        s["lights"].to_warp(device), exposure, tonemap, out])
+        s["lights"].to_warp(device), exposure, tonemap, cache, cache_mode, out])
     return out.numpy()
 
 
@@ -143,3 +144,40 @@ def test_downsample_matches_reference(k, device, rng):
     wp.launch(downsample_box, dim=out.size, device=device,
               inputs=[wp.array(img.reshape(-1, 4), dtype=wp.vec4, device=device), k, 3, 4, out])
     np.testing.assert_allclose(out.numpy().reshape(2, 3, 4, 4), ref.downsample_box(img, k), atol=1e-6)
+
+
+def test_sample_cache_modes_give_the_same_frame(scene, device):
+    """Mode 1 stores the raw roughness / metallic samples, mode 2 shades from them: the frames
+    are bit-identical to sampling every map (mode 0)."""
+    func = shader_by_name("standard")
+    plain = run_shade(scene, func, device)
+    cache = wp.full(V * H * W, wp.vec2(-7.0, -7.0), dtype=wp.vec2, device=device)
+    filled = run_shade(scene, func, device, cache_mode=1, cache=cache)
+    np.testing.assert_array_equal(filled, plain)
+    covered = scene["material"] >= 0
+    assert (cache.numpy()[covered] != -7.0).all() and (cache.numpy()[~covered] == -7.0).all()
+    np.testing.assert_array_equal(run_shade(scene, func, device, cache_mode=2, cache=cache), plain)
+    # A stale cache is what mode 2 reads: the engine must only use it while the maps are unchanged.
+    stale = wp.full(V * H * W, wp.vec2(0.9, 0.0), dtype=wp.vec2, device=device)
+    assert np.abs(run_shade(scene, func, device, cache_mode=2, cache=stale) - plain).max() > 1e-3
+
+
+def test_engine_sample_cache_follows_the_maps(device):
+    from warptex.cameras import orbit_cameras
+    from warptex.engine import Renderer
+    from warptex.procedural import default_scene
+
+    asset = default_scene(texture_size=48, stand=False)
+    c, r = asset.bounding_sphere()
+    cams = orbit_cameras(c, r, (20.0,), 2, 24, 24)
+    engine = Renderer(asset, device=device)
+    first = engine.render_numpy(cams)
+    for _ in range(3):  # sample, fill the cache, read it
+        np.testing.assert_array_equal(engine.render_numpy(cams), first)
+    gb = next(iter(engine._gbuffers.values()))
+    assert gb.cache_versions == gb.last_versions  # the cache is in use
+    rough = (0.2 + 0.6 * np.random.default_rng(0).random(engine.textures.layouts["roughness"].size)).astype(np.float32)
+    expect = Renderer(asset, device=device).render_numpy(cams, {"roughness": rough})
+    np.testing.assert_array_equal(engine.render_numpy(cams, {"roughness": rough}), expect)
+    assert np.abs(expect - first).max() > 1e-3
+    np.testing.assert_array_equal(engine.render_numpy(cams), first)  # the asset's map again

@@ -228,6 +228,7 @@ def suite_speed(size, device, asset=None, progress=False, with_flip=True):
     renderer, case = make(size, device, asset=asset)
     config = _speed_config(size)
     optimize(renderer, case.train, case.targets, case.masks, replace(config, steps=2), textures=case.start_textures)
+    renderer.release_caches()  # its G-buffers are not the timed run's: keep them out of its peak
     wall, result, peak, own_peak = _timed_fresh_run(renderer, case.train, case.targets, case.masks, config,
                                                     case.start_textures, device, progress)
     V, H, W = len(case.train), case.train.height, case.train.width
@@ -299,6 +300,7 @@ def suite_scaling(size, device, asset=None, progress=False, with_flip=True, case
         cams = fibonacci_cameras(c, radius, views, res, res)
         targets = renderer.render_numpy(cams)
         optimize(renderer, cams, targets[..., :3], targets[..., 3], replace(config, steps=2))
+        renderer.release_caches()
         wall, _, peak, own = _timed_fresh_run(renderer, cams, targets[..., :3], targets[..., 3], config, None,
                                               device, progress)
         del targets

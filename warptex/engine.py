@@ -97,8 +97,10 @@ class Renderer:
         """The asset's own maps (the optimizer's starting point, part of the engine protocol)."""
         self._maps = {n: TextureSetBuffer(self.textures.layouts[n], d) for n in MAP_NAMES}
         self._loaded = {}
+        self._versions = {n: 0 for n in MAP_NAMES}  # +1 per upload: what a sample cache was built from
         for n in MAP_NAMES:
             self._load(n, None)
+        self._no_cache = wp.zeros(1, dtype=wp.vec2, device=d)
         self._gbuffers = {}
         self._uvmaps = {}
 
@@ -114,6 +116,23 @@ class Renderer:
         else:
             self._maps[name].upload(flat)
             self._loaded[name] = "override"
+        self._versions[name] += 1
+
+    def _cache_mode(self, gb) -> int:
+        """Roughness / metallic samples of a G-buffer are cached once the same map versions were
+        rendered twice in a row through it (an optimizer changing only base colour renders the
+        same camera batch hundreds of times), and read back while those versions last: 0 = no
+        cache, 1 = fill it, 2 = read it. Results are the same bit for bit either way."""
+        versions = (self._versions["roughness"], self._versions["metallic"])
+        if getattr(gb, "cache_versions", None) == versions:
+            return 2
+        mode = 1 if getattr(gb, "last_versions", None) == versions else 0
+        gb.last_versions = versions
+        if mode == 1:
+            if getattr(gb, "sample_cache", None) is None:
+                gb.sample_cache = wp.empty(gb.views * gb.height * gb.width, dtype=wp.vec2, device=self.device)
+            gb.cache_versions = versions
+        return mode
 
     # -- geometry passes ----------------------------------------------------------------------
     @staticmethod
@@ -138,6 +157,13 @@ class Renderer:
             self._gbuffers[key] = gb
         return gb
 
+    def release_caches(self) -> None:
+        """Drop the cached G-buffers, uv maps and rasterizer buffers (device memory); they are
+        rebuilt on the next render of a camera batch."""
+        self._gbuffers.clear()
+        self._uvmaps.clear()
+        self._raster = TileRasterizer(self.device)
+
     # -- the engine protocol --------------------------------------------------------------------
     def render(self, cameras, textures=None) -> wp.array:
         """Shade every view of `cameras`: wp.array [V,H,W] of vec4 on the device (numpy view
@@ -155,13 +181,14 @@ class Renderer:
         k = self.supersample
         gb = self._gbuffer(cameras, k)
         n_samples = gb.views * gb.height * gb.width
+        mode = self._cache_mode(gb)
         shaded = wp.empty(n_samples, dtype=wp.vec4, device=self.device)
         wp.launch(self._shade, dim=n_samples, device=self.device, block_dim=self.shade_block_dim,
                   inputs=[gb.material, gb.position, gb.normal, gb.uv, gb.uv_dx, gb.uv_dy, gb.camera_centers,
                           gb.height, gb.width, self._maps["base_color"].struct, self._maps["roughness"].struct,
                           self._maps["metallic"].struct, self._base_color_factor, self._metallic_factor,
                           self._roughness_factor, self._emissive_factor, self._lights, self.exposure,
-                          self.tonemap, shaded])
+                          self.tonemap, gb.sample_cache if mode else self._no_cache, mode, shaded])
         if self.ldr:  # per sample, before the resolve, as an LDR render target would
             wp.launch(elementwise.clamp_rgb, dim=n_samples, device=self.device, inputs=[shaded])
         shape = (len(cameras), cameras.height, cameras.width)

@@ -28,7 +28,6 @@ class PixelLoss:
         self.device = device
         self.loss = wp.zeros(P, dtype=float, device=device)
         self.d = wp.zeros(P, dtype=float, device=device)
-        self.ds = wp.zeros(P, dtype=float, device=device)
         self.view_loss = wp.zeros(views, dtype=float, device=device)
         self.view_weight = wp.zeros(views, dtype=float, device=device)
         self.want_value = True  # False: skip the per-view reduction and its host read-back
@@ -48,7 +47,7 @@ class PixelLoss:
             moments = [update.m, update.v]
             adam = [float(lr), b1, b2, update.eps, 1.0 - b1**t, 1.0 - b2**t]
         else:
-            moments = [self.ds, self.ds]  # not read
+            moments = [self.d, self.d]  # not read
             adam = [0.0, 0.9, 0.999, 1e-8, 1.0, 1.0]
         wp.launch(loss_kernels.pixel_loss_update, dim=self.loss.shape[0], device=self.device,
                   inputs=[image, image_plus, minus, target, weight, log_variance, *moments, color_weights, int(ycocg),
@@ -71,10 +70,10 @@ class PixelLoss:
         return self.view_loss.numpy(), self.view_weight.numpy()
 
     def mean_squared_error(self, image, target, weight, color_weights, ycocg) -> np.ndarray:
-        """Per view, the weighted mean of ||Phi(e)||_w^2 ([V]); leaves `d` and `ds` meaningless."""
+        """Per view, the weighted mean of ||Phi(e)||_w^2 ([V]); leaves `d` meaningless."""
         wp.launch(loss_kernels.pixel_loss, dim=self.loss.shape[0], device=self.device,
-                  inputs=[image, image, image, target, weight, self.ds, color_weights, int(ycocg), 0, 1.0, 1.0, 0],
-                  outputs=[self.loss, self.d, self.ds])
+                  inputs=[image, image, image, target, weight, self.d, color_weights, int(ycocg), 0, 1.0, 1.0, 0],
+                  outputs=[self.loss, self.d, self.d])
         view_loss, view_weight = self.view_sums(weight)
         return view_loss / np.maximum(view_weight, 1e-12)
 

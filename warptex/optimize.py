@@ -258,7 +258,8 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                 frac = step / max(config.steps - 1, 1)
                 lr_scale = config.lr_decay + (1 - config.lr_decay) * 0.5 * (1 + math.cos(math.pi * frac))
                 batch.loss.want_value = step % config.log_every == 0 or step == config.steps - 1
-                step_loss = _step(step, phase, config, names, params, batch.image, render, timed, batch.estimator,
+                image, batch.image = batch.image, None  # held only by the step, which frees it early
+                step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
                                   batch.loss, batch.grids, batch.coverage, batch.s, batch.s_adam, tex_adam,
                                   batch.grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale)
                 batch.image = step_loss.pop("image")
@@ -346,6 +347,9 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
         total = value if total is None else total
         grad = timed("scatter", estimator.texture_gradient, name, loss.d, weight, config.seed, step, map_id)
         timed("adam", tex_adam[name].step, grad, config.texture_lr * lr_scale)
-    # The maps changed: the next step (and the next map's baseline) needs a fresh render.
+    # The maps changed: the next step (and the next map's baseline) needs a fresh render. The
+    # old renders go first, so the engine can reuse their memory (one frame batch is 600 MB at
+    # 36 x 1024^2).
+    image = image_plus = image_minus = None
     image = timed("render", render, params)
     return {"loss": total, "image": image}
