@@ -313,22 +313,21 @@ def laplacian_smoothness(
     grids: wp.array(dtype=wp.vec2),  # [V*g*g] offsets in target pixels
     g: int,
     lam: float,  # lambda_reg, loss units per px^2
+    want_loss: int,  # 1: also sum the loss (V*g*g atomics on V addresses: tests and diagnostics)
     grid_gradient: wp.array(dtype=wp.vec2),  # [V*g*g] in/out: += 2 lam L^T L G
     loss: wp.array(dtype=float),  # [V] in/out: += lam * sum_nodes ||Lap G||^2 (caller zeroes it)
 ):
-    """dim = V*g: one thread per grid row (a thread per node would put V*g*g atomics on V
-    addresses: 4 ms at 36 views x 256^2 on an H100, against g per view here).
+    """dim = V*g*g, one thread per node (a thread per grid row, to keep the loss atomics few,
+    took 0.5 ms for 36 grids of 64^2 on an H100; the optimizer needs only the gradient).
 
     L_smooth(G_v) = lam * sum_n ||(L G_v)_n||^2, L the replicate-boundary Laplacian of
     node_laplacian. L is symmetric (L[n, m] = 1 for each existing neighbour pair, L[n, n] = minus
     the number of existing neighbours), so the exact gradient 2 lam L^T L G is 2 lam L (L G)."""
-    t = wp.tid()
-    i = t % g
-    view = t / g
-    row_loss = float(0.0)
-    for j in range(g):
+    n = wp.tid()
+    j = n % g
+    i = (n // g) % g
+    view = n // (g * g)
+    grid_gradient[n] = grid_gradient[n] + laplacian_smoothness_gradient(grids, view, g, i, j) * (2.0 * lam)
+    if want_loss != 0:
         lc = node_laplacian(grids, view, g, i, j)
-        row_loss += wp.dot(lc, lc)
-        n = (view * g + i) * g + j
-        grid_gradient[n] = grid_gradient[n] + laplacian_smoothness_gradient(grids, view, g, i, j) * (2.0 * lam)
-    wp.atomic_add(loss, view, lam * row_loss)
+        wp.atomic_add(loss, view, lam * wp.dot(lc, lc))

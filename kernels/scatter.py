@@ -40,7 +40,7 @@ The four mip tables are exactly the int32 arrays of warptex.texture_set.TextureS
 texel_weight depends only on the uv map and the weights: accumulate it once and pass
 accumulate_weight = 0 afterwards to halve the atomics.
 
-The fast path (`scatter_response_parents`, every step after the first). For a minified pixel
+The fast path (kernels/footprint.py, every step after the first). For a minified pixel
 (f > 0) on a level with even sizes (w = 2 w', h = 2 h'), the level-l support is exactly the set of
 level-l children of the pixel's 2x2 bilinear taps at level l + 1 (the level-l taps x0, x0 + 1 lie
 in [2 j0, 2 j0 + 3] because s_l = 2 s_(l+1) + 0.5), and every child has c > 0 when the level-(l+1)
@@ -220,78 +220,6 @@ def scatter_response(
 
 
 @wp.kernel(enable_backward=False)
-def scatter_response_parents(
-    response: wp.array(dtype=float),  # [P] d_p
-    material: wp.array(dtype=wp.int32),  # [P] -1 = skip
-    uv: wp.array(dtype=wp.vec2),  # [P]
-    uv_dx: wp.array(dtype=wp.vec2),  # [P]
-    uv_dy: wp.array(dtype=wp.vec2),  # [P]
-    weight: wp.array(dtype=float),  # [P]
-    level_offset: wp.array2d(dtype=wp.int32),
-    level_width: wp.array2d(dtype=wp.int32),
-    level_height: wp.array2d(dtype=wp.int32),
-    levels: wp.array(dtype=wp.int32),
-    channels: int,
-    texel_response: wp.array(dtype=float),  # [mip.size // C] out, accumulated: zero it first
-    parent_response: wp.array(dtype=float),  # [mip.size // C] out, accumulated: zero it first
-):
-    """The unweighted scatter (footprint_weighted = 0) without the weight accumulation, in the
-    fast form of the module docstring. Launch dim = P; texel layouts as scatter_response."""
-    p = wp.tid()
-    m = material[p]
-    if m < 0:
-        return
-    n_levels = levels[m]
-    if n_levels == 0:
-        return
-    if weight[p] == 0.0:
-        return
-    d = response[p]
-    if d == 0.0:
-        return
-    lam = mip_lambda(uv_dx[p], uv_dy[p], level_width[m, 0], level_height[m, 0], n_levels)
-    lv = int(wp.floor(lam))
-    f = lam - float(lv)
-    w = level_width[m, lv]
-    h = level_height[m, lv]
-    q = uv[p]
-    u = q[0] - wp.floor(q[0])
-    v = q[1] - wp.floor(q[1])
-    if f > 0.0:
-        w_next = level_width[m, lv + 1]
-        h_next = level_height[m, lv + 1]
-        if w == 2 * w_next and h == 2 * h_next:
-            x0, x1, tx = _bilinear_taps(u, w_next)
-            y0, y1, ty = _bilinear_taps(v, h_next)
-            if (x0 == x1 or tx > 0.0) and (y0 == y1 or ty > 0.0):
-                base = level_offset[m, lv + 1] // channels
-                wp.atomic_add(parent_response, base + y0 * w_next + x0, d)
-                if x1 != x0:
-                    wp.atomic_add(parent_response, base + y0 * w_next + x1, d)
-                if y1 != y0:
-                    wp.atomic_add(parent_response, base + y1 * w_next + x0, d)
-                    if x1 != x0:
-                        wp.atomic_add(parent_response, base + y1 * w_next + x1, d)
-                return
-        _add_level_support(texel_response, texel_response, level_offset[m, lv] // channels, w, h, u, v, w_next,
-                           h_next, 1, f, d, 1.0, 0, 0)
-        return
-    # Magnified (or exactly on a level): the bilinear taps with a positive weight.
-    x0, x1, tx = _bilinear_taps(u, w)
-    y0, y1, ty = _bilinear_taps(v, h)
-    base = level_offset[m, lv] // channels
-    has_x1 = x1 != x0 and tx > 0.0
-    has_y1 = y1 != y0 and ty > 0.0
-    wp.atomic_add(texel_response, base + y0 * w + x0, d)
-    if has_x1:
-        wp.atomic_add(texel_response, base + y0 * w + x1, d)
-    if has_y1:
-        wp.atomic_add(texel_response, base + y1 * w + x0, d)
-        if has_x1:
-            wp.atomic_add(texel_response, base + y1 * w + x1, d)
-
-
-@wp.kernel(enable_backward=False)
 def perturbation_mip_level(
     seed: int,
     step: int,
@@ -343,7 +271,7 @@ def perturbation_mip_level(
 @wp.kernel(enable_backward=False)
 def gather_gradient(
     texel_response: wp.array(dtype=float),  # [mip.size // C] from scatter_response(_parents)
-    parent_response: wp.array(dtype=float),  # [mip.size // C] from scatter_response_parents (or zeros)
+    parent_response: wp.array(dtype=float),  # [mip.size // C] from kernels/footprint (or zeros)
     texel_weight: wp.array(dtype=float),  # [mip.size // C]
     perturbation_mip: wp.array(dtype=float),  # [mip.size] from perturbation_mip_level
     seed: int,
@@ -412,3 +340,108 @@ def gather_gradient(
         scale = 1.0 / wp.max(wsum, min_weight)
     for c in range(channels):
         grad[off0 + i * channels + c] = acc[c] * scale
+
+
+@wp.func
+def _parent_index(level_width: wp.array2d(dtype=wp.int32), level_height: wp.array2d(dtype=wp.int32),
+                  level_offset: wp.array2d(dtype=wp.int32), m: int, level: int, n_levels: int, x: int, y: int,
+                  channels: int) -> int:
+    """Pyramid texel index (in texels) of the level-(level+1) parent of texel (x, y) of `level`, -1
+    when it has none (top level, or the last row/column of an odd size): the walk of
+    gather_gradient, one step."""
+    if level + 1 >= n_levels:
+        return -1
+    px = x
+    py = y
+    if level_width[m, level] > 1:
+        px = x // 2
+    if level_height[m, level] > 1:
+        py = y // 2
+    w = level_width[m, level + 1]
+    if px >= w or py >= level_height[m, level + 1]:
+        return -1
+    return level_offset[m, level + 1] // channels + py * w + px
+
+
+@wp.kernel(enable_backward=False)
+def accumulate_down(
+    texel_response: wp.array(dtype=float),  # [mip.size // C]
+    parent_response: wp.array(dtype=float),  # [mip.size // C]
+    level: int,  # >= 1, from the coarsest down; level + 1 must be done
+    level_offset: wp.array2d(dtype=wp.int32),
+    level_width: wp.array2d(dtype=wp.int32),
+    level_height: wp.array2d(dtype=wp.int32),
+    levels: wp.array(dtype=wp.int32),
+    channels: int,
+    perturbation_mip: wp.array(dtype=float),  # [mip.size] in: Zbar at `level`; out: S at `level`
+):
+    """The unweighted gather's coarse part, top-down, in place of Zbar (no longer needed once
+    perturbation_mip_level has built every level):
+        S^l[j] = (A^l[j] + B^(l+1)[parent(j)]) * Zbar^l[j] + S^(l+1)[parent(j)]
+    (A = texel_response, B = parent_response, terms with no parent dropped), so a level-0 texel's
+    gradient needs its level-1 parent's S only, not a walk over every ancestor.
+    Launch dim = (M, max_m level_width[m, level] * level_height[m, level])."""
+    m, i = wp.tid()
+    n_levels = levels[m]
+    if level >= n_levels:
+        return
+    w = level_width[m, level]
+    if i >= w * level_height[m, level]:
+        return
+    x = i % w
+    y = i // w
+    k = level_offset[m, level] // channels + i
+    parent = _parent_index(level_width, level_height, level_offset, m, level, n_levels, x, y, channels)
+    r = texel_response[k]
+    if parent >= 0:
+        r = r + parent_response[parent]
+    zo = level_offset[m, level] + i * channels
+    for c in range(channels):
+        s = r * perturbation_mip[zo + c]
+        if parent >= 0:
+            s = s + perturbation_mip[parent * channels + c]
+        perturbation_mip[zo + c] = s
+
+
+@wp.kernel(enable_backward=False)
+def gather_gradient_accumulated(
+    texel_response: wp.array(dtype=float),  # [mip.size // C]
+    parent_response: wp.array(dtype=float),  # [mip.size // C]
+    accumulated: wp.array(dtype=float),  # [mip.size] S from accumulate_down (levels >= 1)
+    texel_weight_sum: wp.array(dtype=float),  # [layout.size // C] W_t from a first gather_gradient
+    seed: int,
+    step: int,
+    map_id: int,
+    level_offset: wp.array2d(dtype=wp.int32),
+    level_width: wp.array2d(dtype=wp.int32),
+    level_height: wp.array2d(dtype=wp.int32),
+    levels: wp.array(dtype=wp.int32),
+    channels: int,
+    min_weight: float,
+    grad: wp.array(dtype=float),  # [layout.size] out
+):
+    """gather_gradient (footprint_weighted = 0) once the static W_t are known and the coarse
+    levels are accumulated: grad[t] = ((A^0[t] + B^1[parent]) Z_t + S^1[parent]) / max(W_t, min_weight).
+    Launch dim = (M, max_m width_m * height_m)."""
+    m, i = wp.tid()
+    n_levels = levels[m]
+    if n_levels == 0:
+        return
+    w0 = level_width[m, 0]
+    if i >= w0 * level_height[m, 0]:
+        return
+    off0 = level_offset[m, 0]
+    k0 = off0 // channels + i
+    parent = _parent_index(level_width, level_height, level_offset, m, 0, n_levels, i % w0, i // w0, channels)
+    r = texel_response[k0]
+    if parent >= 0:
+        r = r + parent_response[parent]
+    wsum = texel_weight_sum[k0]
+    scale = float(0.0)
+    if wsum > 0.0:
+        scale = 1.0 / wp.max(wsum, min_weight)
+    for c in range(channels):
+        g = r * rademacher(seed, step, map_id, off0 + i * channels + c)
+        if parent >= 0:
+            g = g + accumulated[parent * channels + c]
+        grad[off0 + i * channels + c] = g * scale

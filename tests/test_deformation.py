@@ -51,8 +51,8 @@ def _launch_smoothness(grids, lam, initial_grad, device):
     V, g = grids.shape[:2]
     grad = _arr(initial_grad, wp.vec2, device)
     loss = wp.zeros(V, dtype=float, device=device)
-    wp.launch(K.laplacian_smoothness, dim=V * g, device=device,
-              inputs=[_arr(grids, wp.vec2, device), g, lam, grad, loss])
+    wp.launch(K.laplacian_smoothness, dim=V * g * g, device=device,
+              inputs=[_arr(grids, wp.vec2, device), g, lam, 1, grad, loss])
     return grad.numpy().reshape(V, g, g, 2), loss.numpy()
 
 
@@ -270,8 +270,8 @@ def test_recovers_known_displacement(device):
         wp.launch(K.grid_downsample, dim=V * g * g, device=device,
                   inputs=[pixel_grad, g, H, W, 1], outputs=[grid_grad, node_weight])
         loss.zero_()
-        wp.launch(K.laplacian_smoothness, dim=V * g, device=device,
-                  inputs=[grids_wp, g, lam, grid_grad, loss])
+        wp.launch(K.laplacian_smoothness, dim=V * g * g, device=device,
+                  inputs=[grids_wp, g, lam, 0, grid_grad, loss])
         grad = grid_grad.numpy()
         m1 = 0.9 * m1 + 0.1 * grad
         m2 = 0.999 * m2 + 0.001 * grad * grad

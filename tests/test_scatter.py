@@ -7,6 +7,7 @@ import warp as wp
 
 from warptex.kernels import loss as L
 from warptex.kernels import perturb as P
+from warptex.kernels import footprint as F
 from warptex.kernels import scatter as S
 from warptex.kernels.sampling import TextureSet, sample_trilinear
 from warptex.kernels.sampling import mip_lambda as engine_mip_lambda
@@ -49,9 +50,11 @@ class Scatter:
         self.buf = TextureSetBuffer(layout, device)
         self.layout, self.device = layout, device
         mip = self.buf.mip
-        self.pyr_response = wp.zeros(mip.size // layout.channels, dtype=float, device=device)
-        self.pyr_weight = wp.zeros_like(self.pyr_response)
-        self.pyr_parent = wp.zeros_like(self.pyr_response)
+        n = mip.size // layout.channels
+        self.accumulator = wp.zeros(2 * n, dtype=float, device=device)
+        self.pyr_response = self.accumulator[:n]
+        self.pyr_parent = self.accumulator[n:]
+        self.pyr_weight = wp.zeros(n, dtype=float, device=device)
         self.zbar = wp.zeros(mip.size, dtype=float, device=device)
         self.grad = wp.zeros(layout.size, dtype=float, device=device)
         self.grad_weight = wp.zeros(layout.size // layout.channels, dtype=float, device=device)
@@ -59,17 +62,33 @@ class Scatter:
         self.rows = self.buf.levels.shape[0]
 
     def __call__(self, response, material, uv, uv_dx, uv_dy, weight, step, footprint_weighted=0,
-                 min_weight=0.0, accumulate_weight=1, parents=False):
-        """parents: use scatter_response_parents (the fast path; no weight accumulation)."""
+                 min_weight=0.0, accumulate_weight=1, parents=False, accumulated=False):
+        """parents: the footprint-list scatter (kernels/footprint.py; no weight accumulation);
+        accumulated: the top-down gather (accumulate_down + gather_gradient_accumulated), with the
+        W_t of the previous call."""
         dev, C = self.device, self.layout.channels
-        self.pyr_response.zero_()
-        self.pyr_parent.zero_()
+        self.accumulator.zero_()
         if accumulate_weight:
             self.pyr_weight.zero_()
         if parents:
-            wp.launch(S.scatter_response_parents, dim=len(material), device=dev,
-                      inputs=[response, material, uv, uv_dx, uv_dy, weight, *self.tables, C],
-                      outputs=[self.pyr_response, self.pyr_parent])
+            P = len(material)
+            listed = wp.zeros(P, dtype=wp.int32, device=dev)
+            position = wp.zeros(P, dtype=wp.int32, device=dev)
+            wp.launch(F.footprint_count, dim=P, device=dev, inputs=[material, self.tables[3]], outputs=[listed])
+            wp.utils.array_scan(listed, position, inclusive=False)
+            n = int(listed.numpy().sum())
+            pixel = wp.zeros(n, dtype=wp.int32, device=dev)
+            targets = wp.zeros(n, dtype=wp.vec4i, device=dev)
+            wp.launch(F.footprint_fill, dim=P, device=dev,
+                      inputs=[material, uv, uv_dx, uv_dy, *self.tables, C, self.pyr_response.shape[0], listed, position],
+                      outputs=[pixel, targets])
+            np.testing.assert_array_equal(pixel.numpy(), np.flatnonzero(listed.numpy()))
+            self.general = int((targets.numpy()[:, 0] == -2).sum())
+            # Pixels of weight 0 carry d = 0 (the loss kernel's rule), which the list skips.
+            masked = wp.array(np.where(weight.numpy() > 0, response.numpy(), 0.0).astype(np.float32), device=dev)
+            wp.launch(F.scatter_footprints, dim=n, device=dev,
+                      inputs=[masked, pixel, targets, material, uv, uv_dx, uv_dy, *self.tables, C],
+                      outputs=[self.accumulator])
         else:
             wp.launch(S.scatter_response, dim=len(material), device=dev,
                       inputs=[response, material, uv, uv_dx, uv_dy, weight, *self.tables, C, footprint_weighted,
@@ -78,6 +97,14 @@ class Scatter:
         for lv in range(1, self.buf.max_levels):
             wp.launch(S.perturbation_mip_level, dim=(self.rows, self.buf._level_texels[lv]), device=dev,
                       inputs=[SEED, step, MAP_ID, lv, *self.tables, C], outputs=[self.zbar])
+        if accumulated:
+            for lv in range(self.buf.max_levels - 1, 0, -1):
+                wp.launch(S.accumulate_down, dim=(self.rows, self.buf._level_texels[lv]), device=dev,
+                          inputs=[self.pyr_response, self.pyr_parent, lv, *self.tables, C], outputs=[self.zbar])
+            wp.launch(S.gather_gradient_accumulated, dim=(self.rows, self.buf._level_texels[0]), device=dev,
+                      inputs=[self.pyr_response, self.pyr_parent, self.zbar, self.grad_weight, SEED, step, MAP_ID,
+                              *self.tables, C, min_weight], outputs=[self.grad])
+            return self.grad.numpy(), self.grad_weight.numpy()
         wp.launch(S.gather_gradient, dim=(self.rows, self.buf._level_texels[0]), device=dev,
                   inputs=[self.pyr_response, self.pyr_parent, self.pyr_weight, self.zbar, SEED, step, MAP_ID, *self.tables, C,
                           footprint_weighted, min_weight],
@@ -119,7 +146,8 @@ def test_scatter_matches_reference(name, footprint_weighted, device, rng):
 
 @pytest.mark.parametrize("name", ["base_color", "roughness"])
 def test_parent_tap_scatter_matches_reference(name, device, rng):
-    """The fast scatter (parent taps at level l + 1) gives the general scatter's gradient: on
+    """The fast scatter (footprint lists, parent taps at level l + 1) gives the general scatter's
+    gradient, also with the top-down gather: on
     power-of-two maps (the fast path), odd and non-square ones (the fallback), uvs on the seam
     and at texel centres (weights of exactly 0)."""
     shapes = [(16, 16), (5, 6), (4, 8), None, (8, 2)]
@@ -133,13 +161,16 @@ def test_parent_tap_scatter_matches_reference(name, device, rng):
             _v(pix[3], wp.vec2, device), _v(pix[4], wp.vec2, device), _v(pix[5], float, device)]
     scatter(*arrs, step=3, min_weight=0.05)  # the static weights, as the optimizer's first step
     assert scatter.pyr_parent.numpy().max() == 0.0
-    for step in (3, 4):
-        grad, gw = scatter(*arrs, step=step, min_weight=0.05, accumulate_weight=0, parents=True)
+    for step, accumulated in ((3, False), (4, False), (5, True), (6, True)):
+        grad, gw = scatter(*arrs, step=step, min_weight=0.05, accumulate_weight=0, parents=True,
+                           accumulated=accumulated)
         rgrad, rgw = R.scatter_gradient(*pix, layout, SEED, step, MAP_ID, 0, min_weight=0.05)
         np.testing.assert_allclose(gw, rgw, rtol=1e-5, atol=1e-6)
         np.testing.assert_allclose(grad, rgrad, rtol=1e-5, atol=1e-5 * np.abs(rgrad).max())
-    # The fast path did carry most minified pixels (the test would pass vacuously otherwise).
+    # The fast path did carry most minified pixels, and the general one some (the test would
+    # pass vacuously otherwise).
     assert (scatter.pyr_parent.numpy() != 0).sum() > 40
+    assert 0 < scatter.general < 200
 
 
 def test_never_hit_texels_get_their_share(device, rng):

@@ -37,11 +37,10 @@ class DeformationGrids:
         self._gradient = wp.zeros(n, dtype=wp.vec2, device=device)
         self.gradient_flat = self._gradient.view(float).reshape((2 * n,))
         self._node_weight = wp.zeros(n, dtype=float, device=device)
-        self._pixel_gradient = wp.zeros(P, dtype=wp.vec2, device=device)
-        self.smoothness_loss = wp.zeros(V, dtype=float, device=device)
+        self._pixel_gradient = None  # [P] vec2, only while the grids are optimized (release_scratch)
+        self.smoothness_loss = wp.zeros(V, dtype=float, device=device)  # the kernel fills it only with want_loss = 1
         self.warped = wp.zeros(P, dtype=wp.vec3, device=device)
-        self.warped_mask = wp.zeros(P, dtype=float, device=device)
-        self.weight = wp.zeros(P, dtype=float, device=device)
+        self.weight = wp.zeros(P, dtype=float, device=device)  # the warped mask, then times coverage
         self._dirty = True
 
     def warp(self, coverage: wp.array):
@@ -50,15 +49,17 @@ class DeformationGrids:
         if self._dirty:
             wp.launch(kernels.warp_targets, dim=self.warped.shape[0], device=self.device,
                       inputs=[self.target, self.mask, self.offsets, self.g, self.H, self.W],
-                      outputs=[self.warped, self.warped_mask])
+                      outputs=[self.warped, self.weight])
             wp.launch(multiply, dim=self.weight.shape[0], device=self.device,
-                      inputs=[self.warped_mask, coverage], outputs=[self.weight])
+                      inputs=[self.weight, coverage], outputs=[self.weight])
             self._dirty = False
         return self.warped, self.weight
 
     def gradient(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta, smoothness):
         """Fills `gradient_flat` with d(loss)/d(offsets): the mean per-pixel FD gradient of each
         node's support plus the Laplacian smoothness gradient."""
+        if self._pixel_gradient is None:
+            self._pixel_gradient = wp.zeros(self.V * self.H * self.W, dtype=wp.vec2, device=self.device)
         wp.launch(kernels.grid_pixel_gradient, dim=self._pixel_gradient.shape[0], device=self.device,
                   inputs=[image, self.target, self.mask, log_variance, self.offsets, self.g, self.H, self.W,
                           color_weights, int(ycocg), int(use_uncertainty), float(eps_stab), float(delta)],
@@ -66,10 +67,13 @@ class DeformationGrids:
         wp.launch(kernels.grid_downsample, dim=self._node_weight.shape[0], device=self.device,
                   inputs=[self._pixel_gradient, self.g, self.H, self.W, 1],
                   outputs=[self._gradient, self._node_weight])
-        self.smoothness_loss.zero_()
-        wp.launch(kernels.laplacian_smoothness, dim=self.V * self.g, device=self.device,
-                  inputs=[self.offsets, self.g, float(smoothness)], outputs=[self._gradient, self.smoothness_loss])
+        wp.launch(kernels.laplacian_smoothness, dim=self.V * self.g * self.g, device=self.device,
+                  inputs=[self.offsets, self.g, float(smoothness), 0], outputs=[self._gradient, self.smoothness_loss])
         self._dirty = True  # the caller's Adam step moves the offsets next
+
+    def release_scratch(self) -> None:
+        """Free the per-pixel gradient buffer (8 B per pixel) once the grids stop moving."""
+        self._pixel_gradient = None
 
     def offsets_numpy(self) -> np.ndarray:
         """[V,g,g,2] float32 offsets in target pixels."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from .kernels import footprint as footprint_kernels
 from .kernels import loss as loss_kernels
 from .kernels import perturb as perturb_kernels
 from .kernels import scatter as scatter_kernels
@@ -84,9 +85,15 @@ class _MapTables(MipTables):
     def __init__(self, layout: MapLayout, device):
         super().__init__(layout, device)
         C = layout.channels
-        self.texel_response = wp.zeros(max(self.mip.size // C, 1), dtype=float, device=device)
-        self.texel_weight = wp.zeros_like(self.texel_response)
-        self.parent_response = wp.zeros_like(self.texel_response)
+        n = max(self.mip.size // C, 1)
+        # One accumulator [texel_response | parent_response]: one memset, and the footprint
+        # lists (kernels/footprint.py) index both halves.
+        self.accumulator = wp.zeros(2 * n, dtype=float, device=device)
+        self.texel_response = self.accumulator[:n]
+        self.parent_response = self.accumulator[n:]
+        self.texel_weight = wp.zeros(n, dtype=float, device=device)
+        self.footprint_pixel = None  # built at the first fast scatter
+        self.footprint_targets = None
         self.perturbation_mip = wp.zeros(max(self.mip.size, 1), dtype=float, device=device)
         self.grad = wp.zeros(max(layout.size, 1), dtype=float, device=device)
         self.grad_weight = wp.zeros(max(layout.size // C, 1), dtype=float, device=device)
@@ -117,30 +124,63 @@ class FiniteDifferenceEstimator:
                   inputs=[texels, int(seed), int(step), int(map_id), float(eps), float(sign)], outputs=[out])
         return out
 
+    def _list_footprints(self, t) -> None:
+        """The static per-pixel scatter targets of one map (kernels/footprint.py); one host sync
+        for the list length."""
+        uvm = self.uv_map
+        P = uvm.material.shape[0]
+        listed = wp.empty(P, dtype=wp.int32, device=self.device)
+        position = wp.empty(P, dtype=wp.int32, device=self.device)
+        wp.launch(footprint_kernels.footprint_count, dim=P, device=self.device, inputs=[uvm.material, t.levels],
+                  outputs=[listed])
+        wp.utils.array_scan(listed, position, inclusive=False)
+        n = int(position[P - 1:P].numpy()[0] + listed[P - 1:P].numpy()[0]) if P else 0
+        t.footprint_pixel = wp.empty(max(n, 1), dtype=wp.int32, device=self.device)[:n]
+        t.footprint_targets = wp.empty(max(n, 1), dtype=wp.vec4i, device=self.device)[:n]
+        if n:
+            wp.launch(footprint_kernels.footprint_fill, dim=P, device=self.device,
+                      inputs=[uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, t.level_offset, t.level_width,
+                              t.level_height, t.levels, t.channels, t.texel_response.shape[0], listed, position],
+                      outputs=[t.footprint_pixel, t.footprint_targets])
+
     def texture_gradient(self, name, response: wp.array, weight: wp.array, seed, step, map_id) -> wp.array:
         """Scatter `response` (d_p, already times the pixel weight) into the map's texel gradient.
 
-        The first call also accumulates the static texel weights (the general scatter); later
-        calls take the fast parent-tap form (kernels/scatter.py), about 4 atomics per pixel."""
+        The first call also accumulates the static texel weights W_t (the general scatter and
+        the ancestor-walking gather); later calls take the fast forms: the static footprint lists
+        of kernels/footprint.py (about 4 atomics per covered pixel, no per-pixel lookup work),
+        and the coarse levels summed top-down once per step instead of walked by every texel."""
         t = self.maps[name]
         uvm = self.uv_map
-        t.texel_response.zero_()
-        t.parent_response.zero_()
+        t.accumulator.zero_()
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
-        geometry = [response, uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, weight]
-        if not t.weight_ready:
+        first = not t.weight_ready
+        if first:
             t.texel_weight.zero_()
             wp.launch(scatter_kernels.scatter_response, dim=response.shape[0], device=self.device,
-                      inputs=[*geometry, *tables, 0, 1], outputs=[t.texel_response, t.texel_weight])
+                      inputs=[response, uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, weight, *tables, 0, 1],
+                      outputs=[t.texel_response, t.texel_weight])
             t.weight_ready = True
         else:
-            wp.launch(scatter_kernels.scatter_response_parents, dim=response.shape[0], device=self.device,
-                      inputs=[*geometry, *tables], outputs=[t.texel_response, t.parent_response])
+            if t.footprint_pixel is None:
+                self._list_footprints(t)
+            if t.footprint_pixel.shape[0] > 0:
+                wp.launch(footprint_kernels.scatter_footprints, dim=t.footprint_pixel.shape[0], device=self.device,
+                          inputs=[response, t.footprint_pixel, t.footprint_targets, uvm.material, uvm.uv, uvm.uv_dx,
+                                  uvm.uv_dy, *tables], outputs=[t.accumulator])
         for lv in range(1, t.max_levels):
             wp.launch(scatter_kernels.perturbation_mip_level, dim=(t.rows, t.level_texels[lv]), device=self.device,
                       inputs=[int(seed), int(step), int(map_id), lv, *tables], outputs=[t.perturbation_mip])
-        wp.launch(scatter_kernels.gather_gradient, dim=(t.rows, t.level_texels[0] if t.max_levels else 1),
-                  device=self.device,
-                  inputs=[t.texel_response, t.parent_response, t.texel_weight, t.perturbation_mip, int(seed),
-                          int(step), int(map_id), *tables, 0, self.min_weight], outputs=[t.grad, t.grad_weight])
+        level0 = (t.rows, t.level_texels[0] if t.max_levels else 1)
+        if first:
+            wp.launch(scatter_kernels.gather_gradient, dim=level0, device=self.device,
+                      inputs=[t.texel_response, t.parent_response, t.texel_weight, t.perturbation_mip, int(seed),
+                              int(step), int(map_id), *tables, 0, self.min_weight], outputs=[t.grad, t.grad_weight])
+            return t.grad
+        for lv in range(t.max_levels - 1, 0, -1):
+            wp.launch(scatter_kernels.accumulate_down, dim=(t.rows, t.level_texels[lv]), device=self.device,
+                      inputs=[t.texel_response, t.parent_response, lv, *tables], outputs=[t.perturbation_mip])
+        wp.launch(scatter_kernels.gather_gradient_accumulated, dim=level0, device=self.device,
+                  inputs=[t.texel_response, t.parent_response, t.perturbation_mip, t.grad_weight, int(seed), int(step),
+                          int(map_id), *tables, self.min_weight], outputs=[t.grad])
         return t.grad

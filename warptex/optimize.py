@@ -250,6 +250,9 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         bar.__enter__()
     try:
         for phase in phases:
+            if not phase.grid:
+                for b in batches:
+                    b.grids.release_scratch()  # keeps the texture phases' peak memory lower
             for step in range(phase.start, phase.stop):
                 batch = batches[step % len(batches)]
                 render = renderer_for(batch)
