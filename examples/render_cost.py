@@ -75,6 +75,10 @@ def main():
         ms = time_renders(base, cams, args.repeats, device, block)
         print(f"| standard, {label} | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
     base._shade = make_shade_kernel(func, launch_bounds=DEFAULT_LAUNCH_BOUNDS)
+    base.cache_samples = False
+    ms = time_renders(base, cams, args.repeats, device, DEFAULT_LAUNCH_BOUNDS[0])
+    print(f"| standard, no roughness / metallic sample cache | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
+    base.cache_samples = True
     # Without the roughness / metallic maps (their factors only): the cost of sampling them.
     lean = copy.deepcopy(scene)
     for m in lean.materials:

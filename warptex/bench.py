@@ -215,7 +215,7 @@ def _timed_fresh_run(renderer, cameras, targets, masks, config, start, device, p
     return time.perf_counter() - t0, result, peak_memory(device), own_peak
 
 
-def suite_speed(size, device, asset=None, progress=False, with_flip=True):
+def suite_speed(size, device, asset=None, progress=False, with_flip=True, repeats=3):
     """Issue 6's measurement on one workload: `multiphase` wall time on a fresh engine (G-buffer
     setup included; kernel compilation and asset loading excluded by a 2-step warm-up and by
     building the engine before the clock starts), the run's peak mempool memory, the quality it
@@ -229,12 +229,19 @@ def suite_speed(size, device, asset=None, progress=False, with_flip=True):
     config = _speed_config(size)
     optimize(renderer, case.train, case.targets, case.masks, replace(config, steps=2), textures=case.start_textures)
     renderer.release_caches()  # its G-buffers are not the timed run's: keep them out of its peak
-    wall, result, peak, own_peak = _timed_fresh_run(renderer, case.train, case.targets, case.masks, config,
-                                                    case.start_textures, device, progress)
+    walls = []
+    for _ in range(repeats):  # the median of a few fresh runs; the peak is the first run's
+        wall, result, peak_run, own_run = _timed_fresh_run(renderer, case.train, case.targets, case.masks, config,
+                                                           case.start_textures, device, progress)
+        if not walls:
+            peak, own_peak = peak_run, own_run
+        walls.append(wall)
+        result._device_state = None  # the next run's peak must not include this one's buffers
+    wall = float(np.median(walls))
     V, H, W = len(case.train), case.train.height, case.train.width
-    row = {"method": "multiphase, fresh engine (G-buffer setup timed)",
+    row = {"method": f"multiphase, fresh engine (G-buffer setup timed), median of {repeats}",
            **evaluate(case, result.textures, with_flip=with_flip),
-           "wall_s": wall, "steps_per_s": config.steps / wall, "pixels": V * H * W}
+           "wall_s": wall, "wall_runs_s": walls, "steps_per_s": config.steps / wall, "pixels": V * H * W}
     if peak is not None:
         row["peak_gpu_bytes"] = peak
         row["peak_is_this_run"] = own_peak

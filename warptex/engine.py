@@ -101,6 +101,7 @@ class Renderer:
         for n in MAP_NAMES:
             self._load(n, None)
         self._no_cache = wp.zeros(1, dtype=wp.vec2, device=d)
+        self.cache_samples = True  # False: sample every map on every render (for comparisons)
         self._gbuffers = {}
         self._uvmaps = {}
 
@@ -123,6 +124,8 @@ class Renderer:
         rendered twice in a row through it (an optimizer changing only base colour renders the
         same camera batch hundreds of times), and read back while those versions last: 0 = no
         cache, 1 = fill it, 2 = read it. Results are the same bit for bit either way."""
+        if not self.cache_samples:
+            return 0
         versions = (self._versions["roughness"], self._versions["metallic"])
         if getattr(gb, "cache_versions", None) == versions:
             return 2

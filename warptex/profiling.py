@@ -100,23 +100,25 @@ class Workload:
     weighted: int  # covered pixels with a non-zero target weight
     map_floats: int  # level-0 floats of the optimized map(s)
     mip_floats: int  # all levels
-    sampled_floats: int  # level-0 floats of every map the engine samples
+    sampled_floats: int  # level-0 floats of every map the engine samples (for reference)
     renders_per_step: int = 2
     uncertainty: bool = True
 
 
 def bytes_per_step(w: Workload) -> dict[str, float]:
     """Minimum bytes each stage moves in one texture-phase step (float32)."""
-    # Render: material id of every pixel, position + normal + uv + footprint (48 B) of covered
-    # ones, rgba out; the maps' texels read once; the optimized map copied in and its mips rebuilt.
-    render_one = 4 * w.pixels + 48 * w.covered + 16 * w.pixels + 4 * w.sampled_floats \
+    # Render: material id of every pixel, position + normal + uv + footprint (48 B) and the
+    # cached roughness / metallic samples (8 B) of covered ones, rgba out; the optimized map's
+    # texels read once, copied in and its mips rebuilt.
+    render_one = 4 * w.pixels + 56 * w.covered + 16 * w.pixels + 4 * w.map_floats \
         + 8 * w.map_floats + 4 * (w.map_floats + 2 * (w.mip_floats - w.map_floats))
     # Loss (fused with the uncertainty's Adam): weight of every pixel and d out; for weighted
     # pixels two renders, the warped target, s and its two moments in, s and moments out.
     loss = 8 * w.pixels + (16 + 16 + 12 + (24 if w.uncertainty else 0)) * w.weighted
-    # Scatter: material of every pixel; weight, d, uv and footprint of covered ones, ~4 atomics
-    # (read + write) each; the gather reads the pyramids and writes the gradient.
-    scatter = 4 * w.pixels + 32 * w.covered + 32 * w.weighted + 4 * (w.mip_floats + w.map_floats)
+    # Scatter: per covered pixel its footprint entry (pixel index + 4 targets) and d_p, ~4
+    # atomics (read + write) per weighted one; the gather reads the pyramids once and writes
+    # the gradient.
+    scatter = 24 * w.covered + 32 * w.weighted + 4 * (2 * w.mip_floats + 2 * w.map_floats)
     return {"render": w.renders_per_step * render_one, "loss": loss, "scatter": scatter,
             "perturb": 8 * w.map_floats, "adam": 28 * w.map_floats}
 
