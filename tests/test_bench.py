@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+import warp as wp
 
 from warptex import bench
 from warptex.engine import Renderer
@@ -108,6 +109,16 @@ def test_stage_names_and_byte_model():
 
     assert profiling.stage_of("forward kernel make_shade_kernel__locals__shade_eefa03a5") == "render"
     assert profiling.stage_of("forward kernel perturbation_mip_level_2ec1") == "scatter"
+    for kernel in ("scatter_footprints_eb8c", "accumulate_down_977b", "gather_gradient_accumulated_8e72"):
+        assert profiling.stage_of(f"forward kernel {kernel}") == "scatter"
+    # Every kernel of the optimizer's step has a stage; only the one-off setup ones fall to "setup".
+    import warptex.kernels.footprint as F
+    import warptex.kernels.scatter as S
+    for module in (F, S):
+        for name in dir(module):
+            obj = getattr(module, name)
+            if isinstance(obj, wp.Kernel) and name not in ("footprint_count", "footprint_fill"):
+                assert profiling.stage_of(f"forward kernel {obj.key}_abc") != "setup", name
     assert profiling.stage_of("forward kernel perturb_a330") == "perturb"
     assert profiling.stage_of("forward kernel pixel_loss_update_1") == "loss"
     assert profiling.stage_of("memcpy HtoD") == "setup"

@@ -263,7 +263,7 @@ def suite_speed(size, device, asset=None, progress=False, with_flip=True, repeat
     texture_steps = sum(p.stop - p.start for p in config.phases() if p.texture)
     row["stage_gpu_ms"] = stage_ms
     row["texture_steps"] = texture_steps
-    row["top_activities"] = sorted(([k, n, ms] for k, (n, ms) in activities.items()), key=lambda r: -r[2])[:15]
+    row["activities"] = sorted(([k, n, ms] for k, (n, ms) in activities.items()), key=lambda r: -r[2])
     if stage_ms:
         peak_bw = datasheet_bandwidth(device)
         copy_rate = copy_bandwidth(device)

@@ -20,8 +20,8 @@ STAGE_OF = (
     ("shade", "render"), ("build_mip_level", "render"), ("clamp_rgb", "render"), ("downsample_box", "render"),
     ("memcpy DtoD", "render"),
     ("pixel_loss", "loss"), ("view_sums", "loss"),
-    ("scatter_response", "scatter"), ("perturbation_mip_level", "scatter"), ("gather_gradient", "scatter"),
-    ("memset", "scatter"),
+    ("scatter_response", "scatter"), ("scatter_footprints", "scatter"), ("perturbation_mip_level", "scatter"),
+    ("accumulate_down", "scatter"), ("gather_gradient", "scatter"), ("memset", "scatter"),
     ("perturb", "perturb"), ("adam_step", "adam"),
     ("grid_", "grid"), ("laplacian_smoothness", "grid"), ("warp_targets", "grid"), ("multiply", "grid"),
 )
