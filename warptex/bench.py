@@ -308,9 +308,11 @@ def suite_scaling(size, device, asset=None, progress=False, with_flip=True, case
         targets = renderer.render_numpy(cams)
         optimize(renderer, cams, targets[..., :3], targets[..., 3], replace(config, steps=2))
         renderer.release_caches()
-        wall, _, peak, own = _timed_fresh_run(renderer, cams, targets[..., :3], targets[..., 3], config, None,
-                                              device, progress)
-        del targets
+        wall, result, peak, own = _timed_fresh_run(renderer, cams, targets[..., :3], targets[..., 3], config, None,
+                                                   device, progress)
+        # The result's device buffers (uncertainty, warped targets) must not count in the next
+        # case's peak (they did in the first recorded run: docs/results/session2/final).
+        del targets, result
         row = {"method": f"{tex}^2 texture, {views} x {res}^2", "texture": tex, "views": views, "image": res,
                "wall_s": wall, "steps_per_s": config.steps / wall, "ms_per_step": 1e3 * wall / config.steps}
         if peak is not None:
