@@ -65,3 +65,13 @@ def check_finite(values: wp.array(dtype=float), lo: float, hi: float, slot: int,
         wp.atomic_add(bad, slot, 1)
     elif lo <= hi:
         values[i] = wp.clamp(x, lo, hi)
+
+
+@wp.kernel(enable_backward=False)
+def split_rgba(rgba: wp.array(dtype=wp.vec4), rgb: wp.array(dtype=wp.vec3), alpha: wp.array(dtype=float)):
+    """rgb, alpha = rgba.xyz, rgba.w, dim = P: RGBA targets are uploaded as they are and split
+    here, instead of copying their strided rgb and alpha views on the host."""
+    p = wp.tid()
+    c = rgba[p]
+    rgb[p] = wp.vec3(c[0], c[1], c[2])
+    alpha[p] = c[3]

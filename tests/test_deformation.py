@@ -285,3 +285,25 @@ def test_recovers_known_displacement(device):
     before = np.abs(target - render[..., :3])[:, covered].mean()
     after = np.abs(rgb - render[..., :3])[:, covered].mean()
     assert after < 0.3 * before
+
+
+def test_grids_upload_rgba_targets_and_masks(rng, device):
+    """RGBA targets are split on the device; alpha and masks are clamped to [0, 1] and multiplied;
+    NaNs are counted per input (rgb in slot 0, alpha / masks in slot 1)."""
+    from warptex.deformation import DeformationGrids
+
+    V, H, W = 2, 5, 6
+    rgba = rng.uniform(-0.5, 1.5, (V, H, W, 4)).astype(np.float32)
+    masks = rng.uniform(-0.5, 1.5, (V, H, W)).astype(np.float32)
+    grids = DeformationGrids(rgba, masks, 4, device)
+    np.testing.assert_array_equal(grids.target.numpy().reshape(V, H, W, 3), rgba[..., :3])
+    np.testing.assert_allclose(grids.mask.numpy().reshape(V, H, W), np.clip(rgba[..., 3], 0, 1) * np.clip(masks, 0, 1))
+    assert grids.nonfinite.numpy().tolist() == [0, 0]
+    alone = DeformationGrids(rgba, None, 4, device)
+    np.testing.assert_array_equal(alone.mask.numpy().reshape(V, H, W), np.clip(rgba[..., 3], 0, 1))
+    rgb_only = DeformationGrids(np.ascontiguousarray(rgba[..., :3]), masks, 4, device)
+    np.testing.assert_array_equal(rgb_only.mask.numpy().reshape(V, H, W), np.clip(masks, 0, 1))
+    bad = rgba.copy()
+    bad[0, 1, 2, 1] = np.nan
+    bad[1, 0, 0, 3] = np.inf
+    assert DeformationGrids(bad, masks, 4, device).nonfinite.numpy().tolist() == [1, 1]

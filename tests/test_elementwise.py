@@ -79,3 +79,13 @@ def test_check_finite_counts_and_clamps(device):
     wp.launch(elementwise.check_finite, dim=2, device=device, inputs=[b, 1.0, -1.0, 0, bad])
     assert bad.numpy().tolist() == [0, 3]
     np.testing.assert_array_equal(b.numpy(), [3.0, -4.0])
+
+
+def test_split_rgba(device):
+    a = np.random.default_rng(3).random((11, 4)).astype(np.float32)
+    rgb = wp.zeros(11, dtype=wp.vec3, device=device)
+    alpha = wp.zeros(11, dtype=float, device=device)
+    wp.launch(elementwise.split_rgba, dim=11, device=device, inputs=[wp.array(a, dtype=wp.vec4, device=device)],
+              outputs=[rgb, alpha])
+    np.testing.assert_array_equal(rgb.numpy(), a[:, :3])
+    np.testing.assert_array_equal(alpha.numpy(), a[:, 3])

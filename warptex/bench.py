@@ -306,10 +306,10 @@ def suite_scaling(size, device, asset=None, progress=False, with_flip=True, case
         c, radius = scenes[tex].bounding_sphere()
         cams = fibonacci_cameras(c, radius, views, res, res)
         targets = renderer.render_numpy(cams)
-        optimize(renderer, cams, targets[..., :3], targets[..., 3], replace(config, steps=2))
+        # The RGBA render as the targets (alpha = coverage is the mask), uploaded as it is.
+        optimize(renderer, cams, targets, None, replace(config, steps=2))
         renderer.release_caches()
-        wall, result, peak, own = _timed_fresh_run(renderer, cams, targets[..., :3], targets[..., 3], config, None,
-                                                   device, progress)
+        wall, result, peak, own = _timed_fresh_run(renderer, cams, targets, None, config, None, device, progress)
         # The result's device buffers (uncertainty, warped targets) must not count in the next
         # case's peak (they did in the first recorded run: docs/results/session2/final).
         del targets, result

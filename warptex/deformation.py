@@ -6,7 +6,7 @@ import numpy as np
 import warp as wp
 
 from .kernels import deformation as kernels
-from .kernels.elementwise import check_finite, multiply
+from .kernels.elementwise import check_finite, multiply, split_rgba
 
 
 class DeformationGrids:
@@ -14,22 +14,37 @@ class DeformationGrids:
     (kernels/deformation.py), all zero at the start (the identity warp)."""
 
     def __init__(self, targets: np.ndarray, masks: np.ndarray | None, grid_size: int, device):
-        """targets: [V,H,W,3] float32 (views of a larger array are fine); masks: [V,H,W] or None
-        (all ones), clamped to [0, 1] on the device. `nonfinite` counts the NaN / inf values of
-        the uploaded (target, mask) on the device; the caller reads it with its first sync."""
-        V, H, W, _ = targets.shape
+        """targets: [V,H,W,3] float32 (views of a larger array are fine) or [V,H,W,4] (alpha is a
+        mask, uploaded as is and split on the device); masks: [V,H,W] or None (all ones). Masks
+        and alpha are clamped to [0, 1] on the device and multiplied. `nonfinite` counts the NaN /
+        inf values of the uploaded (target, mask) on the device; the caller reads it with its
+        first sync."""
+        V, H, W, C = targets.shape
         self.V, self.H, self.W, self.g = V, H, W, int(grid_size)
         self.device = device
         P = V * H * W
-        self.target = wp.array(np.ascontiguousarray(targets, np.float32).reshape(P, 3), dtype=wp.vec3, device=device)
-        if masks is None:
-            self.mask = wp.full(P, 1.0, dtype=float, device=device)
-        else:
-            self.mask = wp.array(np.ascontiguousarray(masks, np.float32).reshape(P), dtype=float, device=device)
         self.nonfinite = wp.zeros(2, dtype=wp.int32, device=device)
+        if C == 4:
+            rgba = wp.array(np.ascontiguousarray(targets, np.float32).reshape(P, 4), dtype=wp.vec4, device=device)
+            self.target = wp.empty(P, dtype=wp.vec3, device=device)
+            self.mask = wp.empty(P, dtype=float, device=device)
+            wp.launch(split_rgba, dim=P, device=device, inputs=[rgba], outputs=[self.target, self.mask])
+            del rgba
+        else:
+            self.target = wp.array(np.ascontiguousarray(targets, np.float32).reshape(P, 3), dtype=wp.vec3,
+                                   device=device)
+            self.mask = None
         wp.launch(check_finite, dim=3 * P, device=device, inputs=[self.target.view(float).reshape((3 * P,)), 1.0, -1.0, 0,
                                                                   self.nonfinite])
-        wp.launch(check_finite, dim=P, device=device, inputs=[self.mask, 0.0, 1.0, 1, self.nonfinite])
+        if masks is not None:
+            given = wp.array(np.ascontiguousarray(masks, np.float32).reshape(P), dtype=float, device=device)
+            wp.launch(check_finite, dim=P, device=device, inputs=[given, 0.0, 1.0, 1, self.nonfinite])
+        if self.mask is None:
+            self.mask = given if masks is not None else wp.full(P, 1.0, dtype=float, device=device)
+        else:
+            wp.launch(check_finite, dim=P, device=device, inputs=[self.mask, 0.0, 1.0, 1, self.nonfinite])
+            if masks is not None:
+                wp.launch(multiply, dim=P, device=device, inputs=[self.mask, given], outputs=[self.mask])
         n = V * self.g * self.g
         # Adam sees the vec2 arrays as flat floats (zero-copy views).
         self.offsets = wp.zeros(n, dtype=wp.vec2, device=device)

@@ -90,7 +90,8 @@ def _as_pixels(array, device, dtype, count: int, what: str):
 def _check_inputs(cameras, targets, masks):
     """Shapes only; the values (NaN / inf, mask range) are checked on the device after the
     upload (DeformationGrids), which is much cheaper than host passes at 36 x 1024^2.
-    Returns (rgb [V,H,W,3] float32, possibly a view; mask [V,H,W] or None; what the mask is)."""
+    Returns (targets [V,H,W,3|4] float32; masks [V,H,W] float32 or None; what a bad mask value
+    would be in: the targets' alpha, the masks, or either)."""
     targets = np.asarray(targets)
     if targets.dtype != np.float32:
         targets = targets.astype(np.float32)
@@ -100,29 +101,26 @@ def _check_inputs(cameras, targets, masks):
     if targets.shape[:3] != (V, H, W):
         raise WarptexError(f"targets are {targets.shape[0]} views of {targets.shape[2]}x{targets.shape[1]}, "
                            f"cameras are {V} views of {W}x{H}")
-    mask, what = (targets[..., 3], "targets") if targets.shape[3] == 4 else (None, "masks")
+    what = "targets" if targets.shape[3] == 4 else "masks"
     if masks is not None:
         masks = np.asarray(masks, np.float32)
         if masks.shape != (V, H, W):
             raise WarptexError(f"masks must be [V,H,W] = {(V, H, W)}, got {masks.shape}")
-        if mask is None:
-            mask = masks
-        else:
-            # NaN in either survives the product (NaN * 0 = NaN), so the device check still sees it.
-            mask, what = np.clip(mask, 0, 1) * np.clip(masks, 0, 1), "targets or masks"
-    return targets[..., :3], mask, what
+        if targets.shape[3] == 4:
+            what = "targets or masks"
+    return targets, masks, what
 
 
 class _ViewBatch:
     """The per-view state of one batch of views rendered together: the uv map, the uncertainty
     maps and grids with their Adam states, the loss buffers, and the batch's last render."""
 
-    def __init__(self, engine, cameras, index, target_rgb, target_mask, mask_name, config, layouts, device):
+    def __init__(self, engine, cameras, index, target_images, target_masks, mask_name, config, layouts, device):
         self.cameras = cameras
         self.index = index  # the batch's views, in the caller's numbering
         V, H, W = len(cameras), cameras.height, cameras.width
         self.P = V * H * W
-        self.grids = DeformationGrids(target_rgb, target_mask, config.grid_size, device)
+        self.grids = DeformationGrids(target_images, target_masks, config.grid_size, device)
         bad_target, bad_mask = (int(x) for x in self.grids.nonfinite.numpy())
         if bad_target:
             raise WarptexError(f"targets contain NaN or infinite values ({bad_target} of them)")
@@ -164,7 +162,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     that take turns, one batch per step; each batch keeps its own uncertainty maps and grids.
     """
     config = config or OptimizeConfig()
-    target_rgb, target_mask, mask_name = _check_inputs(cameras, targets, masks)
+    target_images, target_masks, mask_name = _check_inputs(cameras, targets, masks)
     device = device or getattr(engine, "device", None) or "cpu"
     start = textures if textures is not None else engine.textures
     V, H, W = len(cameras), cameras.height, cameras.width
@@ -180,9 +178,9 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     order = np.arange(V) if k == V else np.random.default_rng(config.seed).permutation(V)
     groups = [np.sort(order[i:i + k]) for i in range(0, V, k)]
     layouts = {n: start.layouts[n] for n in names}
-    batches = [_ViewBatch(engine, cameras, g, target_rgb, target_mask, mask_name, config, layouts, device)
+    batches = [_ViewBatch(engine, cameras, g, target_images, target_masks, mask_name, config, layouts, device)
                if len(g) == V else
-               _ViewBatch(engine, cameras[g], g, target_rgb[g], None if target_mask is None else target_mask[g],
+               _ViewBatch(engine, cameras[g], g, target_images[g], None if target_masks is None else target_masks[g],
                           mask_name, config, layouts, device)
                for g in groups]
 
