@@ -12,7 +12,6 @@ import cProfile
 import io
 import pstats
 import time
-from collections import defaultdict
 from dataclasses import replace
 
 import warp as wp
@@ -21,6 +20,7 @@ from warptex.bench import SIZES, make
 from warptex.config import preset
 from warptex.engine import Renderer
 from warptex.optimize import optimize
+from warptex.profiling import stage_times
 
 
 def main():
@@ -77,20 +77,13 @@ def main():
     print("--- by cumulative ---")
     print(s.getvalue()[:9000])
 
-    wp.timing_begin(cuda_filter=wp.TIMING_ALL)
-    w3 = fresh_run()
-    results = wp.timing_end()
-    agg = defaultdict(lambda: [0, 0.0])
-    for r in results:
-        agg[r.name][0] += 1
-        agg[r.name][1] += r.elapsed
-    total = sum(v[1] for v in agg.values())
+    w3, _, activities = stage_times(fresh_run, args.device)
+    total = sum(ms for _, ms in activities.values())
     print(f"--- CUDA activity ({w3:.3f} s wall, {total / 1e3:.3f} s summed GPU time) ---")
     print("| activity | count | total ms | us per call |")
     print("|---|---|---|---|")
-    for name, (n, ms) in sorted(agg.items(), key=lambda kv: -kv[1][1])[:45]:
+    for name, (n, ms) in sorted(activities.items(), key=lambda kv: -kv[1][1])[:45]:
         print(f"| {name} | {n} | {ms:.1f} | {1e3 * ms / n:.1f} |")
-
 
 if __name__ == "__main__":
     main()

@@ -13,6 +13,18 @@ wp.set_module_options({"enable_backward": False})
 
 
 @wp.func
+def pixel_error(image: wp.array(dtype=wp.vec4), target: wp.array(dtype=wp.vec3), log_variance: wp.array(dtype=float),
+                p: int, use_uncertainty: int):
+    """(rendered rgb, error e = rgb - target, log-variance s; 0 without uncertainty) at pixel p."""
+    i = image[p]
+    rgb = wp.vec3(i[0], i[1], i[2])
+    s = float(0.0)
+    if use_uncertainty != 0:
+        s = log_variance[p]
+    return rgb, rgb - target[p], s
+
+
+@wp.func
 def fd_response(image_plus: wp.array(dtype=wp.vec4), image_minus: wp.array(dtype=wp.vec4), p: int, rgb: wp.vec3,
                 g: wp.vec3, eps: float, central: int) -> float:
     """g . dI_p: the loss gradient along the engine's finite-difference response at pixel p
@@ -54,12 +66,7 @@ def pixel_loss(
         response[p] = 0.0
         grad_log_variance[p] = 0.0
         return
-    i = image[p]
-    rgb = wp.vec3(i[0], i[1], i[2])
-    e = rgb - target[p]
-    s = float(0.0)
-    if use_uncertainty != 0:
-        s = log_variance[p]
+    rgb, e, s = pixel_error(image, target, log_variance, p, use_uncertainty)
     g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
     loss[p] = w * robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
     response[p] = w * fd_response(image_plus, image_minus, p, rgb, g, eps, central)
@@ -108,12 +115,7 @@ def pixel_loss_update(
             loss[p] = 0.0
         response[p] = 0.0
         return
-    i = image[p]
-    rgb = wp.vec3(i[0], i[1], i[2])
-    e = rgb - target[p]
-    s = float(0.0)
-    if use_uncertainty != 0:
-        s = log_variance[p]
+    rgb, e, s = pixel_error(image, target, log_variance, p, use_uncertainty)
     g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
     if want_loss != 0:
         loss[p] = w * robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)

@@ -71,31 +71,19 @@ def fetch_texel(ts: TextureSet, base: int, index: int) -> wp.vec3:
 
 
 @wp.func
-def sample_bilinear(ts: TextureSet, material: int, level: int, uv: wp.vec2) -> wp.vec3:
-    """Bilinear sample of mip `level` (clamped to the chain) of `material` at glTF `uv`, wrap addressing.
-
-    Returns vec3 (1-channel maps: (v, v, v)); vec3(1.0) when material < 0 or it has no such map,
-    so that the glTF rule value = texture * factor falls back to the factor.
-    """
-    if material < 0:
-        return wp.vec3(1.0)
-    n_levels = ts.levels[material]
-    if n_levels == 0:
-        return wp.vec3(1.0)
-    lv = wp.clamp(level, 0, n_levels - 1)
-    w = ts.level_width[material, lv]
-    h = ts.level_height[material, lv]
-    base = ts.level_offset[material, lv]
-    # Wrapping the uv into [0, 1) first keeps float32 precision for large tiled uvs; after it the
-    # integer coordinate can only fall off the low (-1) or high (w) edge by one texel.
+def level_taps(level_width: int, level_height: int, uv: wp.vec2):
+    """The wrapped bilinear taps at one level: the texel indices (00, 10, 01, 11) of the 2x2
+    footprint and the blend weights (tx, ty). Wrapping the uv into [0, 1) first keeps float32
+    precision for large tiled uvs; after it the integer coordinate can only fall off the low (-1)
+    or high (w) edge by one texel."""
+    w = level_width
+    h = level_height
     u = uv[0] - wp.floor(uv[0])
     v = uv[1] - wp.floor(uv[1])
     sx = u * float(w) - 0.5
     sy = v * float(h) - 0.5
     fx = wp.floor(sx)
     fy = wp.floor(sy)
-    tx = sx - fx
-    ty = sy - fy
     x0 = int(fx)
     y0 = int(fy)
     if x0 < 0:
@@ -108,13 +96,38 @@ def sample_bilinear(ts: TextureSet, material: int, level: int, uv: wp.vec2) -> w
         x1 = x1 - w
     if y1 >= h:
         y1 = y1 - h
-    c00 = fetch_texel(ts, base, y0 * w + x0)
-    c10 = fetch_texel(ts, base, y0 * w + x1)
-    c01 = fetch_texel(ts, base, y1 * w + x0)
-    c11 = fetch_texel(ts, base, y1 * w + x1)
+    return wp.vec4i(y0 * w + x0, y0 * w + x1, y1 * w + x0, y1 * w + x1), wp.vec2(sx - fx, sy - fy)
+
+
+@wp.func
+def blend_level(ts: TextureSet, material: int, level: int, i00: int, i10: int, i01: int, i11: int,
+                tx: float, ty: float) -> wp.vec3:
+    """The bilinear blend of four texel indices of `level`."""
+    base = ts.level_offset[material, level]
+    c00 = fetch_texel(ts, base, i00)
+    c10 = fetch_texel(ts, base, i10)
+    c01 = fetch_texel(ts, base, i01)
+    c11 = fetch_texel(ts, base, i11)
     top = c00 + (c10 - c00) * tx
     bottom = c01 + (c11 - c01) * tx
     return top + (bottom - top) * ty
+
+
+@wp.func
+def sample_bilinear(ts: TextureSet, material: int, level: int, uv: wp.vec2) -> wp.vec3:
+    """Bilinear sample of mip `level` (clamped to the chain) of `material` at glTF `uv`, wrap addressing.
+
+    Returns vec3 (1-channel maps: (v, v, v)); vec3(1.0) when material < 0 or it has no such map,
+    so that the glTF rule value = texture * factor falls back to the factor.
+    """
+    if material < 0:
+        return wp.vec3(1.0)
+    n_levels = ts.levels[material]
+    if n_levels == 0:
+        return wp.vec3(1.0)
+    lv = wp.clamp(level, 0, n_levels - 1)
+    taps, t = level_taps(ts.level_width[material, lv], ts.level_height[material, lv], uv)
+    return blend_level(ts, material, lv, taps[0], taps[1], taps[2], taps[3], t[0], t[1])
 
 
 @wp.func
@@ -160,47 +173,6 @@ def same_chain(a: TextureSet, b: TextureSet, material: int) -> bool:
         return False
     return b.level_width[material, 0] == a.level_width[material, 0] and (
         b.level_height[material, 0] == a.level_height[material, 0])
-
-
-@wp.func
-def blend_level(ts: TextureSet, material: int, level: int, i00: int, i10: int, i01: int, i11: int,
-                tx: float, ty: float) -> wp.vec3:
-    """The bilinear blend of four texel indices of `level` (sample_bilinear's last step)."""
-    base = ts.level_offset[material, level]
-    c00 = fetch_texel(ts, base, i00)
-    c10 = fetch_texel(ts, base, i10)
-    c01 = fetch_texel(ts, base, i01)
-    c11 = fetch_texel(ts, base, i11)
-    top = c00 + (c10 - c00) * tx
-    bottom = c01 + (c11 - c01) * tx
-    return top + (bottom - top) * ty
-
-
-@wp.func
-def level_taps(level_width: int, level_height: int, uv: wp.vec2):
-    """sample_bilinear's wrapped taps at one level: the texel indices (00, 10, 01, 11) of the 2x2
-    footprint and the blend weights (tx, ty)."""
-    w = level_width
-    h = level_height
-    u = uv[0] - wp.floor(uv[0])
-    v = uv[1] - wp.floor(uv[1])
-    sx = u * float(w) - 0.5
-    sy = v * float(h) - 0.5
-    fx = wp.floor(sx)
-    fy = wp.floor(sy)
-    x0 = int(fx)
-    y0 = int(fy)
-    if x0 < 0:
-        x0 = x0 + w
-    if y0 < 0:
-        y0 = y0 + h
-    x1 = x0 + 1
-    y1 = y0 + 1
-    if x1 >= w:
-        x1 = x1 - w
-    if y1 >= h:
-        y1 = y1 - h
-    return wp.vec4i(y0 * w + x0, y0 * w + x1, y1 * w + x0, y1 * w + x1), wp.vec2(sx - fx, sy - fy)
 
 
 @wp.func

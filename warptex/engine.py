@@ -127,12 +127,12 @@ class Renderer:
         if not self.cache_samples:
             return 0
         versions = (self._versions["roughness"], self._versions["metallic"])
-        if getattr(gb, "cache_versions", None) == versions:
+        if gb.cache_versions == versions:
             return 2
-        mode = 1 if getattr(gb, "last_versions", None) == versions else 0
+        mode = 1 if gb.last_versions == versions else 0
         gb.last_versions = versions
         if mode == 1:
-            if getattr(gb, "sample_cache", None) is None:
+            if gb.sample_cache is None:
                 gb.sample_cache = wp.empty(gb.views * gb.height * gb.width, dtype=wp.vec2, device=self.device)
             gb.cache_versions = versions
         return mode

@@ -40,6 +40,12 @@ class GBuffer:
     views: int
     height: int
     width: int
+    # Set by the engine that owns the G-buffer: its camera centres, and its cache of raw
+    # roughness / metallic samples with the map versions it holds and the versions last rendered.
+    camera_centers: wp.array | None = None
+    sample_cache: wp.array | None = None
+    cache_versions: tuple | None = None
+    last_versions: tuple | None = None
 
 
 def _camera_arrays(world_to_camera, intrinsics) -> tuple[np.ndarray, np.ndarray]:
