@@ -19,7 +19,8 @@ Conventions (shared by every kernel and func here and by warptex/reference/defor
 """
 import warp as wp
 
-from .robust import robust_loss
+from .colour import view_colour
+from .robust import robust_loss, weighted_sq_norm_grad
 
 wp.set_module_options({"enable_backward": False})
 
@@ -331,3 +332,121 @@ def laplacian_smoothness(
     if want_loss != 0:
         lc = node_laplacian(grids, view, g, i, j)
         wp.atomic_add(loss, view, lam * wp.dot(lc, lc))
+
+
+@wp.kernel(enable_backward=False)
+def grid_pixel_normal_equations(
+    image: wp.array(dtype=wp.vec4),  # [P] rendering: linear rgb, coverage in .w (0..1)
+    target_rgb: wp.array(dtype=wp.vec3),  # [P] unwarped target
+    target_mask: wp.array(dtype=float),  # [P] 1 = valid
+    log_variance: wp.array(dtype=float),  # [P] s = log sigma^2
+    grids: wp.array(dtype=wp.vec2),  # [V*g*g] offsets in target pixels
+    g: int,
+    height: int,
+    width: int,
+    weights: wp.vec3,  # colour weights of ||Phi(e)||_w^2
+    ycocg: int,
+    use_uncertainty: int,
+    eps_stab: float,
+    delta: float,  # FD baseline of the target's Jacobian, target pixels
+    transforms: wp.array(dtype=float),  # [V*12] per-view colour maps of the target (kernels/colour.py)
+    use_colour: int,  # 1: the target is compared after its view's colour map
+    pixel_gradient: wp.array(dtype=wp.vec2),  # [P] out: b = J^T M e (the descent direction's numerator)
+    pixel_hessian: wp.array(dtype=wp.vec2),  # [P] out: (J^T M J)_xx, (J^T M J)_yy
+    pixel_cross: wp.array(dtype=wp.vec2),  # [P] out: ((J^T M J)_xy, e^T M e)
+):
+    """dim = P. The Gauss-Newton normal equations of the robust loss in the offset at pixel p.
+
+    With e = I - t(q) at the warped position q and J = dt/dq (3 x 2, central differences of the
+    target at +-delta, the screen-resolution finite difference of the paper), the loss after a
+    shift u is ~ (e - J u)^T M (e - J u), M = Phi^T diag(w) Phi / (2 sigma^2 + eps_stab) (or
+    without the sigma term for plain L2). Writes b = J^T M e, the entries of J^T M J and the
+    residual energy e^T M e, times coverage * the smallest mask of the four samples (the same
+    confidence weight as grid_pixel_gradient). The best shift of a node is H^-1 b."""
+    p = wp.tid()
+    zero = wp.vec2(0.0, 0.0)
+    coverage = image[p][3]
+    if coverage <= 0.0:
+        pixel_gradient[p] = zero
+        pixel_hessian[p] = zero
+        pixel_cross[p] = zero
+        return
+    view = p / (width * height)
+    q = warped_position(grids, p, g, height, width)
+    sx = q[0]
+    sy = q[1]
+    m = wp.min(
+        wp.min(sample_target_mask(target_mask, view, height, width, sx + delta, sy), sample_target_mask(target_mask, view, height, width, sx - delta, sy)),
+        wp.min(sample_target_mask(target_mask, view, height, width, sx, sy + delta), sample_target_mask(target_mask, view, height, width, sx, sy - delta)),
+    )
+    weight = coverage * m
+    if weight <= 0.0:
+        pixel_gradient[p] = zero
+        pixel_hessian[p] = zero
+        pixel_cross[p] = zero
+        return
+    px = image[p]
+    e = wp.vec3(px[0], px[1], px[2]) - sample_target_rgb(target_rgb, view, height, width, sx, sy)
+    jx = (sample_target_rgb(target_rgb, view, height, width, sx + delta, sy) - sample_target_rgb(target_rgb, view, height, width, sx - delta, sy)) / (2.0 * delta)
+    jy = (sample_target_rgb(target_rgb, view, height, width, sx, sy + delta) - sample_target_rgb(target_rgb, view, height, width, sx, sy - delta)) / (2.0 * delta)
+    if use_colour != 0:
+        e = wp.vec3(px[0], px[1], px[2]) - view_colour(transforms, view, wp.vec3(px[0], px[1], px[2]) - e, 1)
+        jx = view_colour(transforms, view, jx, 0)
+        jy = view_colour(transforms, view, jy, 0)
+    scale = weight
+    if use_uncertainty != 0:
+        scale = weight / (2.0 * wp.exp(log_variance[p]) + eps_stab)
+    # M x = Phi^T W Phi x: weighted_sq_norm_grad(x) / 2, so x^T M y = dot(x, weighted_sq_norm_grad(y)) / 2.
+    me = weighted_sq_norm_grad(e, weights, ycocg) * 0.5
+    mjx = weighted_sq_norm_grad(jx, weights, ycocg) * 0.5
+    mjy = weighted_sq_norm_grad(jy, weights, ycocg) * 0.5
+    pixel_gradient[p] = wp.vec2(wp.dot(jx, me), wp.dot(jy, me)) * scale
+    pixel_hessian[p] = wp.vec2(wp.dot(jx, mjx), wp.dot(jy, mjy)) * scale
+    pixel_cross[p] = wp.vec2(wp.dot(jx, mjy), wp.dot(e, me)) * scale
+
+
+@wp.kernel(enable_backward=False)
+def grid_gauss_newton_step(
+    node_gradient: wp.array(dtype=wp.vec2),  # [V*g*g] b_n: mean of J^T M e over the node's support
+    node_hessian: wp.array(dtype=wp.vec2),  # [V*g*g] mean (H_xx, H_yy)
+    node_cross: wp.array(dtype=wp.vec2),  # [V*g*g] mean (H_xy, e^T M e)
+    curvature: wp.array(dtype=wp.vec2),  # [V*g*g] L^T L G of the current grids (laplacian_smoothness, lam = 1/2)
+    smoothing: float,  # fraction of a full Jacobi relaxation of ||L G||^2 per step, in [0, 1]
+    damping: float,  # Levenberg-Marquardt: H + damping * trace(H) / 2 on the diagonal
+    min_explained: float,  # below this fraction of the residual energy explained by the shift: no move
+    max_step: float,  # largest data move of a node per step, target pixels
+    grids: wp.array(dtype=wp.vec2),  # [V*g*g] in/out offsets
+):
+    """dim = V*g*g. One damped Gauss-Newton step per node, u = (H + mu)^-1 b, plus a relaxation
+    step of the Laplacian smoothness, G -= smoothing / 64 * L^T L G (64 bounds the row sums of
+    |L^T L|, so the relaxation is stable; constant and linear fields are untouched).
+
+    The data step is scaled by how much of the residual the shift explains, rho = b^T H^-1 b /
+    e^T M e (1 for a pure misalignment, 0 where the residual has nothing to do with a shift, as with
+    a texture that is still wrong, or noise): (rho - min_explained) / (1 - min_explained), clamped
+    to [0, 1]. That keeps grids on aligned targets still instead of chasing texture error, which a
+    scale-free optimizer (Adam) turns into full-size steps."""
+    n = wp.tid()
+    b = node_gradient[n]
+    h = node_hessian[n]
+    c = node_cross[n]
+    hxx = h[0]
+    hyy = h[1]
+    hxy = c[0]
+    energy = c[1]
+    trace = hxx + hyy
+    u = wp.vec2(0.0, 0.0)
+    det_h = hxx * hyy - hxy * hxy
+    if energy > 0.0 and trace > 0.0 and det_h > 1e-12 * trace * trace:
+        rho = (hyy * b[0] * b[0] - 2.0 * hxy * b[0] * b[1] + hxx * b[1] * b[1]) / det_h / energy
+        gate = wp.clamp((rho - min_explained) / (1.0 - min_explained), 0.0, 1.0)
+        d = damping * 0.5 * trace
+        axx = hxx + d
+        ayy = hyy + d
+        det = axx * ayy - hxy * hxy
+        r = b * gate
+        u = wp.vec2((ayy * r[0] - hxy * r[1]) / det, (axx * r[1] - hxy * r[0]) / det)
+        length = wp.length(u)
+        if length > max_step:
+            u = u * (max_step / length)
+    grids[n] = grids[n] + u - curvature[n] * (smoothing / 64.0)

@@ -37,10 +37,16 @@ def fast(name, **kw):
 
 
 def test_presets_and_phases():
-    assert set(PRESETS) == {"plain", "uncertainty", "deformation", "single_phase", "multiphase"}
-    c = OptimizeConfig()
-    assert (c.steps, c.eps, c.texture_lr, c.grid_lr, c.uncertainty_lr, c.grid_size, c.smoothness) == \
-        (400, 1e-3, 1e-3, 1e-4, 3e-3, 64, 5.0)
+    assert set(PRESETS) == {"plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper"}
+    # `paper` keeps every setting of the paper's Sec. 4.1 (the reproduction stays one flag away).
+    c = preset("paper")
+    assert (c.steps, c.eps, c.texture_lr, c.lr_decay, c.grid_lr, c.uncertainty_lr, c.grid_size, c.smoothness,
+            c.grid_solver, c.color_weights, c.ycocg, c.colour_correction) == \
+        (400, 1e-3, 1e-3, 1.0, 1e-4, 3e-3, 64, 5.0, "adam", (0.1, 1.0, 1.0), True, False)
+    # The default grid keeps the paper's node spacing (16 px) rather than its node count.
+    d = OptimizeConfig()
+    assert (d.grid_nodes(1024, 1024), d.grid_nodes(512, 512), d.grid_nodes(128, 128), d.grid_nodes(32, 32)) == \
+        (64, 32, 8, 4)
     phases = preset("multiphase").phases()
     assert [p.name for p in phases] == ["warm-up", "alignment", "refinement"]
     assert phases[0].start == 0 and phases[-1].stop == 400

@@ -373,6 +373,13 @@ def bench_main(args) -> None:
     from .jobs import write_json
 
     device = resolve_device(args.device)
+    from .bench_quality import QUALITY_SUITES, quality_main
+
+    if all(x in QUALITY_SUITES + ("quality",) for x in args.suite.split(",")):
+        return quality_main(args, device, _device_name(device))
+    if args.size not in SIZES:
+        raise ValueError(f"size {args.size!r} is for the quality suites ({', '.join(QUALITY_SUITES)}); "
+                         f"choose {', '.join(SIZES)}")
     size = SIZES[args.size]
     if getattr(args, "steps", None):
         size = replace(size, steps=args.steps)

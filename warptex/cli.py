@@ -101,8 +101,10 @@ def _add_bench(sub):
     p = sub.add_parser("bench", help="synthetic-corruption benchmark (the paper's Tables 1-3, the rendering gap)")
     p.add_argument("assets", nargs="*", help="assets (default: the bundled procedural asset)")
     p.add_argument("--suite", default="table1",
-                   choices=("table1", "eps", "grid", "views", "gap", "init", "all", "speed", "scaling"))
-    p.add_argument("--size", default="quick", choices=("quick", "paper"))
+                   help="table1, eps, grid, views, gap, init, all (those six), speed, scaling; quality suites: "
+                        "clean, rates, misalign, hallucinate, colour, lighting, starts, quality (those seven); "
+                        "several quality suites comma-separated")
+    p.add_argument("--size", default="quick", choices=("quick", "medium", "paper"))
     p.add_argument("--device", default=None)
     p.add_argument("--steps", type=_positive_int, default=None, help="override the size's step count")
     p.add_argument("--out", default="results.json")

@@ -1,4 +1,6 @@
-"""Optimizer settings: `OptimizeConfig` (defaults = the paper's settings) and the ablation presets.
+"""Optimizer settings: `OptimizeConfig` (defaults measured to converge in their step count, see
+docs/method.md "Defaults") and the presets: the paper's Table 1 ablations, and `paper`, the
+paper's exact settings for the reproduction.
 
 Units of the learning rates (all with Adam, so a rate is roughly the largest change per step):
 - `texture_lr`: texture value units (maps live in [0, 1], linear) per step.
@@ -13,12 +15,16 @@ from dataclasses import dataclass, fields, replace
 
 from .errors import WarptexError
 
-PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase")
+PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
+PAPER = dict(grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False,
+             color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False)
+"""The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
 
 
 @dataclass
 class OptimizeConfig:
-    """Every setting of `warptex.optimize`; the defaults are the paper's (Sec. 4.1)."""
+    """Every setting of `warptex.optimize`. Where a default differs from the paper's (Sec. 4.1;
+    `preset("paper")` has them all) the field says why; docs/method.md has the measurements."""
 
     steps: int = 400
     """Optimization steps (iterations of Algorithm 1)."""
@@ -26,14 +32,46 @@ class OptimizeConfig:
     """Finite-difference perturbation magnitude, in texture units."""
     central: bool = False
     """Central difference (renders T + eps Z and T - eps Z) instead of forward."""
-    texture_lr: float = 1e-3
-    """Adam rate of the texture maps (texture units per step). Raise to ~1e-2 for a flat start."""
-    uncertainty_lr: float = 3e-3
-    """Adam rate of the per-pixel log-variance s (log units per step)."""
+    texture_lr: float = 1e-2
+    """Adam rate of the texture maps (texture units per step, so it does not depend on the map's
+    resolution). The paper's 1e-3 barely moves a texture in 400 steps (docs/method.md)."""
+    uncertainty_lr: float = 3e-2
+    """Adam rate of the per-pixel log-variance s (log units per step). The paper's 3e-3 moves s by
+    at most 1.2 in 400 steps, too little for an outlier to lose its weight."""
     grid_lr: float = 1e-4
-    """Adam rate of the deformation grids, in fractions of the image's larger side per step."""
-    grid_size: int = 64
-    """Deformation grid nodes per side."""
+    """Adam rate of the deformation grids (grid_solver = "adam" only), in fractions of the image's
+    larger side per step."""
+    grid_solver: str = "gauss_newton"
+    """"gauss_newton": a damped Gauss-Newton step per node whose size follows the evidence (no rate;
+    nodes whose residual a shift does not explain stay put); "adam": the paper's Adam on the FD
+    gradient, whose scale-free steps drift on aligned targets (docs/method.md)."""
+    grid_levels: int = 4
+    """Coarse-to-fine alignment levels (gauss_newton): the grid starts at grid_size / 2^(levels-1)
+    nodes per side and doubles, each level with a wider FD baseline and step, so shifts of several
+    pixels are within reach; 1 = the final grid only."""
+    grid_smoothing: float = 0.5
+    """Smoothness of the Gauss-Newton grids: the fraction of a full relaxation step of the
+    Laplacian term per step, in [0, 1] (scale-free; `smoothness` is the Adam path's lambda_reg)."""
+    refine_grids: bool = True
+    """Keep refining the grids (finest level, Gauss-Newton) during the appearance refinement. The
+    paper fixes them there so that texture and grids do not fight; with the evidence-gated
+    Gauss-Newton step they do not, and the grids keep improving as the texture sharpens (measured
+    in docs/method.md). Off = the paper's schedule."""
+    grid_uncertainty: bool = False
+    """Weight the Gauss-Newton grid fit by the uncertainty maps. Off by default: during warm-up the
+    uncertainty learns to forgive exactly the misaligned edges the grids need to see (measured in
+    docs/method.md); hallucinations are kept out of the fit by `grid_min_explained` instead."""
+    grid_damping: float = 0.1
+    """Levenberg-Marquardt damping of the Gauss-Newton step (fraction of the node Hessian's trace)."""
+    grid_min_explained: float = 0.2
+    """A node moves only where its best shift explains more than this fraction of the residual
+    energy; its step is scaled linearly from 0 at this fraction to 1 where the shift explains all."""
+    grid_max_step: float = 1.0
+    """Largest move of a node per step at the finest level, target pixels (doubles per coarser level)."""
+    grid_size: int | None = None
+    """Deformation grid nodes per side; None = one node per 16 pixels of the image's larger side,
+    4 to 64 (the paper's 64 at 1024 px: the node spacing, not the count, is what carries over
+    between image sizes; 64 nodes on 128 px images fit noise)."""
     smoothness: float = 5.0
     """lambda_reg of the Laplacian smoothness term, on offsets in fractions of the image's larger
     side (the grid_lr units): in pixel units it is smoothness / side^2."""
@@ -50,18 +88,33 @@ class OptimizeConfig:
     paper gives none; chosen from the sweep in docs/method.md)."""
     maps: tuple[str, ...] = ("base_color", "roughness", "metallic")
     """Which maps are optimized (those a material lacks are skipped), one after another per step."""
-    color_weights: tuple[float, float, float] = (0.1, 1.0, 1.0)
-    """(w_Y, w_Co, w_Cg) of the YCoCg loss used while a base color map is updated."""
-    ycocg: bool = True
-    """Compare colours in YCoCg while updating base color (RGB with w = 1 for the other maps)."""
+    color_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """Weights of ||Phi(e)||_w^2 while a base color map is updated: (w_R, w_G, w_B), or (w_Y, w_Co,
+    w_Cg) with ycocg. The paper's YCoCg (0.1, 1, 1) cost 7-14 dB on clean targets (luminance errors
+    get a tenth of the weight); view-to-view brightness and colour casts are absorbed by
+    `colour_correction` instead."""
+    ycocg: bool = False
+    """Compare colours in YCoCg while updating base color (the paper: on, with (0.1, 1, 1))."""
+    colour_correction: bool = True
+    """Per-view affine colour maps of the targets (warptex/colour.py), fitted by least squares to
+    the render with the views' median map factored out: views that disagree in exposure, white
+    balance or hue are corrected toward the majority instead of tinting the texture."""
+    colour_start: float = 0.2
+    """Fraction of `steps` after which the colour maps are fitted (the texture must carry the
+    views' consensus first)."""
+    colour_every: int = 10
+    """Refit the colour maps every this many steps."""
+    colour_shrinkage: float = 0.05
+    """Pull of each refit toward the identity map (per unit of pixel weight)."""
     eps_stab: float = 1e-6
     """Stabilizer of 1 / (2 sigma^2 + eps_stab)."""
     uncertainty_init: float | None = None
     """Initial log-variance; None = log of each view's initial mean squared error."""
     views_per_step: int | None = None
     """Views rendered per step (a random subset); None = all views every step, as the paper."""
-    lr_decay: float = 1.0
-    """Final fraction of the texture rate (cosine decay); 1.0 = constant, as the paper."""
+    lr_decay: float = 0.05
+    """Final fraction of the texture rate (cosine decay; 1.0 = constant, as the paper). The decay
+    averages out the finite-difference noise that a constant rate leaves in the texture."""
     adam_betas: tuple[float, float] = (0.9, 0.999)
     """Adam's beta1, beta2 (every optimized quantity)."""
     adam_eps: float = 1e-8
@@ -76,10 +129,20 @@ class OptimizeConfig:
             raise WarptexError(f"steps must be >= 1, got {self.steps}")
         if not self.eps > 0:
             raise WarptexError(f"eps must be > 0, got {self.eps}")
-        if self.grid_size < 2:
+        if self.grid_size is not None and self.grid_size < 2:
             raise WarptexError(f"grid_size must be >= 2, got {self.grid_size}")
+        if self.grid_solver not in ("gauss_newton", "adam"):
+            raise WarptexError(f"grid_solver must be 'gauss_newton' or 'adam', got {self.grid_solver!r}")
+        if self.grid_levels < 1:
+            raise WarptexError(f"grid_levels must be >= 1, got {self.grid_levels}")
         if len(self.phase_split) != 3 or min(self.phase_split) < 0 or sum(self.phase_split) <= 0:
             raise WarptexError(f"phase_split must be three non-negative fractions, got {self.phase_split}")
+
+    def grid_nodes(self, height: int, width: int) -> int:
+        """The grid size used for images of this size (`grid_size`, or its automatic value)."""
+        if self.grid_size is not None:
+            return int(self.grid_size)
+        return int(min(64, max(4, round(max(height, width) / 16))))
 
     def phases(self) -> list["Phase"]:
         """The schedule: consecutive phases covering steps [0, steps)."""
@@ -92,7 +155,7 @@ class OptimizeConfig:
         bounds = [0, warm, min(warm + align, self.steps), self.steps]
         spec = [("warm-up", True, self.use_uncertainty, False),
                 ("alignment", False, False, True),
-                ("refinement", True, self.use_uncertainty, False)]
+                ("refinement", True, self.use_uncertainty, self.refine_grids and self.grid_solver == "gauss_newton")]
         return [Phase(n, a, b, t, u, g) for (n, t, u, g), a, b in zip(spec, bounds[:-1], bounds[1:]) if b > a]
 
 
@@ -114,14 +177,16 @@ def preset(name: str, **overrides) -> OptimizeConfig:
     plain        Deliot et al.: finite differences with a per-pixel L2 loss in RGB, no U, no G.
     uncertainty  U only.       deformation  G only, jointly with T.
     single_phase U and G, everything jointly.   multiphase  U and G, three phases (default).
+    paper        multiphase with every setting of the paper's Sec. 4.1 (rates, YCoCg weights, Adam
+                 on the grids, no colour correction): the reproduction.
     """
     base = {
-        "plain": dict(use_uncertainty=False, use_deformation=False, multiphase=False, ycocg=False,
-                      color_weights=(1.0, 1.0, 1.0)),
+        "plain": dict(use_uncertainty=False, use_deformation=False, multiphase=False, colour_correction=False),
         "uncertainty": dict(use_uncertainty=True, use_deformation=False, multiphase=False),
         "deformation": dict(use_uncertainty=False, use_deformation=True, multiphase=False),
         "single_phase": dict(use_uncertainty=True, use_deformation=True, multiphase=False),
         "multiphase": dict(use_uncertainty=True, use_deformation=True, multiphase=True),
+        "paper": dict(use_uncertainty=True, use_deformation=True, multiphase=True, **PAPER),
     }
     if name not in base:
         raise WarptexError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")

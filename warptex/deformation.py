@@ -56,17 +56,23 @@ class DeformationGrids:
         self.smoothness_loss = wp.zeros(V, dtype=float, device=device)  # the kernel fills it only with want_loss = 1
         self.warped = wp.zeros(P, dtype=wp.vec3, device=device)
         self.weight = wp.zeros(P, dtype=float, device=device)  # the warped mask, then times coverage
+        self._no_colour = wp.zeros(12, dtype=float, device=device)
+        self.colour = None  # ViewColourTransforms applied after the warp (warptex/colour.py), or None
         self._dirty = True
 
     def warp(self, coverage: wp.array):
         """(warped target [P] vec3, pixel weight [P] = warped mask * coverage); recomputed only
-        after the grids moved."""
+        after the grids or the colour transforms moved. The colour transforms (when set) apply
+        to the warped target, so the grid gradient sees the uncorrected target (a shift does not
+        depend on a view's colour cast to first order)."""
         if self._dirty:
             wp.launch(kernels.warp_targets, dim=self.warped.shape[0], device=self.device,
                       inputs=[self.target, self.mask, self.offsets, self.g, self.H, self.W],
                       outputs=[self.warped, self.weight])
             wp.launch(multiply, dim=self.weight.shape[0], device=self.device,
                       inputs=[self.weight, coverage], outputs=[self.weight])
+            if self.colour is not None:
+                self.colour.apply(self.warped)
             self._dirty = False
         return self.warped, self.weight
 
@@ -86,9 +92,77 @@ class DeformationGrids:
                   inputs=[self.offsets, self.g, float(smoothness), 0], outputs=[self._gradient, self.smoothness_loss])
         self._dirty = True  # the caller's Adam step moves the offsets next
 
+    def gauss_newton_step(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta,
+                          smoothing, damping, min_explained, max_step):
+        """One damped Gauss-Newton step of every node (kernels/deformation.grid_gauss_newton_step):
+        the per-pixel normal equations of the robust loss, averaged over each node's support like
+        the gradient, solved per node. Unlike Adam's step, its size follows the evidence: nodes
+        whose residual a shift does not explain (textureless, or a texture still wrong) stay put."""
+        P = self.V * self.H * self.W
+        if self._pixel_gradient is None:
+            self._pixel_gradient = wp.zeros(P, dtype=wp.vec2, device=self.device)
+        if getattr(self, "_pixel_hessian", None) is None:
+            self._pixel_hessian = wp.zeros(P, dtype=wp.vec2, device=self.device)
+            self._pixel_cross = wp.zeros(P, dtype=wp.vec2, device=self.device)
+        n = self.V * self.g * self.g
+        if getattr(self, "_node_hessian", None) is None or self._node_hessian.shape[0] != n:
+            self._node_hessian = wp.zeros(n, dtype=wp.vec2, device=self.device)
+            self._node_cross = wp.zeros(n, dtype=wp.vec2, device=self.device)
+            self._smooth_gradient = wp.zeros(n, dtype=wp.vec2, device=self.device)
+        wp.launch(kernels.grid_pixel_normal_equations, dim=P, device=self.device,
+                  inputs=[image, self.target, self.mask, log_variance, self.offsets, self.g, self.H, self.W,
+                          color_weights, int(ycocg), int(use_uncertainty), float(eps_stab), float(delta),
+                          self.colour.transforms if self.colour is not None else self._no_colour,
+                          int(self.colour is not None)],
+                  outputs=[self._pixel_gradient, self._pixel_hessian, self._pixel_cross])
+        for pixel, node in ((self._pixel_gradient, self._gradient), (self._pixel_hessian, self._node_hessian),
+                            (self._pixel_cross, self._node_cross)):
+            wp.launch(kernels.grid_downsample, dim=n, device=self.device, inputs=[pixel, self.g, self.H, self.W, 1],
+                      outputs=[node, self._node_weight])
+        self._smooth_gradient.zero_()
+        wp.launch(kernels.laplacian_smoothness, dim=n, device=self.device,
+                  inputs=[self.offsets, self.g, 0.5, 0], outputs=[self._smooth_gradient, self.smoothness_loss])
+        wp.launch(kernels.grid_gauss_newton_step, dim=n, device=self.device,
+                  inputs=[self._gradient, self._node_hessian, self._node_cross, self._smooth_gradient, float(smoothing),
+                          float(damping), float(min_explained), float(max_step)],
+                  outputs=[self.offsets])
+        self._dirty = True
+
+    def resample(self, grid_size: int) -> None:
+        """Carry the offsets to a grid of `grid_size` nodes per side (coarse-to-fine alignment):
+        bilinear in the align-corners node placement, so the warp stays the same field."""
+        g_new = int(grid_size)
+        if g_new == self.g:
+            return
+        old = self.offsets_numpy()
+        t = np.linspace(0.0, self.g - 1, g_new) if self.g > 1 else np.zeros(g_new)
+        i0 = np.clip(np.floor(t).astype(int), 0, max(self.g - 2, 0))
+        i1 = np.minimum(i0 + 1, self.g - 1)
+        f = (t - i0).astype(np.float32)
+        rows = old[:, i0] * (1 - f)[None, :, None, None] + old[:, i1] * f[None, :, None, None]
+        new = rows[:, :, i0] * (1 - f)[None, None, :, None] + rows[:, :, i1] * f[None, None, :, None]
+        self._set_size(g_new, np.ascontiguousarray(new, np.float32))
+
+    def _set_size(self, g: int, offsets: np.ndarray) -> None:
+        self.g = g
+        n = self.V * g * g
+        self.offsets = wp.array(offsets.reshape(n, 2), dtype=wp.vec2, device=self.device)
+        self.offsets_flat = self.offsets.view(float).reshape((2 * n,))
+        self._gradient = wp.zeros(n, dtype=wp.vec2, device=self.device)
+        self.gradient_flat = self._gradient.view(float).reshape((2 * n,))
+        self._node_weight = wp.zeros(n, dtype=float, device=self.device)
+        self._node_hessian = None
+        self._dirty = True
+
+    def mark_dirty(self) -> None:
+        """The colour maps changed: the next `warp` recomputes the warped target."""
+        self._dirty = True
+
     def release_scratch(self) -> None:
-        """Free the per-pixel gradient buffer (8 B per pixel) once the grids stop moving."""
+        """Free the per-pixel gradient buffers (8-24 B per pixel) once the grids stop moving."""
         self._pixel_gradient = None
+        self._pixel_hessian = None
+        self._pixel_cross = None
 
     def offsets_numpy(self) -> np.ndarray:
         """[V,g,g,2] float32 offsets in target pixels."""

@@ -21,6 +21,7 @@ from .config import OptimizeConfig, Phase
 from .errors import WarptexError
 from .estimator import FiniteDifferenceEstimator, PixelLoss
 from .adam import Adam
+from .colour import ViewColourTransforms
 from .deformation import DeformationGrids
 from .kernels.elementwise import fill_per_view
 from .textures import MAP_NAMES, MAP_RANGE, Textures
@@ -43,6 +44,8 @@ class OptimizeResult:
     interrupted: bool = False
     timings: dict = field(default_factory=dict)
     """Seconds spent per stage (render, loss, grid, scatter, adam), synchronized per stage."""
+    colour_transforms: np.ndarray | None = None
+    """[V,3,4] float32 per-view colour maps [A | c] of the targets (identity where off)."""
     _device_state: object = field(default=None, repr=False)
     _arrays: dict | None = field(default=None, repr=False)
 
@@ -120,7 +123,7 @@ class _ViewBatch:
         self.index = index  # the batch's views, in the caller's numbering
         V, H, W = len(cameras), cameras.height, cameras.width
         self.P = V * H * W
-        self.grids = DeformationGrids(target_images, target_masks, config.grid_size, device)
+        self.grids = DeformationGrids(target_images, target_masks, config.grid_nodes(H, W), device)
         bad_target, bad_mask = (int(x) for x in self.grids.nonfinite.numpy())
         if bad_target:
             raise WarptexError(f"targets contain NaN or infinite values ({bad_target} of them)")
@@ -140,6 +143,8 @@ class _ViewBatch:
         self.s = wp.zeros(self.P, dtype=wp.float32, device=device)
         self.s_adam = Adam(self.s, beta1, beta2, config.adam_eps)
         self.grid_adam = Adam(self.grids.offsets_flat, beta1, beta2, config.adam_eps)
+        if config.colour_correction and V > 1:
+            self.grids.colour = ViewColourTransforms(V, H * W, device, config.colour_shrinkage)
         self.image = None
 
 
@@ -259,6 +264,14 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                 frac = step / max(config.steps - 1, 1)
                 lr_scale = config.lr_decay + (1 - config.lr_decay) * 0.5 * (1 + math.cos(math.pi * frac))
                 batch.loss.want_value = step % config.log_every == 0 or step == config.steps - 1
+                if phase.grid and config.grid_solver == "gauss_newton":
+                    level = _grid_level(config, phase, step)
+                    batch.grids.resample(_level_size(config, level, H, W))
+                if (phase.texture and batch.grids.colour is not None and step >= config.colour_start * config.steps
+                        and (step - phase.start) % config.colour_every == 0):
+                    warped_now, weight_now = batch.grids.warp(batch.coverage)
+                    batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, config.use_uncertainty)
+                    batch.grids.mark_dirty()
                 image, batch.image = batch.image, None  # held only by the step, which frees it early
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
                                   batch.loss, batch.grids, batch.coverage, batch.s, batch.s_adam, tex_adam,
@@ -289,9 +302,15 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     out = start.copy()
     for n in names:
         out.data[n] = params[n].numpy().copy()
-    g = config.grid_size
+    g = config.grid_nodes(H, W)
     # Only the arrays the result needs stay referenced (not the batches' other buffers).
+    for batch in batches:  # a run stopped early (or a coarse-to-fine schedule) may end on a coarser grid
+        batch.grids.resample(g)
     kept = [(batch.index, batch.s, batch.grids.offsets_flat, batch.grids.warp(batch.coverage)[0]) for batch in batches]
+    colour = np.repeat(np.eye(3, 4, dtype=np.float32)[None], V, 0)
+    for batch in batches:
+        if batch.grids.colour is not None:
+            colour[batch.index] = batch.grids.colour.numpy()
 
     def device_state():
         arrays = {"uncertainty": np.zeros((V, H, W), np.float32), "grids": np.zeros((V, g, g, 2), np.float32),
@@ -309,8 +328,24 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         steps_done=steps_done,
         interrupted=interrupted,
         timings=timings,
+        colour_transforms=colour,
         _device_state=device_state,
     )
+
+
+def _grid_level(config, phase: Phase, step: int) -> int:
+    """Coarse-to-fine level (0 = coarsest) of a grid step: the phase's steps split evenly."""
+    if config.grid_levels <= 1:
+        return 0
+    if phase.texture and phase.start > 0:  # refinement after the alignment: the finest level
+        return config.grid_levels - 1
+    frac = (step - phase.start) / max(phase.stop - phase.start, 1)
+    return min(int(frac * config.grid_levels), config.grid_levels - 1)
+
+
+def _level_size(config, level: int, height: int, width: int) -> int:
+    """Nodes per side at a level: the grid size halved per level below the finest, at least 2."""
+    return max(2, config.grid_nodes(height, width) >> (config.grid_levels - 1 - level))
 
 
 def _step(step, phase: Phase, config, names, params, image, render, timed, estimator, loss, grids,
@@ -319,9 +354,18 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
     total = None
     if phase.grid:
         w, ycc = grid_space
-        timed("grid", grids.gradient, image, s, w, ycc, int(config.use_uncertainty), config.eps_stab,
-              config.grid_delta, smoothness_px)
-        timed("adam", grid_adam.step, grids.gradient_flat, grid_lr_px)
+        if config.grid_solver == "adam":
+            timed("grid", grids.gradient, image, s, w, ycc, int(config.use_uncertainty), config.eps_stab,
+                  config.grid_delta, smoothness_px)
+            timed("adam", grid_adam.step, grids.gradient_flat, grid_lr_px)
+        else:
+            # Coarser levels look further: the FD baseline and the step grow with the node spacing.
+            widen = 2.0 ** (config.grid_levels - 1 - _grid_level(config, phase, step))
+            delta = min(config.grid_delta * widen, max(config.grid_delta, 0.02 * max(grids.H, grids.W)))
+            timed("grid", grids.gauss_newton_step, image, s, w, ycc,
+                  int(config.use_uncertainty and config.grid_uncertainty), config.eps_stab,
+                  delta, config.grid_smoothing, config.grid_damping, config.grid_min_explained,
+                  config.grid_max_step * widen)
     warped, weight = grids.warp(coverage)
     if not phase.texture:
         # Alignment changes no map: the loss is evaluated only on logged steps, for the history.

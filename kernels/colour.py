@@ -1,0 +1,82 @@
+"""Per-view colour transforms on the target side: the weighted moments a least-squares fit of an
+affine colour map (target -> render) needs, and applying the fitted maps. All views in one
+launch. Generative views disagree in exposure, white balance and hue; one affine map per view in
+linear RGB absorbs that, so the texture does not average the disagreement into a tint.
+
+Layouts: per-pixel arrays are flat [P = V*H*W]; moments are [V*22] floats per view: the 10
+unique entries of X = sum w x x^T (x = (t_r, t_g, t_b, 1)) in row-major upper-triangle order, then
+the 12 entries of Y = sum w x I^T (row-major 4 x 3). Transforms are [V*12] floats per view: the
+3 x 4 matrix [A | c] row-major, t' = A t + c.
+"""
+import warp as wp
+
+wp.set_module_options({"enable_backward": False})
+
+MOMENTS = 22
+TRANSFORM = 12
+mat43 = wp.types.matrix(shape=(4, 3), dtype=float)
+
+
+@wp.func
+def view_colour(transforms: wp.array(dtype=float), view: int, t: wp.vec3, affine: int) -> wp.vec3:
+    """A_v t + c_v (affine = 1) or A_v t (affine = 0: maps a difference of colours)."""
+    o = view * 12
+    out = wp.vec3(0.0)
+    for r in range(3):
+        out[r] = transforms[o + r * 4] * t[0] + transforms[o + r * 4 + 1] * t[1] + transforms[o + r * 4 + 2] * t[2]
+        if affine != 0:
+            out[r] = out[r] + transforms[o + r * 4 + 3]
+    return out
+
+
+@wp.kernel(enable_backward=False)
+def colour_moments(
+    target: wp.array(dtype=wp.vec3),  # [P] warped target before its colour transform
+    image: wp.array(dtype=wp.vec4),  # [P] rendering (rgb)
+    weight: wp.array(dtype=float),  # [P] pixel weight (mask * coverage)
+    log_variance: wp.array(dtype=float),  # [P] s; the fit weights pixels by w / sigma^2 when used
+    use_uncertainty: int,
+    pixels_per_view: int,
+    threads_per_view: int,
+    moments: wp.array(dtype=float),  # [V*22] out, accumulated: zero it first
+):
+    """dim = V * threads_per_view; thread j of view v sums pixels j, j + T, ... of its view, then
+    adds its 22 partial sums with one atomic each (few atomics per address, as loss.view_sums)."""
+    tid = wp.tid()
+    v = tid // threads_per_view
+    j = tid - v * threads_per_view
+    base = v * pixels_per_view
+    xx = wp.mat44(0.0)
+    xy = mat43()
+    k = j
+    while k < pixels_per_view:
+        p = base + k
+        w = weight[p]
+        if w > 0.0:
+            if use_uncertainty != 0:
+                w = w * wp.exp(-log_variance[p])
+            t = target[p]
+            x = wp.vec4(t[0], t[1], t[2], 1.0)
+            i = image[p]
+            xx += wp.outer(x, x) * w
+            xy += wp.outer(x, wp.vec3(i[0], i[1], i[2])) * w
+        k += threads_per_view
+    o = v * 22
+    n = int(0)
+    for r in range(4):
+        for c in range(r, 4):
+            wp.atomic_add(moments, o + n, xx[r, c])
+            n += 1
+    for r in range(4):
+        for c in range(3):
+            wp.atomic_add(moments, o + 10 + r * 3 + c, xy[r, c])
+
+
+@wp.kernel(enable_backward=False)
+def apply_colour_transform(
+    target: wp.array(dtype=wp.vec3),  # [P] in/out: t -> A_v t + c_v
+    transforms: wp.array(dtype=float),  # [V*12] per view [A | c], row-major 3 x 4
+    pixels_per_view: int,
+):
+    p = wp.tid()
+    target[p] = view_colour(transforms, p // pixels_per_view, target[p], 1)
