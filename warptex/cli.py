@@ -10,6 +10,7 @@ import os
 import sys
 import warnings
 
+from .engine import DEFAULT_SUPERSAMPLE
 from .errors import WarptexError
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
@@ -42,6 +43,20 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _texture_size(text: str) -> int:
+    from .resample import MAX_TEXTURE_SIZE, MIN_TEXTURE_SIZE
+
+    value = _positive_int(text)
+    if not MIN_TEXTURE_SIZE <= value <= MAX_TEXTURE_SIZE:
+        raise argparse.ArgumentTypeError(f"must be in {MIN_TEXTURE_SIZE}..{MAX_TEXTURE_SIZE}, got {value}")
+    return value
+
+
+DEVICE_HELP = "Warp device: cpu, cuda:0, ... (default: CUDA if present, else cpu)"
+SUPERSAMPLE_HELP = (f"anti-aliasing: k x k shaded samples per pixel (default {DEFAULT_SUPERSAMPLE}, as in every "
+                    "warptex command; k = 2 smooths silhouettes and costs about 4x the shading)")
+
+
 def _add_render(sub):
     p = sub.add_parser("render", help="render an asset from cameras; writes transforms.json + images")
     p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
@@ -49,11 +64,11 @@ def _add_render(sub):
     src.add_argument("--cameras", help="transforms.json with the cameras to render")
     src.add_argument("--views", type=_positive_int, help="generate this many cameras on a Fibonacci sphere")
     p.add_argument("--resolution", type=_resolution, default=None, help="image size for --views (default 512)")
-    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon")
-    p.add_argument("--supersample", type=_positive_int, default=2, help="anti-aliasing factor (default 2)")
+    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon (default standard)")
+    p.add_argument("--supersample", type=_positive_int, default=DEFAULT_SUPERSAMPLE, help=SUPERSAMPLE_HELP)
     p.add_argument("--hdr", action="store_true", help="linear HDR frame (default: saturate to [0,1] like an 8-bit framebuffer)")
     p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
-    p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
+    p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_cmd_render)
 
@@ -66,17 +81,26 @@ def _add_optimize(sub):
     p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
     p.add_argument("--cameras", required=True, help="transforms.json whose frames name the target images")
     p.add_argument("--out", required=True, help="output folder (must be empty unless --force)")
-    p.add_argument("--preset", default="multiphase", choices=PRESETS)
+    p.add_argument("--preset", default="multiphase", choices=PRESETS, metavar="PRESET",
+                   help="which of the paper's methods: plain (Deliot et al. 2024), uncertainty, deformation, "
+                        "single_phase or multiphase (default: uncertainty maps + deformation grids, "
+                        "warm-up / alignment / refinement)")
     p.add_argument("--steps", type=_positive_int, default=None, help="optimization steps (default 400)")
-    p.add_argument("--texture-lr", type=_positive_float, default=None, help="texture learning rate (default 1e-3)")
-    p.add_argument("--grid-lr", type=_positive_float, default=None, help="grid learning rate, image fractions (1e-4)")
+    p.add_argument("--texture-lr", type=_positive_float, default=None,
+                   help="Adam rate of the texture maps, texture units (0..1) per step (default 1e-3)")
+    p.add_argument("--grid-lr", type=_positive_float, default=None,
+                   help="Adam rate of the deformation grids, fractions of the image side per step (default 1e-4)")
     p.add_argument("--uncertainty-lr", type=_positive_float, default=None,
-                   help="log-variance learning rate (3e-3)")
-    p.add_argument("--maps", default=None, help="comma-separated maps to optimize (default all)")
-    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon")
-    p.add_argument("--supersample", type=_positive_int, default=1, help="anti-aliasing factor (default 1)")
+                   help="Adam rate of the per-pixel uncertainty s = log sigma^2 per step (default 3e-3)")
+    p.add_argument("--maps", default=None,
+                   help="comma-separated maps to optimize: base_color, roughness, metallic (default all the asset has)")
+    p.add_argument("--texture-size", type=_texture_size, default=None, metavar="N",
+                   help="optimize (and write) the maps at N texels on their longer side, resampling the asset's "
+                        "maps first (default: the asset's own sizes)")
+    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon (default standard)")
+    p.add_argument("--supersample", type=_positive_int, default=DEFAULT_SUPERSAMPLE, help=SUPERSAMPLE_HELP)
     p.add_argument("--hdr", action="store_true", help="linear HDR engine (default: saturate to [0,1], for 8-bit targets)")
-    p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
+    p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
     p.add_argument("--init", default="asset", choices=INIT_METHODS,
                    help="starting textures: the asset's maps, a shading-aware back-projection of the targets "
@@ -89,24 +113,30 @@ def _add_optimize(sub):
 
 
 def _add_demo(sub):
-    p = sub.add_parser("demo", help="the default job: corrupted targets of the bundled asset, plain vs multiphase")
+    p = sub.add_parser("demo", help="the default job: corrupted targets of the bundled asset, plain vs multiphase; "
+                                    "writes a report")
     p.add_argument("--out", default="warptex-demo", help="output folder (default ./warptex-demo)")
-    p.add_argument("--device", default=None)
-    p.add_argument("--steps", type=_positive_int, default=None, help="steps per run (default: a CPU-sized run)")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--device", default=None, help=DEVICE_HELP)
+    p.add_argument("--steps", type=_positive_int, default=None, help="steps per run (default 300: a CPU-sized run)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_demo)
 
 
 def _add_bench(sub):
     p = sub.add_parser("bench", help="synthetic-corruption benchmark (the paper's Tables 1-3, the rendering gap)")
     p.add_argument("assets", nargs="*", help="assets (default: the bundled procedural asset)")
-    p.add_argument("--suite", default="table1",
-                   choices=("table1", "eps", "grid", "views", "gap", "init", "all", "speed", "scaling"))
-    p.add_argument("--size", default="quick", choices=("quick", "paper"))
-    p.add_argument("--device", default=None)
+    p.add_argument("--suite", default="table1", metavar="SUITE",
+                   choices=("table1", "eps", "grid", "views", "gap", "init", "all", "speed", "scaling"),
+                   help="table1 (the five presets, paper Table 1), eps / grid / views (sensitivity, Tables 2-3), "
+                        "gap (optimized in another engine), init (back-projection start), all (those six), "
+                        "speed (timed paper workload), scaling (views, image and texture sizes) (default table1)")
+    p.add_argument("--size", default="quick", choices=("quick", "paper"),
+                   help="quick: 12 views of 128^2, a 128^2 map, 300 steps (minutes on a CPU); paper: the paper's "
+                        "36 views of 1024^2, a 2048^2 map, 400 steps (for a GPU) (default quick)")
+    p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--steps", type=_positive_int, default=None, help="override the size's step count")
-    p.add_argument("--out", default="results.json")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--out", default="results.json", help="results file (JSON; the tables are printed) (default results.json)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_bench)
 
 
@@ -140,7 +170,14 @@ def _cmd_bench(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="warptex", description=__doc__.splitlines()[0])
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="warptex",
+        description="Optimize the textures of a 3D asset so that its renders match target images "
+                    "(AI-generated, misaligned, hallucinating), through a black-box engine on NVIDIA Warp.",
+        epilog="`warptex COMMAND --help` lists a command's options. Start with `warptex demo`.")
+    parser.add_argument("--version", action="version", version=f"warptex {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in (_add_render, _add_optimize, _add_demo, _add_bench):
         add(sub)

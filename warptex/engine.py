@@ -20,6 +20,10 @@ from .texture_set import TextureSetBuffer
 from .textures import MAP_NAMES, Textures
 
 TONEMAPS = {"none": 0, "aces": 1}
+# The one supersampling default of every warptex command (render, optimize, the report's renders,
+# demo, bench): a report's "before" is then exactly what `warptex render` wrote for that texture.
+# 1 because the optimizer renders twice per step and 2 x 2 samples cost about 4x the shading.
+DEFAULT_SUPERSAMPLE = 1
 
 
 @dataclass
@@ -50,7 +54,7 @@ class Renderer:
     device:      Warp device string; None = CUDA when present, else CPU
     """
 
-    def __init__(self, scene, shader="standard", lights: LightRig | None = None, supersample: int = 1,
+    def __init__(self, scene, shader="standard", lights: LightRig | None = None, supersample: int = DEFAULT_SUPERSAMPLE,
                  device: str | None = None, exposure: float = 0.0, tonemap: str = "none",
                  cull_backfaces: bool = False, ldr: bool = False):
         from .errors import WarptexError

@@ -257,6 +257,10 @@ def optimize_job(args) -> int:
         raise WarptexError(str(exc)) from None
     device = resolve_device_arg(args.device)
     scene = load_asset(args.asset)
+    if getattr(args, "texture_size", None):
+        from .resample import resample_scene_maps
+
+        scene = resample_scene_maps(scene, args.texture_size)
     cameras, frames = load_cameras(args.cameras)
     targets, masks = read_targets(cameras, frames, args.cameras)
     renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))

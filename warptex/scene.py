@@ -50,6 +50,13 @@ class Material:
         """True when the material has at least one optimizable map."""
         return any(m is not None for m in (self.base_color, self.roughness, self.metallic))
 
+    def __repr__(self) -> str:
+        # Short on purpose: the dataclass default prints every texel of every map.
+        maps = [f"{n} {a.shape[1]}x{a.shape[0]}" for n in ("base_color", "roughness", "metallic", "normal",
+                                                           "occlusion", "emissive")
+                if (a := getattr(self, n)) is not None]
+        return f"Material({self.name!r}, " + (", ".join(maps) if maps else "factors only") + ")"
+
 
 @dataclass
 class Scene:
@@ -70,6 +77,13 @@ class Scene:
     @property
     def triangle_count(self) -> int:
         return int(len(self.triangles))
+
+    def __repr__(self) -> str:
+        # Short on purpose: the dataclass default prints every vertex and texel.
+        where = self.path if self.path else "procedural"
+        mats = ", ".join(repr(m) for m in self.materials)
+        return (f"Scene({where!r}, {len(self.positions)} vertices, {self.triangle_count} triangles, "
+                f"{len(self.materials)} material{'s' if len(self.materials) != 1 else ''}: [{mats}])")
 
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
         """(center float32 [3], radius float) enclosing every vertex used by a triangle."""

@@ -138,6 +138,16 @@ class Textures:
         a = self.data[name][o : o + w * h * lay.channels]
         return a.reshape(h, w, lay.channels) if lay.channels > 1 else a.reshape(h, w)
 
+    def __repr__(self) -> str:
+        # Short on purpose: the maps are megabytes of floats.
+        parts = []
+        for name in self.names():
+            lay = self.layouts[name]
+            sizes = [f"{lay.widths[m]}x{lay.heights[m]}" for m in range(len(lay.offsets)) if lay.has(m)]
+            parts.append(f"{name} {'+'.join(sizes)}")
+        total = sum(int(np.asarray(v).nbytes) for v in self.data.values())
+        return f"Textures({', '.join(parts) or 'no maps'}; {total / 2**20:.1f} MiB)"
+
     def copy(self) -> "Textures":
         return Textures({k: v.copy() for k, v in self.data.items()}, self.layouts)
 
