@@ -14,7 +14,7 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
     from .bench import make
     from .imageio import write_png
     from .outputs import write_outputs
-    from .plots import convergence_plot
+    from .synthetic import evaluate
 
     t0 = time.perf_counter()
     device = resolve_device(device)
@@ -32,17 +32,20 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
         results[name] = row.pop("result")
         rows.append(row)
     start = {"method": "start (degraded)"}
-    from .synthetic import evaluate
-
     start.update(evaluate(case, case.start_textures))
     table = markdown_table([start, *rows])
     print()
     print(table)
-    metrics = [{k: v for k, v in r.items() if isinstance(v, (int, float, str)) or v is None} for r in [start, *rows]]
+    metrics = [{k: v for k, v in r.items() if (isinstance(v, (int, float, str)) or v is None) and k != "pixels"}
+               for r in [start, *rows]]
+    seconds = {r["method"]: r["wall_s"] for r in rows}
+    info = {"asset": "the bundled procedural asset (warptex.default_scene, 128^2 maps)",
+            "command": "warptex demo" + (f" --steps {steps}" if steps is not None else "") + f" --device {device}",
+            "seconds": seconds}
     written = write_outputs(out, renderer.scene, renderer, case.train, case.targets, results["multiphase"],
-                            before_textures=case.start_textures, metrics=metrics,
+                            before_textures=case.start_textures, metrics=metrics, masks=case.masks,
+                            label="multiphase", compare={"plain": results["plain"]},
+                            references=case.clean_train, run_info=info,
                             title="warptex demo: plain vs multiphase on corrupted targets")
-    convergence_plot({n: r.history for n, r in results.items()}, out / "convergence.png",
-                     title="squared error against the corrupted targets (a robust run fits the boxes less)")
     print(f"\nreport: {written['report']}  ({time.perf_counter() - t0:.0f} s)")
     return {"rows": rows, "report": written["report"]}

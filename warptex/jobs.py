@@ -9,6 +9,7 @@ import json
 import math
 import os
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -272,7 +273,9 @@ def optimize_job(args) -> int:
     method = getattr(args, "init", "asset")
     try:
         start = initial_textures(renderer, cameras, targets, masks, method=method)
+        t0 = time.perf_counter()
         result = optimize(renderer, cameras, targets, masks, config=config, textures=start, progress=not args.quiet)
+        seconds = time.perf_counter() - t0
     except WarptexError as exc:
         # The optimizer's input errors (e.g. a camera that sees nothing) are about the cameras file.
         if exc.path is None:
@@ -280,7 +283,9 @@ def optimize_job(args) -> int:
         raise
     out = prepare_out_dir(out, force=True)
     write_outputs(out, scene, renderer, cameras, targets, result, before_textures=start,
-                  fill_unseen=getattr(args, "fill_unseen", False))
+                  fill_unseen=getattr(args, "fill_unseen", False), masks=masks, label=args.preset,
+                  run_info={"command": ["warptex", *getattr(args, "argv", [])], "asset": args.asset,
+                            "seconds": seconds})
     if result.interrupted:
         print(f"warptex: interrupted after {result.steps_done} of {config.steps} steps: the textures of the "
               f"last finished step are written to {out}/", file=sys.stderr)

@@ -2,6 +2,7 @@
 the convergence plot, the optimized GLB and the HTML report. Every file is written atomically."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -64,8 +65,23 @@ def final_textures(scene, engine, cameras, textures, before_textures=None, maps=
     return final, coverage
 
 
+def _preset_name(config) -> str:
+    """The preset a config matches (its switches), for the report's labels."""
+    if config is None:
+        return "optimized"
+    u, g, m = config.use_uncertainty, config.use_deformation, config.multiphase
+    if not u and not g:
+        return "plain"
+    if u and not g:
+        return "uncertainty"
+    if g and not u:
+        return "deformation"
+    return "multiphase" if m else "single_phase"
+
+
 def write_outputs(out, scene, renderer, cameras, targets, result, before_textures=None, metrics=None,
-                  title="warptex optimization", dilate_gutter: bool = True, fill_unseen: bool = False) -> dict:
+                  title="warptex optimization", dilate_gutter: bool = True, fill_unseen: bool = False,
+                  masks=None, label: str | None = None, compare=None, references=None, run_info=None) -> dict:
     """Write everything about `result` under the existing folder `out`; returns the paths written
     ({"report", "views", "maps"}) plus "textures" (the Textures written) and "coverage"
     ({material: int32 [Ht, Wt] view count}).
@@ -80,10 +96,15 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
     grid_{view}.png, out/views/ (target, before, after previews), out/grids.npz (grids [V,g,g,2]
     float32, uncertainty [V,H,W] float16), out/history.json, out/convergence.png, out/report.html.
     The textures and the GLB come first: they are what an interrupted run must not lose.
+
+    The report (`report_views`, `report`): masks [V,H,W] of the targets (default: the render's
+    coverage); label: the run's name (default its preset's); compare: {label: OptimizeResult} of
+    other runs on the same targets, shown beside it; references: [V,H,W,4] clean renders of the
+    true textures when known; run_info: {"command", "asset", "seconds"} for its "Run" section.
     """
     from .export import export_glb
     from .imageio import atomic_write, write_exr, write_png
-    from .plots import convergence_plot, deformation_grid_image, save_preview, uncertainty_heatmap
+    from .plots import convergence_plot
     from .report import write_report
     from .seams import coverage_image
 
@@ -131,33 +152,39 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
     atomic_write(out / "grids.npz", write_npz)
     write_json(out / "history.json", result.history)
 
-    # Renders before and after, per view.
-    renders_before = renderer.render_numpy(cameras, before_textures)
-    renders_after = renderer.render_numpy(cameras, textures)
-    coverage = renders_after[..., 3]
-    views = []
-    for v in range(V):
-        tag = f"{v:03d}"
-        save_preview(targets[v], out / "views" / f"target_{tag}.png")
-        save_preview(result.warped_targets[v], out / "warped" / f"warped_{tag}.png")
-        save_preview(renders_before[v], out / "views" / f"before_{tag}.png")
-        save_preview(renders_after[v], out / "views" / f"after_{tag}.png")
-        uncertainty_heatmap(result.uncertainty[v], out / "uncertainty" / f"uncertainty_{tag}.png",
-                            mask=coverage[v] > 0)
-        deformation_grid_image(result.grids[v], cameras.height, cameras.width,
-                               out / "warped" / f"grid_{tag}.png", background=result.warped_targets[v])
-        views.append({"name": f"view {v}", "target": f"views/target_{tag}.png",
-                      "warped": f"warped/warped_{tag}.png", "before": f"views/before_{tag}.png",
-                      "after": f"views/after_{tag}.png", "uncertainty": f"uncertainty/uncertainty_{tag}.png",
-                      "grid": f"warped/grid_{tag}.png"})
+    # The report: per-view panels of this run and of the runs it is compared with.
+    from .report_views import ReportRun, run_summary, write_view_panels
+
+    info = dict(run_info or {})
+    label = label or _preset_name(config)
+    seconds = info.get("seconds")
+    seconds = seconds if isinstance(seconds, dict) else {label: seconds}
+    # Compared runs first: a baseline reads before the run it is compared with.
+    runs = [ReportRun(name, other.textures, other, seconds=seconds.get(name)) for name, other in (compare or {}).items()]
+    runs.append(ReportRun(label, textures, result, seconds=seconds.get(label)))
+    if masks is None:
+        masks = renderer.render_numpy(cameras, before_textures)[..., 3]
+    panels = write_view_panels(out, renderer, cameras, targets, masks, runs, before_textures, references)
 
     convergence = None
-    if len(result.history.get("step", ())) > 0:  # a run interrupted in its first step has no curve
-        convergence_plot(result.history, out / "convergence.png", title=title)
+    histories = {r.label: r.result.history for r in runs if len(r.result.history.get("step", ())) > 0}
+    if histories:  # a run interrupted in its first step has no curve
+        convergence_plot(histories if len(histories) > 1 else next(iter(histories.values())),
+                         out / "convergence.png", title=title)
         convergence = "convergence.png"
     notes = ""
     if getattr(result, "interrupted", False):
         notes = f"Interrupted after {result.steps_done} steps: these are the results of the last finished step."
-    report = write_report(out, title, views=views, maps=maps, convergence=convergence, metrics=metrics,
-                          notes=notes)
-    return {"report": report, "views": views, "maps": maps, "textures": textures, "coverage": texel_views}
+    if metrics is None:
+        metrics = [{"method": name, **row} for name, row in panels["fit"].items()]
+    asset = info.get("asset") or (scene.path if scene.path else "the bundled procedural asset")
+    intro = (f"warptex optimized the texture maps of {os.path.basename(str(asset))} so that the engine's "
+             f"renders match {V} target images. Targets may be misaligned and contain hallucinated "
+             "content: the uncertainty maps show the pixels the optimizer stopped trusting, the "
+             "deformation grids the alignment it learned. The maps, optimized.glb and the data behind "
+             "this page are in this folder.")
+    report = write_report(out, title, views=panels["views"], maps=maps, convergence=convergence, metrics=metrics,
+                          notes=notes, run=run_summary(scene, renderer, cameras, runs, command=info.get("command"),
+                                                       asset=info.get("asset")),
+                          legends=panels["legends"], intro=intro)
+    return {"report": report, "views": panels["views"], "maps": maps, "textures": textures, "coverage": texel_views}

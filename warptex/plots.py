@@ -22,6 +22,7 @@ __all__ = [
     "uncertainty_heatmap",
     "deformation_grid_image",
     "save_preview",
+    "difference_image",
     "srgb_encode",
 ]
 
@@ -109,8 +110,9 @@ def _as_rgb_linear(image: np.ndarray, name: str, backdrop: str = "checker") -> n
         under = _checker(h, w)
     else:
         under = np.full((h, w, 3), 0.18, np.float32)  # middle gray in linear terms
-    # Renders carry straight (unpremultiplied) colour with coverage in alpha.
-    return a[..., :3] * alpha + under * (1.0 - alpha)
+    # warptex images are premultiplied (renders: rgb x coverage; targets: rgb x mask), so the
+    # backdrop only fills what alpha leaves uncovered.
+    return a[..., :3] + under * (1.0 - alpha)
 
 
 def save_preview(image: np.ndarray, path, backdrop: str = "checker", srgb: bool = True) -> np.ndarray:
@@ -126,6 +128,32 @@ def save_preview(image: np.ndarray, path, backdrop: str = "checker", srgb: bool 
     out = _to_uint8(srgb_encode(rgb) if srgb else rgb)
     _write_png(out, path)
     return out
+
+
+# ---------------------------------------------------------------------------------------------
+# difference
+
+
+def difference_image(image: np.ndarray, reference: np.ndarray, path, mask: np.ndarray | None = None,
+                     vmax: float = 64.0 / 255.0, cmap: str = "viridis") -> np.ndarray:
+    """Write |image - reference| of one view as a heatmap PNG of exactly H x W pixels.
+
+    image, reference: [H,W,3|4] float32 linear; compared as displayed (sRGB-encoded, clipped to
+        [0, 1]), as the mean over the RGB channels of the absolute difference.
+    mask: [H,W]; pixels where mask == 0 are painted dark gray (outside the comparison).
+    vmax: the difference shown brightest (default 64/255: 64 8-bit levels); pass one value for
+        every view so that they compare. Returns the [H,W] float32 differences (NaN outside).
+    """
+    a = srgb_encode(np.asarray(image, np.float32)[..., :3])
+    b = srgb_encode(np.asarray(reference, np.float32)[..., :3])
+    if a.shape != b.shape or a.ndim != 3:
+        raise WarptexError(f"difference of images of shapes {a.shape} and {b.shape}")
+    diff = np.abs(a - b).mean(axis=-1)
+    visible = np.ones(diff.shape, bool) if mask is None else np.asarray(mask) > 0
+    out = _to_uint8(_colormap(diff / max(float(vmax), 1e-12), cmap))
+    out[~visible] = BACKGROUND_GRAY
+    _write_png(out, path)
+    return np.where(visible, diff, np.nan).astype(np.float32)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,0 +1,265 @@
+"""The per-view panels of a run's report and what the page says about the run: previews on one
+backdrop, |after - target| differences and uncertainty heatmaps on shared scales (with their
+colour-bar legends), deformation grids, per-view PSNR and the run's settings."""
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+# The brightest difference shown: 64 of 255 8-bit levels, one scale for every view and run.
+DIFFERENCE_MAX = 64.0 / 255.0
+UNCERTAINTY_CMAP = "magma"
+DIFFERENCE_CMAP = "viridis"
+BACKDROP = "gray"  # every photographic panel (targets and renders) over the same middle gray
+
+
+@dataclass
+class ReportRun:
+    """One optimization shown in the report: its name, the maps rendered as its "after" and the
+    `OptimizeResult` (uncertainty, grids, warped targets, config, history)."""
+
+    label: str
+    textures: object
+    result: object
+    seconds: float | None = None
+    """Wall time of the optimization; None = the time of its last logged step."""
+    extra: dict = field(default_factory=dict)
+
+
+def _tag(v: int) -> str:
+    return f"{v:03d}"
+
+
+def _slug(label: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in label).strip("_") or "run"
+
+
+def _uses(result, what: str) -> bool:
+    config = getattr(result, "config", None)
+    return bool(getattr(config, what, True)) if config is not None else True
+
+
+def _psnr(a, b, mask) -> float | None:
+    from .metrics import psnr
+
+    if not (np.asarray(mask) > 0.5).any():
+        return None
+    return float(psnr(a[..., :3], b[..., :3], mask))
+
+
+def _uncertainty_range(runs, masks) -> tuple[float, float] | None:
+    """One colour range (1st / 99th percentile of the object pixels) over every run that learns
+    uncertainty, so that the heat maps of all views and presets compare."""
+    lows, highs = [], []
+    for run in runs:
+        if not _uses(run.result, "use_uncertainty"):
+            continue
+        s = np.asarray(run.result.uncertainty, np.float32)
+        vals = s[(masks > 0) & np.isfinite(s)]
+        if vals.size:
+            lo, hi = np.percentile(vals, [1.0, 99.0])
+            lows.append(float(lo))
+            highs.append(float(hi))
+    if not lows:
+        return None
+    lo, hi = min(lows), max(highs)
+    return (lo, hi) if hi > lo else (lo - 0.5, lo + 0.5)
+
+
+def _sigma_ticks(lo: float, hi: float) -> list[tuple[float, str]]:
+    """Tick positions in s = log sigma^2 labelled with sigma = exp(s / 2)."""
+    return [(s, f"s={s:.1f} (σ={np.exp(0.5 * s):.2g})") for s in np.linspace(lo, hi, 3)]
+
+
+def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textures, references=None) -> dict:
+    """Write the report's images of every view under `out` and return what `write_report` needs.
+
+    targets: [V,H,W,3] linear, premultiplied by masks [V,H,W]; references: [V,H,W,4] clean
+    renders of the true textures when they are known (synthetic data), else None.
+    runs: [ReportRun] in display order, the last is the run whose maps are written; each is
+    rendered once.
+    Files: views/target_, reference_, before_ (PNG previews), views/after_<run>_, diff_<run>_,
+    refdiff_<run>_, warped/warped_<run>_, warped/grid_<run>_, uncertainty/uncertainty_<run>_
+    (the last run's files without the <run>_ part).
+
+    Returns {"views": [...], "legends": [...], "fit": {run label: {metric: value}}} where each view
+    is {"name", "caption", "rows": [{"label", "panels": [{"kind", "src" | "note"}]}]}.
+    """
+    from .plots import deformation_grid_image, difference_image, save_preview, uncertainty_heatmap
+
+    out = Path(out)
+    for sub in ("views", "uncertainty", "warped"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    V = len(cameras)
+    masks = np.asarray(masks, np.float32) if masks is not None else np.ones(targets.shape[:3], np.float32)
+    target_rgba = np.concatenate([targets[..., :3], masks[..., None]], axis=-1)
+    before = renderer.render_numpy(cameras, before_textures)
+    coverage = before[..., 3]
+    # The comparisons count object pixels the target also covers.
+    compare = (coverage > 0.5) & (masks > 0.5)
+    s_range = _uncertainty_range(runs, coverage)
+
+    views = [{"name": f"view {v}", "rows": [{"label": "inputs", "panels": []}], "psnr": {}} for v in range(V)]
+    fit = {"start": {}}
+    before_psnr = [_psnr(before[v], targets[v], compare[v]) for v in range(V)]
+    for v in range(V):
+        tag = _tag(v)
+        panels = views[v]["rows"][0]["panels"]
+        save_preview(target_rgba[v], out / "views" / f"target_{tag}.png", backdrop=BACKDROP)
+        panels.append({"kind": "target", "src": f"views/target_{tag}.png"})
+        if references is not None:
+            save_preview(references[v], out / "views" / f"reference_{tag}.png", backdrop=BACKDROP)
+            panels.append({"kind": "reference", "src": f"views/reference_{tag}.png"})
+        save_preview(before[v], out / "views" / f"before_{tag}.png", backdrop=BACKDROP)
+        panels.append({"kind": "before", "src": f"views/before_{tag}.png"})
+        difference_image(before[v], targets[v], out / "views" / f"diff_before_{tag}.png", mask=compare[v],
+                         vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
+        panels.append({"kind": "before_difference", "src": f"views/diff_before_{tag}.png"})
+        views[v]["psnr"]["before"] = before_psnr[v]
+    fit["start"].update(_fit_metrics(before, targets, compare))
+
+    for k, run in enumerate(runs):
+        stem = "" if k == len(runs) - 1 else f"{_slug(run.label)}_"
+        result = run.result
+        after = renderer.render_numpy(cameras, run.textures)
+        fit[run.label] = _fit_metrics(after, targets, compare)
+        uses_u, uses_g = _uses(result, "use_uncertainty"), _uses(result, "use_deformation")
+        uncertainty = np.asarray(result.uncertainty) if uses_u else None
+        grids = np.asarray(result.grids) if uses_g else None
+        warped = np.asarray(result.warped_targets) if uses_g else None
+        for v in range(V):
+            tag = f"{stem}{_tag(v)}"
+            panels = []
+            if warped is not None:
+                save_preview(np.concatenate([warped[v][..., :3], masks[v][..., None]], axis=-1),
+                             out / "warped" / f"warped_{tag}.png", backdrop=BACKDROP)
+                panels.append({"kind": "warped", "src": f"warped/warped_{tag}.png"})
+            else:
+                panels.append({"kind": "warped", "note": f"{run.label} learns no deformation grids"})
+            save_preview(after[v], out / "views" / f"after_{tag}.png", backdrop=BACKDROP)
+            panels.append({"kind": "after", "src": f"views/after_{tag}.png"})
+            difference_image(after[v], targets[v], out / "views" / f"diff_{tag}.png", mask=compare[v],
+                             vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
+            panels.append({"kind": "difference", "src": f"views/diff_{tag}.png"})
+            if references is not None:
+                difference_image(after[v], references[v], out / "views" / f"refdiff_{tag}.png",
+                                 mask=references[v][..., 3] > 0.5, vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
+                panels.append({"kind": "reference_difference", "src": f"views/refdiff_{tag}.png"})
+            if uncertainty is not None:
+                lo, hi = s_range
+                uncertainty_heatmap(uncertainty[v], out / "uncertainty" / f"uncertainty_{tag}.png",
+                                    mask=coverage[v] > 0, vmin=lo, vmax=hi, cmap=UNCERTAINTY_CMAP)
+                panels.append({"kind": "uncertainty", "src": f"uncertainty/uncertainty_{tag}.png"})
+            else:
+                panels.append({"kind": "uncertainty", "note": f"{run.label} learns no uncertainty maps"})
+            if grids is not None:
+                deformation_grid_image(grids[v], cameras.height, cameras.width, out / "warped" / f"grid_{tag}.png",
+                                       background=warped[v])
+                panels.append({"kind": "grid", "src": f"warped/grid_{tag}.png"})
+            else:
+                panels.append({"kind": "grid", "note": f"{run.label} learns no deformation grids"})
+            views[v]["rows"].append({"label": run.label, "panels": panels})
+            views[v]["psnr"][run.label] = _psnr(after[v], targets[v], compare[v])
+        del after
+
+    for view in views:
+        parts = [f"{name} {value:.2f} dB" for name, value in view.pop("psnr").items() if value is not None]
+        view["caption"] = ("PSNR against the target, object pixels: " + ", ".join(parts)) if parts else ""
+
+    legends = [{
+        "title": "|render − target| (difference panels)",
+        "cmap": DIFFERENCE_CMAP, "lo": 0.0, "hi": DIFFERENCE_MAX * 255.0,
+        "ticks": [(0.0, "0"), (32.0, "32"), (64.0, "≥ 64 of 255 levels")],
+        "text": "Mean absolute difference over R, G and B as displayed (sRGB, 8-bit levels), on object "
+                "pixels the target covers; one scale for every view and run. Dark gray: not compared.",
+    }]
+    if s_range is not None:
+        legends.append({
+            "title": "uncertainty s = log σ² (uncertainty panels)",
+            "cmap": UNCERTAINTY_CMAP, "lo": s_range[0], "hi": s_range[1], "ticks": _sigma_ticks(*s_range),
+            "text": "The per-pixel log-variance the robust loss learned: a pixel's error counts 1 / (2σ²), "
+                    "so bright pixels (large σ, in linear colour units) are the ones the optimizer stopped "
+                    "trusting — hallucinated content, misaligned edges; dark ones are trusted. One scale for "
+                    "every view and run (1st to 99th percentile). Dark gray: background.",
+        })
+    return {"views": views, "legends": legends, "fit": fit}
+
+
+def _fit_metrics(renders, targets, compare) -> dict:
+    """Mean over views of PSNR / SSIM against the targets, object pixels: how closely the renders
+    fit targets that may be wrong (with a clean reference, the bench's metrics say more)."""
+    from .metrics import psnr, ssim
+
+    return {"target_psnr_masked": float(psnr(renders[..., :3], targets[..., :3], compare)),
+            "target_ssim_masked": float(ssim(renders[..., :3], targets[..., :3], compare))}
+
+
+def describe_device(device: str) -> str:
+    """A device string as people name it: the GPU's name, or the CPU and its core count."""
+    import warp as wp
+
+    d = wp.get_device(device)
+    if d.is_cuda:
+        return f"{d.name} ({device})"
+    cpu = platform.processor() or platform.machine()
+    return f"CPU {cpu}, {os.cpu_count()} cores (Warp's CPU backend)"
+
+
+def _map_sizes(textures) -> str:
+    parts = []
+    for name in textures.names():
+        lay = textures.layouts[name]
+        sizes = sorted({f"{lay.widths[m]}x{lay.heights[m]}" for m in range(len(lay.offsets)) if lay.has(m)})
+        parts.append(f"{name} {', '.join(sizes)}")
+    return "; ".join(parts)
+
+
+def run_summary(scene, renderer, cameras, runs, command=None, asset=None) -> list[tuple[str, str]]:
+    """(label, value) rows of the report's "Run" section: what ran, on what, how long."""
+    first = runs[-1]  # the run whose maps are written
+    config = getattr(first.result, "config", None)
+    rows = []
+    rows.append(("Asset", asset or scene.path or "the bundled procedural asset (warptex.default_scene)"))
+    if command:
+        rows.append(("Command", command if isinstance(command, str) else shlex.join([str(c) for c in command])))
+    rows.append(("Runs", ", ".join(r.label for r in runs)))
+    if config is not None:
+        rows.append(("Steps", f"{config.steps} per run" + (f" (phases {'/'.join(f'{x:.0%}' for x in config.phase_split)}"
+                                                          " warm-up / alignment / refinement)" if config.multiphase
+                                                          and config.use_deformation else "")))
+        decay = getattr(config, "lr_decay", 1.0)
+        rows.append(("Rates", f"texture {config.texture_lr:g}, grid {config.grid_lr:g}, uncertainty "
+                              f"{config.uncertainty_lr:g}" + (f" (decaying to {decay:g}x)" if decay != 1.0 else "")))
+        rows.append(("Maps optimized", ", ".join(config.maps)))
+        rows.append(("Grid", f"{config.grid_size} x {config.grid_size} nodes per view"))
+    rows.append(("Texture size", _map_sizes(first.textures)))
+    rows.append(("Views", f"{len(cameras)} of {cameras.width} x {cameras.height}"))
+    tonemap = {0: "none", 1: "ACES"}.get(getattr(renderer, "tonemap", 0), str(getattr(renderer, "tonemap", "")))
+    rows.append(("Engine", f"warptex Warp engine, shader {getattr(renderer, 'shader_name', '?')}, tone map {tonemap}, "
+                           f"supersample {getattr(renderer, 'supersample', 1)}, "
+                           f"{'LDR (saturated to [0, 1])' if getattr(renderer, 'ldr', False) else 'HDR'} frame"))
+    rows.append(("Device", describe_device(renderer.device)))
+    timing = []
+    for run in runs:
+        seconds = run.seconds
+        history = getattr(run.result, "history", {}) or {}
+        if seconds is None and history.get("seconds"):
+            seconds = float(history["seconds"][-1])
+        steps = int(getattr(run.result, "steps_done", 0) or 0)
+        if seconds:
+            timing.append(f"{run.label} {seconds:.1f} s, {steps / seconds:.1f} steps/s")
+    if timing:
+        rows.append(("Duration", "; ".join(timing)))
+    from . import __version__
+
+    rows.append(("Written", f"{datetime.datetime.now().astimezone():%Y-%m-%d %H:%M %Z} by warptex {__version__}"))
+    return rows
+
+
+__all__ = ["ReportRun", "write_view_panels", "run_summary", "describe_device", "DIFFERENCE_MAX"]
