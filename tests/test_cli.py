@@ -32,8 +32,9 @@ OUTPUTS = ("optimized.glb", "grids.npz", "history.json", "convergence.png", "rep
 def dataset(tmp_path_factory):
     """The default asset rendered from 3 views with EXRs: the targets of every optimize test."""
     folder = tmp_path_factory.mktemp("render") / "views"
+    # Supersampled, so that the targets have fractional (anti-aliased) alpha to read back.
     code = main(["render", "default", "--views", str(VIEWS), "--resolution", str(SIZE), "--exr",
-                 "--device", "cpu", "--out", str(folder)])
+                 "--supersample", "2", "--device", "cpu", "--out", str(folder)])
     assert code == 0
     return folder
 

@@ -11,6 +11,14 @@ def test_demo_smoke(tmp_path, capsys):
     assert "| plain |" in printed and "| multiphase |" in printed
     html = (out / "report.html").read_text()
     assert "Convergence" in html and "Views" in html
+    # plain and multiphase side by side, with the clean reference the synthetic case knows
+    assert '<div class="label">plain</div>' in html and '<div class="label">multiphase</div>' in html
+    for image in ("views/reference_000.png", "views/after_plain_000.png", "views/after_000.png",
+                  "views/diff_000.png", "views/refdiff_000.png", "uncertainty/uncertainty_000.png"):
+        assert f'src="{image}"' in html and (out / image).is_file(), image
+    assert "uncertainty/uncertainty_plain_000.png" not in html  # plain learns none: a placeholder says so
+    assert "plain learns no uncertainty maps" in html
+    assert "<dt>Device</dt>" in html and "steps/s" in html
     for name in ("optimized.glb", "history.json", "convergence.png", "grids.npz"):
         assert (out / name).exists(), name
     assert len(list((out / "targets").glob("*.png"))) == 12
