@@ -23,3 +23,13 @@ def test_demo_smoke(tmp_path, capsys):
         assert (out / name).exists(), name
     assert len(list((out / "targets").glob("*.png"))) == 12
     assert json.loads((out / "history.json").read_text())["step"][-1] == 2
+
+
+def test_demo_refuses_a_folder_of_other_files(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "report.html").write_text("my own page")
+    assert main(["demo", "--out", str(out), "--device", "cpu", "--steps", "1", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("warptex: error: ") and str(out) in err and len(err.strip().splitlines()) == 1
+    assert (out / "report.html").read_text() == "my own page" and sorted(p.name for p in out.iterdir()) == ["report.html"]

@@ -115,7 +115,7 @@ def _add_optimize(sub):
 def _add_demo(sub):
     p = sub.add_parser("demo", help="the default job: corrupted targets of the bundled asset, plain vs multiphase; "
                                     "writes a report")
-    p.add_argument("--out", default="warptex-demo", help="output folder (default ./warptex-demo)")
+    p.add_argument("--out", default="warptex-demo", help="output folder, empty or an earlier demo's (default ./warptex-demo)")
     p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--steps", type=_positive_int, default=None, help="steps per run (default 300: a CPU-sized run)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")

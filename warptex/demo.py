@@ -10,6 +10,24 @@ from .bench import SIZES, markdown_table, run
 from .device import resolve_device
 
 
+def _check_demo_folder(out: Path) -> None:
+    """The demo writes fixed names: it may re-run into its own earlier output (the README's first
+    command, run twice), never into a folder of someone else's files."""
+    from .errors import WarptexError
+
+    if out.exists() and not out.is_dir():
+        raise WarptexError("output path exists and is not a folder", out)
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    report = out / "report.html"
+    try:
+        ours = report.is_file() and "warptex demo" in report.read_text(encoding="utf-8", errors="replace")[:4000]
+    except OSError:
+        ours = False
+    if not ours:
+        raise WarptexError("output folder is not empty and holds no earlier warptex demo (choose another --out)", out)
+
+
 def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict:
     from .bench import make
     from .imageio import write_png
@@ -17,6 +35,7 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
     from .synthetic import evaluate
 
     t0 = time.perf_counter()
+    _check_demo_folder(Path(out))
     device = resolve_device(device)
     size = SIZES["quick"] if steps is None else replace(SIZES["quick"], steps=int(steps))
     renderer, case = make(size, device)
