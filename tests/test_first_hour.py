@@ -6,7 +6,6 @@ import re
 import shlex
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -34,8 +33,8 @@ def test_ci_runs_exactly_the_readme_commands():
     for command in commands:
         assert command in ci, f".ci/run does not run the README's {command!r}"
     # the extra the README installs holds the test runner
-    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    assert any(req.startswith("pytest") for req in project["optional-dependencies"]["test"])
+    extra = re.search(r"^test\s*=\s*\[(.*?)\]", (ROOT / "pyproject.toml").read_text(), re.M | re.S).group(1)
+    assert re.search(r"[\"']pytest\b", extra)  # (tomllib is Python 3.11+; the project supports 3.10)
 
 
 def _subparsers(parser):
