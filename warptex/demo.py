@@ -10,6 +10,18 @@ from .bench import SIZES, markdown_table, run
 from .device import resolve_device
 
 
+# The console table's column names, as people read them (the JSON keys stay as they are).
+_HEADERS = {"train_psnr_masked": "train PSNR dB", "train_ssim_masked": "train SSIM",
+            "train_flip_masked": "train FLIP", "heldout_psnr_masked": "held-out PSNR dB",
+            "heldout_ssim_masked": "held-out SSIM", "texture_psnr": "texture PSNR dB", "wall s": "time s"}
+
+
+def _readable(table: str) -> str:
+    head, rest = table.split("\n", 1)
+    cells = [c.strip() for c in head.strip("|").split("|")]
+    return "| " + " | ".join(_HEADERS.get(c, c) for c in cells) + " |\n" + rest
+
+
 def _check_demo_folder(out: Path) -> None:
     """The demo writes fixed names: it may re-run into its own earlier output (the README's first
     command, run twice), never into a folder of someone else's files."""
@@ -52,9 +64,11 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
         rows.append(row)
     start = {"method": "start (degraded)"}
     start.update(evaluate(case, case.start_textures))
-    table = markdown_table([start, *rows])
+    table = _readable(markdown_table([start, *rows]))
     print()
     print(table)
+    print(f"\nAgainst clean renders of the true texture, object pixels: train = the {len(case.train)} views "
+          f"optimized, held-out = {len(case.heldout)} others; texture PSNR inside the UV islands.")
     metrics = [{k: v for k, v in r.items() if (isinstance(v, (int, float, str)) or v is None) and k != "pixels"}
                for r in [start, *rows]]
     seconds = {r["method"]: r["wall_s"] for r in rows}

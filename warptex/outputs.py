@@ -93,7 +93,8 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
     out/textures/{map}_{material}.png|.exr (after, finished; EXR float32 linear) and _before.png,
     out/textures/coverage_{material}.png (how many views see each texel, `seams.coverage_image`),
     out/optimized.glb, out/uncertainty/uncertainty_{view}.png, out/warped/warped_{view}.png and
-    grid_{view}.png, out/views/ (target, before, after previews), out/grids.npz (grids [V,g,g,2]
+    grid_{view}.png, out/views/ (target, reference, before, after previews; diff_ and refdiff_
+    difference heat maps; a compared run's files carry its name), out/grids.npz (grids [V,g,g,2]
     float32, uncertainty [V,H,W] float16), out/history.json, out/convergence.png, out/report.html.
     The textures and the GLB come first: they are what an interrupted run must not lose.
 

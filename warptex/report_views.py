@@ -7,7 +7,7 @@ import datetime
 import os
 import platform
 import shlex
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +29,6 @@ class ReportRun:
     result: object
     seconds: float | None = None
     """Wall time of the optimization; None = the time of its last logged step."""
-    extra: dict = field(default_factory=dict)
 
 
 def _tag(v: int) -> str:
