@@ -10,13 +10,44 @@ from .bench import SIZES, markdown_table, run
 from .device import resolve_device
 
 
+# The console table's column names, as people read them (the JSON keys stay as they are).
+_HEADERS = {"train_psnr_masked": "train PSNR dB", "train_ssim_masked": "train SSIM",
+            "train_flip_masked": "train FLIP", "heldout_psnr_masked": "held-out PSNR dB",
+            "heldout_ssim_masked": "held-out SSIM", "texture_psnr": "texture PSNR dB", "wall s": "time s"}
+
+
+def _readable(table: str) -> str:
+    head, rest = table.split("\n", 1)
+    cells = [c.strip() for c in head.strip("|").split("|")]
+    return "| " + " | ".join(_HEADERS.get(c, c) for c in cells) + " |\n" + rest
+
+
+def _check_demo_folder(out: Path) -> None:
+    """The demo writes fixed names: it may re-run into its own earlier output (the README's first
+    command, run twice), never into a folder of someone else's files."""
+    from .errors import WarptexError
+
+    if out.exists() and not out.is_dir():
+        raise WarptexError("output path exists and is not a folder", out)
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    report = out / "report.html"
+    try:
+        ours = report.is_file() and "warptex demo" in report.read_text(encoding="utf-8", errors="replace")[:4000]
+    except OSError:
+        ours = False
+    if not ours:
+        raise WarptexError("output folder is not empty and holds no earlier warptex demo (choose another --out)", out)
+
+
 def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict:
     from .bench import make
     from .imageio import write_png
     from .outputs import write_outputs
-    from .plots import convergence_plot
+    from .synthetic import evaluate
 
     t0 = time.perf_counter()
+    _check_demo_folder(Path(out))
     device = resolve_device(device)
     size = SIZES["quick"] if steps is None else replace(SIZES["quick"], steps=int(steps))
     renderer, case = make(size, device)
@@ -32,17 +63,22 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
         results[name] = row.pop("result")
         rows.append(row)
     start = {"method": "start (degraded)"}
-    from .synthetic import evaluate
-
     start.update(evaluate(case, case.start_textures))
-    table = markdown_table([start, *rows])
+    table = _readable(markdown_table([start, *rows]))
     print()
     print(table)
-    metrics = [{k: v for k, v in r.items() if isinstance(v, (int, float, str)) or v is None} for r in [start, *rows]]
+    print(f"\nAgainst clean renders of the true texture, object pixels: train = the {len(case.train)} views "
+          f"optimized, held-out = {len(case.heldout)} others; texture PSNR inside the UV islands.")
+    metrics = [{k: v for k, v in r.items() if (isinstance(v, (int, float, str)) or v is None) and k != "pixels"}
+               for r in [start, *rows]]
+    seconds = {r["method"]: r["wall_s"] for r in rows}
+    info = {"asset": "the bundled procedural asset (warptex.default_scene, 128^2 maps)",
+            "command": "warptex demo" + (f" --steps {steps}" if steps is not None else "") + f" --device {device}",
+            "seconds": seconds}
     written = write_outputs(out, renderer.scene, renderer, case.train, case.targets, results["multiphase"],
-                            before_textures=case.start_textures, metrics=metrics,
+                            before_textures=case.start_textures, metrics=metrics, masks=case.masks,
+                            label="multiphase", compare={"plain": results["plain"]},
+                            references=case.clean_train, run_info=info,
                             title="warptex demo: plain vs multiphase on corrupted targets")
-    convergence_plot({n: r.history for n, r in results.items()}, out / "convergence.png",
-                     title="squared error against the corrupted targets (a robust run fits the boxes less)")
     print(f"\nreport: {written['report']}  ({time.perf_counter() - t0:.0f} s)")
     return {"rows": rows, "report": written["report"]}
