@@ -7,7 +7,7 @@ Z, which kernels/scatter.py turns into a per-texel gradient.
 """
 import warp as wp
 
-from .robust import robust_loss, robust_loss_grad_e, robust_loss_grad_s
+from .robust import robust_loss, robust_loss_grad_e, robust_loss_grad_s, weighted_sq_norm, weighted_sq_norm_grad
 
 wp.set_module_options({"enable_backward": False})
 
@@ -100,6 +100,9 @@ def pixel_loss_update(
     bias1: float,  # 1 - beta1^t (kernels/adam.adam_step's bias correction, t = 1-based step)
     bias2: float,  # 1 - beta2^t
     want_loss: int,  # 0: `loss` is not written (it is only read on logged steps)
+    s_reference: wp.array(dtype=float),  # [V] per view: log of the squared error an inlier may have
+    pixels_per_view: int,  # H*W
+    relative: int,  # 1 (with uncertainty): texture weights min(1, exp(s_reference[v] - s)) on the L2 gradient
     loss: wp.array(dtype=float),  # [P] out: w * L_p (when want_loss = 1)
     response: wp.array(dtype=float),  # [P] out: d_p
 ):
@@ -117,6 +120,12 @@ def pixel_loss_update(
         return
     rgb, e, s = pixel_error(image, target, log_variance, p, use_uncertainty)
     g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
+    if relative != 0 and use_uncertainty != 0:
+        # The learned sigma as a weight relative to the view's inlier level, capped at 1: outliers
+        # (sigma^2 far above it) lose weight as in the paper's loss, but pixels fitted better than
+        # an inlier need be do not take all the weight, and the weights keep no overall 1 / sigma^2
+        # scale, which moves as the sigmas adapt and leaves Adam's moments stale.
+        g = weighted_sq_norm_grad(e, colour_weights, ycocg) * wp.min(1.0, wp.exp(s_reference[p // pixels_per_view] - s))
     if want_loss != 0:
         loss[p] = w * robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
     response[p] = w * fd_response(image_plus, image_minus, p, rgb, g, eps, central)
@@ -157,3 +166,30 @@ def view_sums(
         k += threads_per_view
     wp.atomic_add(view_loss, v, acc_l)
     wp.atomic_add(view_weight, v, acc_w)
+
+
+HISTOGRAM_BINS = wp.constant(96)
+HISTOGRAM_LOW = wp.constant(-48.0)  # log2 of the smallest squared error binned (bins of 0.5 log2 units up to 0)
+
+
+@wp.kernel(enable_backward=False)
+def view_error_histogram(
+    image: wp.array(dtype=wp.vec4),  # [P] rendering
+    target: wp.array(dtype=wp.vec3),  # [P] warped target
+    target_weight: wp.array(dtype=float),  # [P]
+    colour_weights: wp.vec3,
+    ycocg: int,
+    pixels_per_view: int,
+    histogram: wp.array(dtype=wp.int32),  # [V*HISTOGRAM_BINS] out, accumulated: zero it first
+):
+    """dim = P. Per view, a histogram of log2 ||Phi e||_w^2 over the pixels of nonzero weight, in
+    HISTOGRAM_BINS bins of 0.5 from HISTOGRAM_LOW (clamped at both ends): the view's median
+    squared error comes from it (a robust scale: up to half the pixels can be outliers)."""
+    p = wp.tid()
+    if target_weight[p] <= 0.0:
+        return
+    i = image[p]
+    e = wp.vec3(i[0], i[1], i[2]) - target[p]
+    n = wp.max(weighted_sq_norm(e, colour_weights, ycocg), 1e-30)
+    b = wp.clamp(int(wp.floor((wp.log2(n) - HISTOGRAM_LOW) * 2.0)), 0, HISTOGRAM_BINS - 1)
+    wp.atomic_add(histogram, (p // pixels_per_view) * HISTOGRAM_BINS + b, 1)

@@ -69,7 +69,8 @@ def test_pixel_loss_update_is_loss_then_adam(update, central, device, rng):
     wp.launch(K.pixel_loss_update, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
                       arr(weight, float), s_arr, m_arr, v_arr, wp.vec3(*colour_w), 1, 1, eps_stab, eps, central,
-                      update, lr, b1, b2, adam_eps, 1 - b1**t, 1 - b2**t, 1], outputs=[loss, response])
+                      update, lr, b1, b2, adam_eps, 1 - b1**t, 1 - b2**t, 1, arr(np.zeros(V, np.float32), float),
+                      H * W, 0], outputs=[loss, response])
     exp_loss, exp_d, exp_ds = R.pixel_loss(image, image_plus, image_minus, target, weight, s, colour_w, 1, 1,
                                            eps_stab, eps, central)
     np.testing.assert_allclose(loss.numpy(), exp_loss, rtol=1e-5, atol=1e-5 * np.abs(exp_loss).max())
@@ -83,3 +84,34 @@ def test_pixel_loss_update_is_loss_then_adam(update, central, device, rng):
     np.testing.assert_allclose(s_arr.numpy(), exp_s, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(m_arr.numpy(), exp_m, rtol=1e-4, atol=1e-7)
     np.testing.assert_allclose(v_arr.numpy(), exp_v, rtol=1e-4, atol=1e-9)
+
+
+def test_relative_weights_and_median_reference(device, rng):
+    """With `relative` the response is the L2 one times min(1, exp(s_ref[v] - s)); the reference
+    comes from the per-view histogram's median (warptex/estimator.reference_from_histogram)."""
+    from warptex.estimator import reference_from_histogram
+    from warptex.reference import robust as RR
+
+    image, image_plus, image_minus, target, weight, s = _inputs(rng)
+    arr = lambda a, dt: wp.array(a, dtype=dt, device=device)  # noqa: E731
+    ref = np.linspace(-2.0, 0.5, V).astype(np.float32)
+    zeros = lambda: arr(np.zeros(P, np.float32), float)  # noqa: E731
+    response = zeros()
+    wp.launch(K.pixel_loss_update, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
+                      arr(weight, float), arr(s, float), zeros(), zeros(), wp.vec3(1.0, 1.0, 1.0), 0, 1, 1e-6, 1e-3, 0,
+                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, arr(ref, float), H * W, 1], outputs=[zeros(), response])
+    _, plain, _ = R.pixel_loss(image, image_plus, image_minus, target, weight, s, (1, 1, 1), 0, 0, 1e-6, 1e-3, 0)
+    scale = np.minimum(1.0, np.exp(np.repeat(ref, H * W) - s))
+    np.testing.assert_allclose(response.numpy(), plain * scale, rtol=1e-4, atol=1e-6 * np.abs(plain).max())
+
+    hist = wp.zeros(V * K.HISTOGRAM_BINS, dtype=wp.int32, device=device)
+    wp.launch(K.view_error_histogram, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(weight, float), wp.vec3(1.0, 1.0, 1.0), 0, H * W],
+              outputs=[hist])
+    n = RR.weighted_sq_norm(image[:, :3].astype(np.float64) - target, (1, 1, 1), 0).reshape(V, -1)
+    on = (weight > 0).reshape(V, -1)
+    got = reference_from_histogram(hist.numpy().reshape(V, -1), 20.0)
+    for v in range(V):
+        expected = np.log(20.0 * np.median(n[v][on[v]]))
+        assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)

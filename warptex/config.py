@@ -17,6 +17,7 @@ from .errors import WarptexError
 
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
 PAPER = dict(grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False,
+             inlier_threshold=0.0,
              color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False)
 """The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
 
@@ -38,6 +39,12 @@ class OptimizeConfig:
     uncertainty_lr: float = 3e-2
     """Adam rate of the per-pixel log-variance s (log units per step). The paper's 3e-3 moves s by
     at most 1.2 in 400 steps, too little for an outlier to lose its weight."""
+    inlier_threshold: float = 20.0
+    """How the texture sees the uncertainty: a pixel's weight is min(1, t * m_v / sigma_p^2), with
+    m_v its view's median squared error (refreshed every `colour_every` steps) and t this
+    threshold, so pixels up to about 4.5 x the median error weigh alike and outliers lose weight
+    as in the paper. 0 = the paper's weights 1 / (2 sigma_p^2), which let the pixels already
+    fitted take all the weight (measured in docs/method.md)."""
     grid_lr: float = 1e-4
     """Adam rate of the deformation grids (grid_solver = "adam" only), in fractions of the image's
     larger side per step."""

@@ -32,6 +32,16 @@ class PixelLoss:
         self.view_loss = wp.zeros(views, dtype=float, device=device)
         self.view_weight = wp.zeros(views, dtype=float, device=device)
         self.want_value = True  # False: skip the per-view reduction and its host read-back
+        # Per view, the log squared error an inlier may have (set_reference). Without it the
+        # texture sees the paper's weights 1 / sigma_p^2 with sigma_p following |e_p| down: the
+        # few pixels already fitted take all the weight (docs/method.md has the measured cost).
+        self.s_reference = wp.zeros(views, dtype=float, device=device)
+        self._histogram = None
+        # With `relative` the texture sees the uncertainty as weights sigma_ref^2 / sigma^2 <= 1
+        # on the L2 gradient (kernels/loss.pixel_loss_update), without the loss's overall 1 /
+        # sigma^2 scale: that scale moves as the sigmas adapt, and Adam's slow second moment turns
+        # a falling scale into stale steps (measured: the run diverged, docs/method.md).
+        self.relative = False
 
     def evaluate(self, image, image_plus, image_minus, target, weight, log_variance, color_weights, ycocg,
                  use_uncertainty, eps_stab, eps, central, update=None, lr: float = 0.0) -> float:
@@ -53,12 +63,27 @@ class PixelLoss:
         wp.launch(loss_kernels.pixel_loss_update, dim=self.loss.shape[0], device=self.device,
                   inputs=[image, image_plus, minus, target, weight, log_variance, *moments, color_weights, int(ycocg),
                           int(use_uncertainty), float(eps_stab), float(eps), int(bool(central)), int(step), *adam,
-                          int(self.want_value)],
+                          int(self.want_value), self.s_reference, self.H * self.W, int(self.relative)],
                   outputs=[self.loss, self.d])
         if not self.want_value:
             return None
         view_loss, view_weight = self.view_sums(weight)
         return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
+
+    def set_reference(self, image, target, weight, color_weights, ycocg, factor: float) -> None:
+        """s_reference[v] = log(factor * median over view v of ||Phi e||_w^2), from a histogram
+        (kernels/loss.view_error_histogram; median to within a factor 2^0.25): the inlier level
+        the texture weights are relative to. The median holds while up to half of a view's pixels
+        are outliers."""
+        bins = loss_kernels.HISTOGRAM_BINS
+        if self._histogram is None:
+            self._histogram = wp.zeros(self.V * bins, dtype=wp.int32, device=self.device)
+        self._histogram.zero_()
+        wp.launch(loss_kernels.view_error_histogram, dim=self.loss.shape[0], device=self.device,
+                  inputs=[image, target, weight, color_weights, int(ycocg), self.H * self.W],
+                  outputs=[self._histogram])
+        self.s_reference.assign(reference_from_histogram(self._histogram.numpy().reshape(self.V, bins), factor))
+        self.relative = True
 
     def view_sums(self, weight):
         """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""
@@ -77,6 +102,23 @@ class PixelLoss:
                   outputs=[self.loss, self.d, self.d])
         view_loss, view_weight = self.view_sums(weight)
         return view_loss / np.maximum(view_weight, 1e-12)
+
+
+def reference_from_histogram(histogram: np.ndarray, factor: float) -> np.ndarray:
+    """[V, bins] counts of log2 squared error (kernels/loss.view_error_histogram) -> [V] float32
+    log(factor * median); views with no pixel get 0."""
+    from .kernels.loss import HISTOGRAM_LOW
+
+    counts = np.asarray(histogram, np.float64)
+    out = np.zeros(len(counts), np.float32)
+    for v, c in enumerate(counts):
+        total = c.sum()
+        if total <= 0:
+            continue
+        b = int(np.searchsorted(np.cumsum(c), 0.5 * total))
+        log2_median = float(HISTOGRAM_LOW) + (b + 0.5) / 2.0  # bin centre
+        out[v] = log2_median * np.log(2.0) + np.log(factor)
+    return out
 
 
 class _MapTables(MipTables):

@@ -267,11 +267,15 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                 if phase.grid and config.grid_solver == "gauss_newton":
                     level = _grid_level(config, phase, step)
                     batch.grids.resample(_level_size(config, level, H, W))
-                if (phase.texture and batch.grids.colour is not None and step >= config.colour_start * config.steps
-                        and (step - phase.start) % config.colour_every == 0):
-                    warped_now, weight_now = batch.grids.warp(batch.coverage)
-                    batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, config.use_uncertainty)
-                    batch.grids.mark_dirty()
+                if phase.texture and (step - phase.start) % config.colour_every == 0:
+                    if batch.grids.colour is not None and step >= config.colour_start * config.steps:
+                        warped_now, weight_now = batch.grids.warp(batch.coverage)
+                        batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, config.use_uncertainty)
+                        batch.grids.mark_dirty()
+                    if config.use_uncertainty and config.inlier_threshold > 0:
+                        warped_now, weight_now = batch.grids.warp(batch.coverage)
+                        batch.loss.set_reference(batch.image, warped_now, weight_now, *grid_space,
+                                                 config.inlier_threshold)
                 image, batch.image = batch.image, None  # held only by the step, which frees it early
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
                                   batch.loss, batch.grids, batch.coverage, batch.s, batch.s_adam, tex_adam,
