@@ -33,9 +33,11 @@ class OptimizeConfig:
     """Finite-difference perturbation magnitude, in texture units."""
     central: bool = False
     """Central difference (renders T + eps Z and T - eps Z) instead of forward."""
-    texture_lr: float = 1e-2
-    """Adam rate of the texture maps (texture units per step, so it does not depend on the map's
-    resolution). The paper's 1e-3 barely moves a texture in 400 steps (docs/method.md)."""
+    texture_lr: float = 0.1
+    """Adam rate of the texture maps at the start (texture units per step, so it does not depend
+    on the map's resolution), decayed to texture_lr * lr_decay. The paper's constant 1e-3 barely
+    moves a texture in 400 steps; the final rate, not the first, sets the finite-difference noise
+    left in the texture (docs/method.md has the sweep)."""
     uncertainty_lr: float = 3e-2
     """Adam rate of the per-pixel log-variance s (log units per step). The paper's 3e-3 moves s by
     at most 1.2 in 400 steps, too little for an outlier to lose its weight."""
@@ -119,9 +121,9 @@ class OptimizeConfig:
     """Initial log-variance; None = log of each view's initial mean squared error."""
     views_per_step: int | None = None
     """Views rendered per step (a random subset); None = all views every step, as the paper."""
-    lr_decay: float = 0.05
-    """Final fraction of the texture rate (cosine decay; 1.0 = constant, as the paper). The decay
-    averages out the finite-difference noise that a constant rate leaves in the texture."""
+    lr_decay: float = 0.002
+    """Final fraction of the texture rate (cosine decay; 1.0 = constant, as the paper): 2e-4 at the
+    end, which averages out the finite-difference noise a constant rate leaves in the texture."""
     adam_betas: tuple[float, float] = (0.9, 0.999)
     """Adam's beta1, beta2 (every optimized quantity)."""
     adam_eps: float = 1e-8
