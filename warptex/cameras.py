@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -13,6 +12,7 @@ from typing import Sequence
 import numpy as np
 
 from warptex.errors import WarptexError
+from warptex.limits import check_image_size
 
 # Tried in this order when a frame's file_path has no extension (NeRF-synthetic writes "./train/r_0").
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".exr")
@@ -200,6 +200,46 @@ def _image_size(path: str) -> tuple[int, int]:
         return image.size
 
 
+def read_json(path, what: str = "file"):
+    """Parse a JSON file; every way it can fail (unreadable, not UTF-8, not JSON, nested past
+    Python's recursion limit, an integer of more digits than Python converts) is a WarptexError."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise WarptexError(f"cannot read {what}: {exc.strerror or exc}", path) from None
+    except UnicodeDecodeError as exc:
+        raise WarptexError(f"not valid JSON: not UTF-8 text ({exc.reason} at byte {exc.start})", path) from None
+    except RecursionError:
+        raise WarptexError("not valid JSON: nested too deeply", path) from None
+    except ValueError as exc:  # JSONDecodeError, and int() of a number with too many digits
+        raise WarptexError(f"not valid JSON: {exc}", path) from None
+
+
+def _check_rotations(matrices: np.ndarray, path) -> None:
+    """Warn about camera-to-world matrices whose 3x3 part is not a rotation: a mirrored one renders
+    the image flipped left to right, a sheared or unevenly scaled one distorts it; both are almost
+    always a broken export (OpenCV axes written as OpenGL, a scale baked into the pose)."""
+    import warnings
+
+    linear = matrices[:, :3, :3]
+    det = np.linalg.det(linear)
+    mirrored = np.flatnonzero(det < 0)
+    if len(mirrored):
+        warnings.warn(f"{path}: frame(s) {_first(mirrored)} have a mirrored rotation (determinant < 0): "
+                      "their images render flipped", stacklevel=3)
+    scale = np.abs(det)[:, None, None] ** (2.0 / 3.0)
+    gram = np.einsum("vji,vjk->vik", linear, linear) / scale
+    sheared = np.flatnonzero(np.abs(gram - np.eye(3)).max(axis=(1, 2)) > 1e-3)
+    if len(sheared):
+        warnings.warn(f"{path}: frame(s) {_first(sheared)} have a sheared or unevenly scaled rotation: "
+                      "their images render distorted", stacklevel=3)
+
+
+def _first(indices, count: int = 5) -> str:
+    shown = ", ".join(str(int(i)) for i in indices[:count])
+    return shown + (f" and {len(indices) - count} more" if len(indices) > count else "")
+
+
 def load_cameras(path) -> tuple[Cameras, list[dict]]:
     """Read a nerfstudio / instant-ngp transforms.json (or a folder holding one).
 
@@ -214,12 +254,7 @@ def load_cameras(path) -> tuple[Cameras, list[dict]]:
     path = Path(path)
     if path.is_dir():
         path = path / "transforms.json"
-    try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise WarptexError(f"cannot read camera file: {exc.strerror or exc}", path) from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise WarptexError(f"not valid JSON: {exc}", path) from None
+    meta = read_json(path, "camera file")
     if not isinstance(meta, dict):
         raise WarptexError("expected a JSON object with a 'frames' list at the top level", path)
     raw_frames = meta.get("frames")
@@ -271,10 +306,15 @@ def load_cameras(path) -> tuple[Cameras, list[dict]]:
             height = float(first_image_size[1]) if height is None else height
         if width <= 0 or height <= 0 or not width.is_integer() or not height.is_integer():
             raise WarptexError(f"frame {i}: w, h must be positive integers, got {width:g} x {height:g}", path)
+        check_image_size(int(width), int(height), f"frame {i}: the image size", path)
         sizes.append((int(width), int(height)))
 
         fl_x, fl_y = number(i, "fl_x"), number(i, "fl_y")
         angle_x, angle_y = number(i, "camera_angle_x"), number(i, "camera_angle_y")
+        for key, angle in (("camera_angle_x", angle_x), ("camera_angle_y", angle_y)):
+            # a field of view in radians: 0 is no view at all, pi or more is no pinhole camera
+            if angle is not None and not 0.0 < angle < math.pi:
+                raise WarptexError(f"frame {i}: {key} must be in (0, pi) radians, got {angle:g}", path)
         if fl_x is None and angle_x is not None:
             fl_x = 0.5 * width / math.tan(0.5 * angle_x)
         if fl_y is None and angle_y is not None:
@@ -308,6 +348,13 @@ def load_cameras(path) -> tuple[Cameras, list[dict]]:
                 f"frame {i} ({frames[i].get('file_path')!r}) is {size[0]}x{size[1]} but frame 0 is "
                 f"{sizes[0][0]}x{sizes[0][1]}; all frames must share one resolution", path)
     intrinsics = np.asarray(intrinsics, dtype=np.float64)
+    _check_rotations(np.stack(matrices), path)
+    names = [f.get("file_path") for f in frames if isinstance(f.get("file_path"), str) and f.get("file_path")]
+    if len(names) > 1 and len(set(names)) == 1:
+        import warnings
+
+        warnings.warn(f"{path}: every frame names the same file_path {names[0]!r}: one image for "
+                      f"{len(names)} different cameras", stacklevel=2)
     near, far = meta.get("near", 0.01), meta.get("far", 1000.0)
     try:
         cameras = Cameras(np.stack(matrices), *intrinsics.T, *sizes[0], near=near, far=far)
@@ -358,20 +405,15 @@ def save_cameras(path, cameras: Cameras, file_paths: Sequence[str] | None = None
     text = json.dumps(meta, indent=2)
     folder = path.parent if str(path.parent) else Path(".")
     folder.mkdir(parents=True, exist_ok=True)
-    # Temp file in the same folder: os.replace is only atomic within one filesystem.
-    handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as out:
+    from warptex.imageio import atomic_write  # temp file in the same folder, created with the umask
+
+    def write(temp: str) -> None:
+        with open(temp, "w", encoding="utf-8") as out:
             out.write(text)
             out.flush()
             os.fsync(out.fileno())
-        os.replace(temp, path)
-    except BaseException:
-        try:
-            os.unlink(temp)
-        except OSError:
-            pass
-        raise
+
+    atomic_write(path, write)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -18,6 +18,9 @@ from .errors import WarptexError
 _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 _EXR_MAGIC = b"\x76\x2f\x31\x01"
 _JPEG_MAGIC = b"\xff\xd8"
+# Target values beyond the largest half float are no radiance a renderer produces, and their squared
+# errors overflow float32.
+MAX_TARGET_VALUE = 65504.0
 
 
 # ----------------------------------------------------------------------------- sRGB
@@ -222,9 +225,23 @@ def _pil_to_array(im) -> np.ndarray:
     return a.astype(np.float32) / 255.0
 
 
+def _exr_size(path) -> tuple[int, int]:
+    """(width, height) of an EXR from its header, without reading the pixels."""
+    import OpenEXR
+
+    try:
+        lo, hi = OpenEXR.File(str(path), header_only=True).header()["dataWindow"]
+    except Exception as e:
+        raise WarptexError(f"not a readable EXR file ({e})", path) from e
+    return int(hi[0] - lo[0] + 1), int(hi[1] - lo[1] + 1)
+
+
 def _read_exr(path) -> np.ndarray:
     import OpenEXR
 
+    from .limits import check_image_pixels
+
+    check_image_pixels(*_exr_size(path), "the image", path)
     try:
         with OpenEXR.File(str(path)) as f:
             channels = {k: np.asarray(v.pixels) for k, v in f.channels().items()}
@@ -242,18 +259,32 @@ def _read_exr(path) -> np.ndarray:
     raise WarptexError(f"EXR has no RGB, RGBA or single channel (channels: {sorted(channels)})", path)
 
 
-def read_image(path: str | os.PathLike) -> np.ndarray:
+def read_image(path: str | os.PathLike, reduce_to: tuple[int, int] | None = None) -> np.ndarray:
     """Image file -> float32 [H, W, C] (C in 1..4), values as stored, no colour decoding.
 
     PNG (8 or 16 bit) and JPEG become 0..1; EXR keeps its float values (half becomes float32).
+    Images of more than limits.MAX_IMAGE_PIXELS are refused from their header, before decoding.
+    reduce_to (width, height): an 8-bit image at least twice that size in both directions is
+    box-reduced by a whole factor while still 8-bit, so a huge target for a small camera never
+    exists as floats (the caller resizes the rest of the way).
     Raises WarptexError naming the file when it is missing or not a readable image.
     """
     data = _check_readable(path)
+    return decode_image(data, path, reduce_to)
+
+
+def decode_image(data: bytes, path, reduce_to: tuple[int, int] | None = None, what: str = "the image") -> np.ndarray:
+    """`read_image` of the bytes `data` of the file (or embedded image) `path`."""
+    from .limits import check_image_pixels
+
+    if not data:
+        raise WarptexError("is empty (0 bytes), not an image", path)
     if data[:4] == _EXR_MAGIC:
         return _read_exr(path)
     try:
         if data[:8] == _PNG_MAGIC:
-            _, _, depth, ctype, _ = _png_header(data)
+            w, h, depth, ctype, _ = _png_header(data)
+            check_image_pixels(w, h, what, path)
             if depth == 16 and ctype in (2, 4, 6):
                 return _decode_png16(data, path).astype(np.float32) / 65535.0
         import io
@@ -261,6 +292,11 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
         from PIL import Image
 
         with Image.open(io.BytesIO(data)) as im:
+            check_image_pixels(im.width, im.height, what, path)
+            if reduce_to is not None:
+                factor = min(im.width // max(reduce_to[0], 1), im.height // max(reduce_to[1], 1))
+                if factor >= 2 and im.mode in ("L", "LA", "RGB", "RGBA", "P"):
+                    im = (im.convert("RGBA") if im.mode == "P" else im).reduce(factor)
             im.load()
             a = _pil_to_array(im)
     except WarptexError:
@@ -272,13 +308,16 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
     return a
 
 
-def read_target(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray | None]:
+def read_target(path: str | os.PathLike, reduce_to: tuple[int, int] | None = None
+                ) -> tuple[np.ndarray, np.ndarray | None]:
     """Target image -> (rgb float32 [H, W, 3] linear, alpha float32 [H, W] or None).
 
     PNG/JPEG are decoded from sRGB; EXR is taken as already linear. Grey images are expanded to
-    three channels. Raises WarptexError for NaN/infinite EXR values.
+    three channels. Raises WarptexError for NaN/infinite EXR values and for EXR values beyond
+    MAX_TARGET_VALUE, whose squared errors overflow float32 (the loss would be inf at every step).
+    reduce_to: see `read_image`.
     """
-    img = read_image(path)
+    img = read_image(path, reduce_to)
     with open(path, "rb") as f:
         is_exr = f.read(4) == _EXR_MAGIC
     c = img.shape[2]
@@ -286,6 +325,10 @@ def read_target(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray | None]
     alpha = img[:, :, c - 1] if c in (2, 4) else None
     if not np.all(np.isfinite(img)):
         raise WarptexError("target image contains NaN or infinite values", path)
+    largest = float(np.abs(img).max())
+    if largest > MAX_TARGET_VALUE:
+        raise WarptexError(f"target image has values up to {largest:.3g}; the limit is {MAX_TARGET_VALUE:g} "
+                           "(the largest half float: larger ones overflow the loss)", path)
     if c in (1, 2):
         color = np.repeat(color, 3, axis=2)
     rgb = color.astype(np.float32) if is_exr else srgb_to_linear(color)

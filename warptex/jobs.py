@@ -51,39 +51,12 @@ def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr:
     return Renderer(scene, shader=shader, supersample=supersample, device=resolve_device_arg(device), ldr=ldr)
 
 
-def check_out_dir(out: str, force: bool) -> Path:
-    """Check, without creating anything, that `out` can become the output folder.
-
-    A non-empty folder is refused unless `force`: a second run must not mix its files in.
-    """
-    path = Path(out)
-    if path.exists():
-        if not path.is_dir():
-            raise WarptexError("output path exists and is not a folder", out)
-        if any(path.iterdir()) and not force:
-            raise WarptexError("output folder is not empty (use --force to write into it)", out)
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise WarptexError("output folder is not writable", out)
-        return path
-    # The folder will be created: its nearest existing ancestor must be a writable folder.
-    ancestor = path.absolute().parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise WarptexError(f"cannot create the output folder: {ancestor} is not a folder", out)
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise WarptexError(f"cannot create the output folder: {ancestor} is not writable", out)
-    return path
-
-
-def prepare_out_dir(out: str, force: bool) -> Path:
-    """`check_out_dir`, then create the folder."""
-    path = check_out_dir(out, force)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise WarptexError(f"cannot create the output folder: {exc.strerror or exc}", out) from None
-    return path
+def _input_paths(asset: str, cameras: str | None = None, frames=()) -> tuple:
+    """The files a job reads (for the inside-OUT check): the asset, the cameras file, targets, masks."""
+    paths = [None if asset == "default" else asset, cameras]
+    for frame in frames:
+        paths += [frame.get("image_path"), frame.get("mask_path")]
+    return tuple(p for p in paths if p)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -93,31 +66,51 @@ def prepare_out_dir(out: str, force: bool) -> Path:
 def render_job(args) -> int:
     from .cameras import fibonacci_cameras, load_cameras, save_cameras
     from .imageio import write_exr, write_png
+    from .limits import check_view_pixels
+    from .run_folder import RENDER_OUTPUTS, RunFolder
 
-    out = check_out_dir(args.out, force=True)  # rendering into an existing folder is fine
+    # rendering into an existing folder is fine: it replaces the previous render there, as a whole
+    folder = RunFolder(args.out, RENDER_OUTPUTS, replace_previous=True,
+                       inputs=_input_paths(args.asset, args.cameras)).check()
     if args.cameras and args.resolution is not None:
         raise WarptexError("--resolution applies to --views only (the cameras file sets the size)", args.cameras)
+    if not args.cameras:
+        resolution = 512 if args.resolution is None else args.resolution
+        check_view_pixels(args.views, resolution, resolution, args.supersample, "--views x --resolution")
     device = resolve_device_arg(args.device)
     scene = load_asset(args.asset)
     if args.cameras:
         cameras, _ = load_cameras(args.cameras)
+        check_view_pixels(len(cameras), cameras.width, cameras.height, args.supersample, args.cameras)
     else:
-        resolution = 512 if args.resolution is None else args.resolution
         center, radius = scene.bounding_sphere()
         cameras = fibonacci_cameras(center, radius, args.views, resolution, resolution)
     renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))
     images = renderer.render_numpy(cameras)  # [V,H,W,4] linear rgb premultiplied by coverage
-    out = prepare_out_dir(out, force=True)
-    names = []
-    for v, image in enumerate(images):
-        names.append(f"view_{v:03d}.png")
-        # PNG alpha is straight (unassociated) by the PNG spec: divide the coverage back out,
-        # read_targets multiplies it in again. EXR alpha is associated, so EXR keeps the render.
-        write_png(out / names[-1], straight_alpha(image), bits=8, srgb=True)
-        if args.exr:
-            write_exr(out / f"view_{v:03d}.exr", image)
-    save_cameras(out / "transforms.json", cameras, file_paths=names)
-    print(f"wrote {len(images)} views of {cameras.width}x{cameras.height} to {out}/")
+    empty = [v for v in range(len(images)) if not (images[v, ..., 3] > 0).any()]
+    if len(empty) == len(images):
+        # e.g. an asset far below the rasterizer's sub-pixel precision: nothing to write
+        where = args.cameras if args.cameras else (None if args.asset == "default" else args.asset)
+        raise WarptexError(f"no view covers a single pixel of the asset (extent "
+                           f"{float(np.ptp(scene.positions, axis=0).max()):.3g})", where)
+    if empty:
+        warnings.warn(f"{args.cameras or args.asset}: view(s) {empty[:10]} cover no pixel of the asset")
+    stage = folder.stage()
+    try:
+        names = []
+        for v, image in enumerate(images):
+            names.append(f"view_{v:03d}.png")
+            # PNG alpha is straight (unassociated) by the PNG spec: divide the coverage back out,
+            # read_targets multiplies it in again. EXR alpha is associated, so EXR keeps the render.
+            write_png(stage / names[-1], straight_alpha(image), bits=8, srgb=True)
+            if args.exr:
+                write_exr(stage / f"view_{v:03d}.exr", image)
+        save_cameras(stage / "transforms.json", cameras, file_paths=names)
+        folder.commit({"command": "render"})
+    except BaseException:
+        folder.abort()
+        raise
+    print(f"wrote {len(images)} views of {cameras.width}x{cameras.height} to {folder.path}/")
     return 0
 
 
@@ -163,7 +156,9 @@ def _raw_frames(json_path) -> list[dict]:
     path = Path(json_path)
     if path.is_dir():
         path = path / "transforms.json"
-    return json.loads(path.read_text(encoding="utf-8"))["frames"]
+    from .cameras import read_json
+
+    return read_json(path, "camera file")["frames"]
 
 
 def read_targets(cameras, frames, json_path):
@@ -188,13 +183,19 @@ def read_targets(cameras, frames, json_path):
         raise WarptexError(f"{V} cameras but {named} frames name a target image"
                            + (f" (frame(s) {without} have no file_path)" if without else ""), json_file)
 
+    from .limits import check_view_pixels
+
+    check_view_pixels(V, W, H, 1, json_file)  # before the [V,H,W,3] allocation
     targets = np.zeros((V, H, W, 3), np.float32)
     masks = np.ones((V, H, W), np.float32)
+    no_alpha = []
     for v, (frame, raw) in enumerate(zip(frames, raw_frames)):
         path = frame.get("image_path")
         if path is None:
             raise WarptexError(f"target image not found (frame {v} of {json_file.name})", folder / raw["file_path"])
-        rgb, alpha = read_target(path)
+        rgb, alpha = read_target(path, reduce_to=(W, H))
+        if alpha is None and not (isinstance(raw.get("mask_path"), str) and raw["mask_path"]):
+            no_alpha.append(v)
         if alpha is None:
             rgb = _fit(rgb, H, W, path, "image")
         else:
@@ -217,6 +218,13 @@ def read_targets(cameras, frames, json_path):
         targets[v] = rgb
         if mask is not None:
             masks[v] = np.clip(mask, 0.0, 1.0)
+    if no_alpha:
+        # Not an error (a full-frame target is legitimate), but the background then counts as
+        # object, which is rarely what a generated RGB image means.
+        names = ", ".join(Path(frames[v]["image_path"]).name for v in no_alpha[:3])
+        more = f" and {len(no_alpha) - 3} more" if len(no_alpha) > 3 else ""
+        warnings.warn(f"{json_file}: target(s) {names}{more} have no alpha channel and no mask_path: every pixel "
+                      "of those frames is taken as the object, background included")
     return targets, masks
 
 
@@ -242,10 +250,13 @@ def optimize_job(args) -> int:
     from .config import preset
     from .initialization import initial_textures
     from .optimize import optimize
+    from .limits import check_view_pixels
     from .outputs import write_outputs
+    from .run_folder import OPTIMIZE_OUTPUTS, RunFolder
 
     # Every input is read and checked before any work; OUT is created only when the results exist.
-    out = check_out_dir(args.out, args.force)
+    folder = RunFolder(args.out, OPTIMIZE_OUTPUTS, force=args.force,
+                       inputs=_input_paths(args.asset, args.cameras)).check()
     overrides = {k: v for k, v in dict(steps=args.steps, texture_lr=args.texture_lr, grid_lr=args.grid_lr,
                                       uncertainty_lr=args.uncertainty_lr, seed=args.seed).items() if v is not None}
     maps = _parse_maps(args.maps)
@@ -256,8 +267,11 @@ def optimize_job(args) -> int:
     except ValueError as exc:
         raise WarptexError(str(exc)) from None
     device = resolve_device_arg(args.device)
-    scene = load_asset(args.asset)
     cameras, frames = load_cameras(args.cameras)
+    check_view_pixels(len(cameras), cameras.width, cameras.height, args.supersample, args.cameras)
+    folder.inputs = _input_paths(args.asset, args.cameras, frames)
+    folder.check()
+    scene = load_asset(args.asset)
     targets, masks = read_targets(cameras, frames, args.cameras)
     renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))
     have = [n for n in config.maps if renderer.textures.layouts[n].size > 0]
@@ -274,9 +288,22 @@ def optimize_job(args) -> int:
         if exc.path is None:
             raise WarptexError(exc.problem, args.cameras) from None
         raise
-    out = prepare_out_dir(out, force=True)
-    write_outputs(out, scene, renderer, cameras, targets, result, before_textures=start,
-                  fill_unseen=getattr(args, "fill_unseen", False))
+    losses = np.asarray([np.nan if v is None else v for v in result.history.get("loss", [])], np.float64)
+    if len(losses) and not np.isfinite(losses[-1]):
+        # A loss that overflowed or went NaN moves the textures by garbage: nothing worth writing.
+        raise WarptexError(f"the loss is not finite (at step {len(losses) - 1}; finite at "
+                           f"{int(np.isfinite(losses).sum())} of {len(losses)} steps): the targets' values or the "
+                           "learning rates are out of range", args.cameras)
+    stage = folder.stage()
+    try:
+        write_outputs(stage, scene, renderer, cameras, targets, result, before_textures=start,
+                      fill_unseen=getattr(args, "fill_unseen", False))
+        folder.commit({"command": "optimize", "interrupted": bool(result.interrupted),
+                       "steps_done": int(result.steps_done)})
+    except BaseException:
+        folder.abort()
+        raise
+    out = folder.path
     if result.interrupted:
         print(f"warptex: interrupted after {result.steps_done} of {config.steps} steps: the textures of the "
               f"last finished step are written to {out}/", file=sys.stderr)
