@@ -227,8 +227,11 @@ def test_default_scene_deterministic_and_sizes():
 def test_missing_texture_files(tmp_path):
     path = write_obj(tmp_path)
     (tmp_path / "quad.png").unlink()
-    with pytest.warns(UserWarning, match="quad.png"):
+    # an OBJ whose texture is missing would load untextured (trimesh: a 2x2 placeholder), so it is
+    # an error naming the MTL and the texture, as for glTF
+    with pytest.raises(WarptexError, match="quad.png") as e:
         load_scene(path)
+    assert e.value.path.endswith("quad.mtl")
     (tmp_path / "m.gltf").write_text('{"asset": {"version": "2.0"}, "images": [{"uri": "gone.png"}]}')
     with pytest.raises(WarptexError, match="gone.png"):
         load_scene(tmp_path / "m.gltf")

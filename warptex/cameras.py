@@ -194,10 +194,14 @@ def _image_size(path: str) -> tuple[int, int]:
 
         lo, hi = OpenEXR.File(path, header_only=True).header()["dataWindow"]
         return int(hi[0] - lo[0] + 1), int(hi[1] - lo[1] + 1)
+    import warnings
+
     from PIL import Image
 
-    with Image.open(path) as image:
-        return image.size
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # the size is checked where it is read
+        with Image.open(path) as image:
+            return image.size
 
 
 def read_json(path, what: str = "file"):

@@ -10,7 +10,7 @@ import os
 import sys
 import warnings
 
-from .errors import WarptexError
+from .errors import WarptexError, printable
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 
@@ -134,9 +134,26 @@ def _cmd_bench(args) -> int:
     from .bench import bench_main
     from .jobs import resolve_device_arg
 
+    _check_results_file(args.out)  # before a run of minutes, not after it
     args.device = resolve_device_arg(args.device)
     bench_main(args)
     return 0
+
+
+def _check_results_file(out: str) -> None:
+    """`bench --out`: a file path whose folder exists and is writable, not a folder."""
+    from pathlib import Path
+
+    if not str(out).strip():
+        raise WarptexError("empty path; give the results file's path", "--out ''")
+    path = Path(out)
+    if path.is_dir():
+        raise WarptexError("is a folder; --out names the results JSON file", out)
+    folder = path.absolute().parent
+    if not folder.is_dir():
+        raise WarptexError(f"folder {folder} does not exist", out)
+    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise WarptexError("cannot be written (permissions)", out)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -162,7 +179,7 @@ def _one_line_warnings(show):
 
     def showwarning(message, category, filename, lineno, file=None, line=None):
         if os.path.abspath(filename).startswith(_PACKAGE_DIR + os.sep):
-            print(f"warptex: warning: {message}", file=sys.stderr)
+            print(f"warptex: warning: {printable(message)}", file=sys.stderr)
         else:
             show(message, category, filename, lineno, file, line)
 
@@ -181,14 +198,14 @@ def main(argv: list[str] | None = None) -> int:
         try:
             code = args.func(args)
         except WarptexError as exc:
-            print(f"warptex: error: {exc}", file=sys.stderr)
+            print(f"warptex: error: {printable(exc)}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("warptex: interrupted", file=sys.stderr)
             return 130
         except OSError as exc:  # disk full, permissions: the environment, not a bug
             where = f"{exc.filename}: " if exc.filename else ""
-            print(f"warptex: error: {where}{exc.strerror or exc}", file=sys.stderr)
+            print(f"warptex: error: {printable(where)}{printable(exc.strerror or exc)}", file=sys.stderr)
             return 2
     return code or 0
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import struct
+import warnings
 import zlib
 from pathlib import Path
 from typing import Callable
@@ -291,7 +292,10 @@ def decode_image(data: bytes, path, reduce_to: tuple[int, int] | None = None, wh
 
         from PIL import Image
 
-        with Image.open(io.BytesIO(data)) as im:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            im = Image.open(io.BytesIO(data))
+        with im:
             check_image_pixels(im.width, im.height, what, path)
             if reduce_to is not None:
                 factor = min(im.width // max(reduce_to[0], 1), im.height // max(reduce_to[1], 1))
@@ -306,6 +310,38 @@ def decode_image(data: bytes, path, reduce_to: tuple[int, int] | None = None, wh
     if a.shape[0] == 0 or a.shape[1] == 0:
         raise WarptexError("image is empty", path)
     return a
+
+
+def verify_image(data: bytes, path, what: str = "texture") -> tuple[int, int]:
+    """Decode `data` (the bytes of `path`, a file or an embedded image) as an image would be
+    used, without keeping it: a 0-byte, non-image, truncated or oversized one is a WarptexError
+    naming it. Returns (width, height)."""
+    from .limits import check_texture_size
+
+    if not data:
+        raise WarptexError(f"{what} image is empty (0 bytes)", path)
+    if data[:4] == _EXR_MAGIC:
+        raise WarptexError(f"{what} image is an EXR; glTF and OBJ textures are PNG or JPEG", path)
+    try:
+        import io
+
+        from PIL import Image
+
+        if data[:8] == _PNG_MAGIC:
+            w, h, *_ = _png_header(data)
+            check_texture_size(w, h, f"the {what} image", path)
+        with warnings.catch_warnings():
+            # Pillow's own bomb warning fires below our limit's error: ours is the one message
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            im = Image.open(io.BytesIO(data))
+        with im:
+            check_texture_size(im.width, im.height, f"the {what} image", path)
+            im.load()
+            return im.width, im.height
+    except WarptexError:
+        raise
+    except Exception as e:
+        raise WarptexError(f"not a readable {what} image ({type(e).__name__}: {e})", path) from e
 
 
 def read_target(path: str | os.PathLike, reduce_to: tuple[int, int] | None = None

@@ -135,19 +135,32 @@ def _same_aspect(h: int, w: int, H: int, W: int) -> bool:
     return abs(h * W / w - H) <= max(1.0, ASPECT_TOLERANCE * H) and abs(w * H / h - W) <= max(1.0, ASPECT_TOLERANCE * W)
 
 
-def _fit(image: np.ndarray, H: int, W: int, path, what: str) -> np.ndarray:
+def _fit(image: np.ndarray, H: int, W: int, path, what: str, original=None) -> np.ndarray:
     """`image` [h,w] or [h,w,C] at the camera's H x W: resized (with a warning) when only the size
     differs, an error naming the file when the aspect ratio differs."""
     h, w = image.shape[:2]
+    w0, h0 = original or (w, h)  # the file's size, when read_image already reduced it
+    if not _same_aspect(h0, w0, H, W):
+        raise WarptexError(f"{what} is {w0}x{h0} but the camera is {W}x{H} (another aspect ratio)", path)
+    if (w0, h0) != (W, H):
+        warnings.warn(f"{path}: {what} resized from {w0}x{h0} to the camera's {W}x{H}")
     if (h, w) == (H, W):
         return image
-    if not _same_aspect(h, w, H, W):
-        raise WarptexError(f"{what} is {w}x{h} but the camera is {W}x{H} (another aspect ratio)", path)
     from skimage.transform import resize
 
-    warnings.warn(f"{path}: {what} resized from {w}x{h} to the camera's {W}x{H}")
     return resize(image, (H, W) + image.shape[2:], order=1, anti_aliasing=h > H or w > W,
                   preserve_range=True).astype(np.float32)
+
+
+def _image_size(path) -> tuple[int, int] | None:
+    """(width, height) from the file's header, None when the header cannot tell (read_image then
+    names the problem)."""
+    from .cameras import _image_size as header_size
+
+    try:
+        return header_size(str(path))
+    except Exception:
+        return None
 
 
 def _raw_frames(json_path) -> list[dict]:
@@ -193,13 +206,14 @@ def read_targets(cameras, frames, json_path):
         path = frame.get("image_path")
         if path is None:
             raise WarptexError(f"target image not found (frame {v} of {json_file.name})", folder / raw["file_path"])
+        original = _image_size(path)
         rgb, alpha = read_target(path, reduce_to=(W, H))
         if alpha is None and not (isinstance(raw.get("mask_path"), str) and raw["mask_path"]):
             no_alpha.append(v)
         if alpha is None:
-            rgb = _fit(rgb, H, W, path, "image")
+            rgb = _fit(rgb, H, W, path, "image", original)
         else:
-            rgba = _fit(np.concatenate([rgb, alpha[..., None]], axis=-1), H, W, path, "image")
+            rgba = _fit(np.concatenate([rgb, alpha[..., None]], axis=-1), H, W, path, "image", original)
             rgb, alpha = rgba[..., :3], np.clip(rgba[..., 3], 0.0, 1.0)
             if not _is_exr(path):
                 rgb = rgb * alpha[..., None]

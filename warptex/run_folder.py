@@ -108,7 +108,7 @@ class RunFolder:
 
     def __post_init__(self):
         if not str(self.out).strip():
-            raise WarptexError("--out: the output folder path is empty", "--out ''")
+            raise WarptexError("empty path; give the output folder's path", "--out ''")
         self.path = Path(self.out)
 
     # ------------------------------------------------------------------ checks

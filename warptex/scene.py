@@ -11,10 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .asset_files import check_asset_files
 from .errors import WarptexError
 from .imageio import srgb_to_linear
 
 MAX_TEXTURE_SIZE = 4096
+# Asset scale that float32 positions render correctly (see load_scene).
+MIN_EXTENT = 1e-6
+MAX_COORDINATE = 1e7
 
 
 @dataclass
@@ -194,40 +198,6 @@ def _convert_material(mat, name: str, path, max_size: int) -> Material:
 
 
 # ----------------------------------------------------------------------------- loading
-def _check_referenced_images(p: Path) -> None:
-    """Fail (glTF) or warn (OBJ) when a texture file the asset names is missing: trimesh would
-    silently load the asset untextured, and the export would then drop the texture."""
-    import json
-    from urllib.parse import unquote
-
-    if p.suffix.lower() == ".gltf":
-        try:
-            header = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, ValueError, UnicodeDecodeError):
-            return  # trimesh reports the real problem
-        for img in header.get("images", []) if isinstance(header, dict) else []:
-            uri = img.get("uri") if isinstance(img, dict) else None
-            if uri and not uri.startswith("data:") and not (p.parent / unquote(uri)).exists():
-                raise WarptexError(f"references texture image {uri!r}, which does not exist", p)
-    elif p.suffix.lower() == ".obj":
-        try:
-            with open(p, encoding="utf-8", errors="replace") as f:
-                libs = [line.split(None, 1)[1].strip() for line in f if line.startswith("mtllib ") and " " in line.strip()]
-        except OSError:
-            return
-        for lib in libs:
-            mtl = p.parent / lib
-            if not mtl.exists():
-                warnings.warn(f"{p}: material library {lib!r} not found; materials use defaults", stacklevel=3)
-                continue
-            for line in mtl.read_text(encoding="utf-8", errors="replace").splitlines():
-                parts = line.split()
-                if parts and parts[0].lower().startswith("map_") and len(parts) > 1:
-                    name = parts[-1].replace("\\", "/")
-                    if not (p.parent / name).exists() and not (p.parent / Path(name).name).exists():
-                        warnings.warn(f"{p}: texture {name!r} named in {lib} not found; loaded without it", stacklevel=3)
-
-
 def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE) -> Scene:
     """Load an OBJ(+MTL), glTF or GLB asset into one world-space Scene.
 
@@ -244,10 +214,14 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
         raise WarptexError("file not found", path)
     if p.is_dir():
         raise WarptexError("is a folder, not a mesh file", path)
-    _check_referenced_images(p)
+    # trimesh drops what it cannot decode without a word: its files are checked first
+    check_asset_files(p)
     try:
-        # process=False: keep the file's vertices exactly (no merging), so that export is faithful
-        src = trimesh.load(str(p), force="scene", process=False)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # trimesh's numpy warnings on odd data are noise here: the checks below name the file
+            warnings.simplefilter("ignore", RuntimeWarning)
+            # process=False: keep the file's vertices exactly (no merging), so that export is faithful
+            src = trimesh.load(str(p), force="scene", process=False)
     except Exception as e:
         raise WarptexError(f"cannot load as a mesh ({type(e).__name__}: {e})", path) from e
 
@@ -346,7 +320,15 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
     corners = positions[triangles]  # [T, 3, 3] float64
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     twice_area = np.linalg.norm(cross, axis=1)
-    extent = float(np.ptp(positions, axis=0).max()) if len(positions) else 0.0
+    used = positions[np.unique(triangles)]
+    extent = float(np.ptp(used, axis=0).max()) if len(used) else 0.0
+    reach = float(np.abs(used).max()) if len(used) else 0.0
+    if not MIN_EXTENT <= extent or reach > MAX_COORDINATE:
+        # float32 positions and cameras framed on the bounding sphere: a mesh of 1e-25 units renders
+        # no pixel at all, one at 1e20 loses every vertex to rounding
+        raise WarptexError(f"the asset is {extent:.3g} units across and reaches {reach:.3g} from the origin; "
+                           f"warptex renders assets from {MIN_EXTENT:g} units across to {MAX_COORDINATE:g} "
+                           "from the origin: rescale it", path)
     # zero area up to float64 rounding at the asset's scale
     degenerate = twice_area <= 1e-12 * max(extent, 1e-30) ** 2
     if degenerate.all():
