@@ -30,9 +30,9 @@ _STAGING_MARK = ".warptex-staging"  # inside a staging folder: the folder is war
 
 # The paths (relative, '/'-separated, fnmatch patterns: '*' crosses folders) each job writes.
 OPTIMIZE_OUTPUTS = ("optimized.glb", "grids.npz", "history.json", "convergence.png", "report.html",
-                    "textures/*", "uncertainty/*", "warped/*", "views/*")
+                    "textures/*.png", "textures/*.exr", "uncertainty/uncertainty_*.png", "warped/warped_*.png",
+                    "warped/grid_*.png", "views/target_*.png", "views/before_*.png", "views/after_*.png")
 RENDER_OUTPUTS = ("transforms.json", "view_*.png", "view_*.exr")
-DEMO_OUTPUTS = OPTIMIZE_OUTPUTS + ("targets/*",)
 
 
 def current_umask() -> int:
