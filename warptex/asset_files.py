@@ -108,6 +108,12 @@ def _list(meta: dict, key: str, path) -> list:
     return value
 
 
+def _count(value) -> bool:
+    """A byte count, offset or element count as glTF allows: a non-negative integer (not a bool),
+    below 2^40 so that offset arithmetic stays exact."""
+    return isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 1 << 40
+
+
 def _index(obj: dict, key: str, size: int, where: str, path) -> int | None:
     value = obj.get(key)
     if value is None:
@@ -135,7 +141,7 @@ def _check_gltf(path: Path, meta: dict, binary: bytes | None) -> None:
             data, owner = binary, path
         else:
             raise WarptexError(f"buffer {i} has no uri and the file has no binary chunk", path)
-        if isinstance(declared, int) and len(data) < declared:
+        if _count(declared) and len(data) < declared:
             raise WarptexError(f"is {len(data)} bytes but {path.name} declares buffer {i} as {declared} bytes "
                                "(truncated or the wrong file)", owner)
         buffers.append(data)
@@ -147,7 +153,7 @@ def _check_gltf(path: Path, meta: dict, binary: bytes | None) -> None:
         if b is None:
             raise WarptexError(f"corrupt glTF: bufferView {i} names no buffer", path)
         start, length = view.get("byteOffset", 0), view.get("byteLength")
-        if not (isinstance(start, int) and isinstance(length, int) and start >= 0 and length >= 0):
+        if not (_count(start) and _count(length)):
             raise WarptexError(f"corrupt glTF: bufferView {i} has no valid byteOffset / byteLength", path)
         if start + length > len(buffers[b]):
             raise WarptexError(f"is {len(buffers[b])} bytes, too short for bufferView {i} "
@@ -168,10 +174,11 @@ def _check_gltf(path: Path, meta: dict, binary: bytes | None) -> None:
             return decoded[i]
         acc = accessors[i]
         v = _index(acc, "bufferView", len(views), f"accessor {i}", path)
-        dtype = _COMPONENTS.get(acc.get("componentType"))
-        size = _TYPE_SIZES.get(acc.get("type"))
+        kind, shape = acc.get("componentType"), acc.get("type")
+        dtype = _COMPONENTS.get(kind) if isinstance(kind, int) else None
+        size = _TYPE_SIZES.get(shape) if isinstance(shape, str) else None
         count = acc.get("count")
-        if dtype is None or size is None or not isinstance(count, int) or count < 0:
+        if dtype is None or size is None or not _count(count):
             raise WarptexError(f"corrupt glTF: accessor {i} has an unknown componentType, type or count", path)
         if v is None:
             return None
@@ -179,12 +186,12 @@ def _check_gltf(path: Path, meta: dict, binary: bytes | None) -> None:
         item = np.dtype(dtype).itemsize * size
         stride = views[v].get("byteStride") or item
         offset = acc.get("byteOffset", 0)
-        if not isinstance(offset, int) or offset < 0 or not isinstance(stride, int) or stride < item:
+        if not _count(offset) or not _count(stride) or stride < item:
             raise WarptexError(f"corrupt glTF: accessor {i} has a bad byteOffset or byteStride", path)
         if count and offset + (count - 1) * stride + item > len(data):
             raise WarptexError(f"too short for accessor {i} ({where}: {count} elements in bufferView {v})", owner)
         raw = np.frombuffer(data, np.uint8, count=len(data))
-        rows = np.lib.stride_tricks.as_strided(raw[offset:], shape=(count, item), strides=(stride, 1))
+        rows = raw[offset + np.arange(count, dtype=np.int64)[:, None] * stride + np.arange(item)]
         values = np.ascontiguousarray(rows).view(dtype).reshape(count, size)
         if values.dtype.kind == "f" and not np.isfinite(values).all():
             raise WarptexError(f"accessor {i} ({where}) holds NaN or infinite values: corrupt data", owner)

@@ -192,7 +192,10 @@ def _image_size(path: str) -> tuple[int, int]:
     if path.lower().endswith(".exr"):
         import OpenEXR
 
-        lo, hi = OpenEXR.File(path, header_only=True).header()["dataWindow"]
+        from warptex.imageio import _native_stderr_silenced
+
+        with _native_stderr_silenced():
+            lo, hi = OpenEXR.File(path, header_only=True).header()["dataWindow"]
         return int(hi[0] - lo[0] + 1), int(hi[1] - lo[1] + 1)
     import warnings
 

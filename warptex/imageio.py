@@ -5,8 +5,10 @@ crash or a bad input never leaves a half-written file behind.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import struct
+import sys
 import warnings
 import zlib
 from pathlib import Path
@@ -226,12 +228,33 @@ def _pil_to_array(im) -> np.ndarray:
     return a.astype(np.float32) / 255.0
 
 
+@contextlib.contextmanager
+def _native_stderr_silenced():
+    """OpenEXR's C library prints its own lines about a corrupt file straight to file descriptor 2;
+    the exception it then raises becomes warptex's one error line, so those lines are dropped."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    try:
+        sys.stderr.flush()
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def _exr_size(path) -> tuple[int, int]:
     """(width, height) of an EXR from its header, without reading the pixels."""
     import OpenEXR
 
     try:
-        lo, hi = OpenEXR.File(str(path), header_only=True).header()["dataWindow"]
+        with _native_stderr_silenced():
+            lo, hi = OpenEXR.File(str(path), header_only=True).header()["dataWindow"]
     except Exception as e:
         raise WarptexError(f"not a readable EXR file ({e})", path) from e
     return int(hi[0] - lo[0] + 1), int(hi[1] - lo[1] + 1)
@@ -244,7 +267,7 @@ def _read_exr(path) -> np.ndarray:
 
     check_image_pixels(*_exr_size(path), "the image", path)
     try:
-        with OpenEXR.File(str(path)) as f:
+        with _native_stderr_silenced(), OpenEXR.File(str(path)) as f:
             channels = {k: np.asarray(v.pixels) for k, v in f.channels().items()}
     except Exception as e:  # OpenEXR raises RuntimeError with its own message
         raise WarptexError(f"not a readable EXR file ({e})", path) from e
@@ -258,6 +281,16 @@ def _read_exr(path) -> np.ndarray:
         if key in channels:
             return channels[key].astype(np.float32)[:, :, None]
     raise WarptexError(f"EXR has no RGB, RGBA or single channel (channels: {sorted(channels)})", path)
+
+
+def _decoder_problem(e: Exception) -> str:
+    """A decoder's exception as words: Pillow's 'cannot identify image file <_io.BytesIO ...>'
+    names an object, not the problem."""
+    from PIL import UnidentifiedImageError
+
+    if isinstance(e, UnidentifiedImageError):
+        return "not a PNG, JPEG or other image format Pillow reads"
+    return f"{type(e).__name__}: {e}"
 
 
 def read_image(path: str | os.PathLike, reduce_to: tuple[int, int] | None = None) -> np.ndarray:
@@ -306,7 +339,7 @@ def decode_image(data: bytes, path, reduce_to: tuple[int, int] | None = None, wh
     except WarptexError:
         raise
     except Exception as e:
-        raise WarptexError(f"not a readable image file ({type(e).__name__}: {e})", path) from e
+        raise WarptexError(f"not a readable image file ({_decoder_problem(e)})", path) from e
     if a.shape[0] == 0 or a.shape[1] == 0:
         raise WarptexError("image is empty", path)
     return a
@@ -341,7 +374,7 @@ def verify_image(data: bytes, path, what: str = "texture") -> tuple[int, int]:
     except WarptexError:
         raise
     except Exception as e:
-        raise WarptexError(f"not a readable {what} image ({type(e).__name__}: {e})", path) from e
+        raise WarptexError(f"not a readable {what} image ({_decoder_problem(e)})", path) from e
 
 
 def read_target(path: str | os.PathLike, reduce_to: tuple[int, int] | None = None

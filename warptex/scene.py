@@ -253,16 +253,28 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
             if key not in material_index:
                 if mat is None and hasattr(visual, "main_color"):
                     mat = visual  # ColorVisuals: its main colour becomes the factor
-                name = getattr(mat, "name", None) or f"material_{len(materials)}"
+                name = getattr(mat, "name", None)
+                name = name if isinstance(name, str) and name else f"material_{len(materials)}"
                 material_index[key] = len(materials)
-                materials.append(_convert_material(mat, str(name), path, max_texture_size))
+                try:
+                    materials.append(_convert_material(mat, name, path, max_texture_size))
+                except WarptexError:
+                    raise
+                except (TypeError, ValueError, AttributeError, IndexError, KeyError) as e:
+                    # trimesh hands on the file's material values unchecked (a factor of the wrong
+                    # length, a string where a number belongs)
+                    raise WarptexError(f"material {name!r} is malformed ({type(e).__name__}: {e})", path) from None
             geometry_materials[gname] = material_index[key]
         mid = geometry_materials[gname]
 
         uv = getattr(visual, "uv", None)
         corner_uv = None
         if uv is not None and len(uv) == len(verts):
-            uv = np.asarray(uv, np.float64)[:, :2]
+            uv = np.asarray(uv, np.float64)
+            if uv.ndim != 2 or uv.shape[1] < 2:
+                raise WarptexError(f"mesh {gname!r} has texture coordinates with {uv.shape[-1] if uv.ndim else 0} "
+                                   "component(s); UVs need 2", path)
+            uv = uv[:, :2]
             if not np.all(np.isfinite(uv)):
                 raise WarptexError(f"mesh {gname!r} has non-finite (NaN or infinite) UVs", path)
             corner_uv = uv[faces].copy()
