@@ -232,6 +232,11 @@ def read_targets(cameras, frames, json_path):
         targets[v] = rgb
         if mask is not None:
             masks[v] = np.clip(mask, 0.0, 1.0)
+            if not masks[v].any():
+                # the optimizer would refuse the camera later; the file at fault is this one
+                what = "mask" if isinstance(mask_name, str) and mask_name else "alpha channel (the mask)"
+                raise WarptexError(f"the {what} is 0 at every pixel: nothing of this target counts",
+                                   frame.get("mask_path") if what == "mask" else path)
     if no_alpha:
         # Not an error (a full-frame target is legitimate), but the background then counts as
         # object, which is rarely what a generated RGB image means.
@@ -300,7 +305,7 @@ def optimize_job(args) -> int:
     except WarptexError as exc:
         # The optimizer's input errors (e.g. a camera that sees nothing) are about the cameras file.
         if exc.path is None:
-            raise WarptexError(exc.problem, args.cameras) from None
+            raise WarptexError(exc.problem + _targets_of(exc.problem, frames), args.cameras) from None
         raise
     losses = np.asarray([np.nan if v is None else v for v in result.history.get("loss", [])], np.float64)
     if len(losses) and not np.isfinite(losses[-1]):
@@ -324,6 +329,19 @@ def optimize_job(args) -> int:
         return 130
     print(f"done: {config.steps} steps; results in {out}/")
     return 0
+
+
+def _targets_of(problem: str, frames) -> str:
+    """' (targets: a.png, b.png)' for the views a 'camera(s) [i, j] ...' message names: the camera
+    and its target are at fault together, and the user fixes one of the two files."""
+    import re
+
+    found = re.match(r"camera\(s\) \[([\d, ]+)\]", problem)
+    if not found:
+        return ""
+    views = [int(v) for v in found.group(1).split(",") if v.strip()][:5]
+    names = [Path(frames[v]["image_path"]).name for v in views if v < len(frames) and frames[v].get("image_path")]
+    return f" (targets: {', '.join(names)})" if names else ""
 
 
 def _json_default(obj):

@@ -106,6 +106,47 @@ def _limit_size(a: np.ndarray, what: str, path, max_size: int) -> tuple[np.ndarr
     return resize_map(a, nh, nw), (h, w)
 
 
+def _base_color_map(img, path, max_size: int) -> tuple[np.ndarray, np.ndarray | None, tuple[int, int] | None]:
+    """(linear colour [H, W, 3], alpha [H, W] or None, original (H, W) when downscaled) of a base
+    colour texture, as `_limit_size(srgb_to_linear(...))` computes it.
+
+    An 8-bit image is decoded through a 256-entry table, and one larger than max_size by a whole
+    factor is box-reduced in strips of rows as it is decoded, so an 8192^2 texture never exists
+    as float32 whole (it took 3.7 GB and 51 s on the 2-core CPU; the float pipeline is the fallback
+    for other sizes and modes)."""
+    a = np.asarray(img) if getattr(img, "mode", None) in ("L", "LA", "RGB", "RGBA") else None
+    if a is None or a.dtype != np.uint8:
+        color, alpha = _rgb(_image_array(img))
+        color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+        return color, None if alpha is None else resize_map(alpha, *color.shape[:2]), orig
+    a = a[:, :, None] if a.ndim == 2 else a
+    h, w, c = a.shape
+    k = -(-max(h, w) // max_size)  # the whole reduction factor that fits max_size
+    if k > 1 and (h % k or w % k):
+        color, alpha = _rgb(_image_array(img))
+        color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+        return color, None if alpha is None else resize_map(alpha, *color.shape[:2]), orig
+    color_channels = c if c in (1, 3) else c - 1
+    srgb_table = srgb_to_linear(np.arange(256, dtype=np.float32) / 255.0)
+    alpha_table = np.arange(256, dtype=np.float32) / 255.0
+    out = np.empty((h // k, w // k, c), np.float32)
+    rows = k * max(1, 256 // k)
+    for y in range(0, h, rows):
+        strip = a[y:y + rows]
+        block = np.empty(strip.shape, np.float32)
+        block[..., :color_channels] = srgb_table[strip[..., :color_channels]]
+        block[..., color_channels:] = alpha_table[strip[..., color_channels:]]
+        if k > 1:
+            # sum the k columns, then the k rows, of each block: contiguous passes
+            block = block.reshape(-1, w // k, k, c).sum(axis=2).reshape(-1, k, w // k, c).sum(axis=1) / (k * k)
+        out[y // k:(y + rows) // k] = block
+    if k > 1:
+        warnings.warn(f"{path}: base color texture is {w}x{h}, larger than {max_size}; downscaled to "
+                      f"{w // k}x{h // k} for optimization (export scales it back to {w}x{h})", stacklevel=4)
+    color, alpha = _rgb(out)
+    return color, alpha, (h, w) if k > 1 else None
+
+
 def resize_map(a: np.ndarray, height: int, width: int) -> np.ndarray:
     """Resize a float32 map [H, W] or [H, W, C] (box filter down, bilinear up)."""
     from PIL import Image
@@ -148,8 +189,7 @@ def _convert_material(mat, name: str, path, max_size: int) -> Material:
         out.base_color_factor = bcf
         out.metallic_factor, out.roughness_factor = metallic_factor, roughness_factor
         if mat.baseColorTexture is not None:
-            color, alpha = _rgb(_image_array(mat.baseColorTexture))
-            color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+            color, alpha, orig = _base_color_map(mat.baseColorTexture, path, max_size)
             out.base_color = (color * bcf[:3]).astype(np.float32)
             out.base_color_factor = np.array([1, 1, 1, bcf[3]], np.float32)
             out.base_color_alpha = None if alpha is None else resize_map(alpha, *color.shape[:2])
@@ -183,8 +223,7 @@ def _convert_material(mat, name: str, path, max_size: int) -> Material:
         if mat.image is not None:
             # OBJ viewers show map_Kd unmodulated; trimesh invents a 0.4 grey Kd when the MTL has
             # none, so multiplying would darken most assets
-            color, alpha = _rgb(_image_array(mat.image))
-            color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+            color, alpha, orig = _base_color_map(mat.image, path, max_size)
             out.base_color = color
             out.base_color_factor = np.array([1, 1, 1, diffuse[3]], np.float32)
             out.base_color_alpha = None if alpha is None else resize_map(alpha, *color.shape[:2])
