@@ -125,8 +125,18 @@ def _cmd_optimize(args) -> int:
 def _cmd_demo(args) -> int:
     from .demo import run_demo
     from .jobs import resolve_device_arg
+    from .run_folder import DEMO_OUTPUTS, RunFolder
 
-    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet)
+    # staged and committed like optimize's OUT; a rerun replaces the previous demo, never a user's file
+    folder = RunFolder(args.out, DEMO_OUTPUTS, replace_previous=True).check()
+    device = resolve_device_arg(args.device)
+    stage = folder.stage()
+    try:
+        run_demo(out=stage, device=device, steps=args.steps, progress=not args.quiet, shown_out=folder.path)
+        folder.commit({"command": "demo"})
+    except BaseException:
+        folder.abort()
+        raise
     return 0
 
 
@@ -203,6 +213,10 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("warptex: interrupted", file=sys.stderr)
             return 130
+        except MemoryError:  # past the documented limits, the machine's memory is the last one
+            print("warptex: error: out of memory: use fewer views, smaller images or smaller textures",
+                  file=sys.stderr)
+            return 2
         except OSError as exc:  # disk full, permissions: the environment, not a bug
             where = f"{exc.filename}: " if exc.filename else ""
             print(f"warptex: error: {printable(where)}{printable(exc.strerror or exc)}", file=sys.stderr)

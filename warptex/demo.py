@@ -10,7 +10,9 @@ from .bench import SIZES, markdown_table, run
 from .device import resolve_device
 
 
-def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict:
+def run_demo(out="warptex-demo", device=None, steps=None, progress=True, shown_out=None) -> dict:
+    """Write the demo into `out`; `shown_out`: the folder the printed report path names (the CLI
+    writes into a staging folder that it moves to the output folder at the end)."""
     from .bench import make
     from .imageio import write_png
     from .outputs import write_outputs
@@ -44,5 +46,6 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
                             title="warptex demo: plain vs multiphase on corrupted targets")
     convergence_plot({n: r.history for n, r in results.items()}, out / "convergence.png",
                      title="squared error against the corrupted targets (a robust run fits the boxes less)")
-    print(f"\nreport: {written['report']}  ({time.perf_counter() - t0:.0f} s)")
+    report = Path(written["report"]) if shown_out is None else Path(shown_out) / Path(written["report"]).name
+    print(f"\nreport: {report}  ({time.perf_counter() - t0:.0f} s)")
     return {"rows": rows, "report": written["report"]}

@@ -33,6 +33,7 @@ OPTIMIZE_OUTPUTS = ("optimized.glb", "grids.npz", "history.json", "convergence.p
                     "textures/*.png", "textures/*.exr", "uncertainty/uncertainty_*.png", "warped/warped_*.png",
                     "warped/grid_*.png", "views/target_*.png", "views/before_*.png", "views/after_*.png")
 RENDER_OUTPUTS = ("transforms.json", "view_*.png", "view_*.exr")
+DEMO_OUTPUTS = OPTIMIZE_OUTPUTS + ("targets/target_*.png",)
 
 
 def current_umask() -> int:
