@@ -2,12 +2,11 @@
 its texture, a transforms.json and its PNG / EXR targets. Every case must end in exit 2 with one
 error line naming the mutated file (or, for the cameras file, a file it names) and nothing written,
 or in exit 0 with a complete, readable result; never a traceback, never a hang (30 s per case)."""
+import contextlib
 import io
 import json
 import shutil
 import signal
-import contextlib
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,7 +16,7 @@ from warptex import run_folder
 from warptex.cli import main
 
 SEED = 20261216
-CASES = {"glb": 14, "obj": 6, "mtl": 4, "texture": 5, "cameras": 14, "png": 7, "exr": 5}
+CASES = {"glb": 40, "obj": 16, "mtl": 10, "texture": 10, "cameras": 36, "png": 20, "exr": 14}
 CASE_SECONDS = 30
 SIZE = 16
 

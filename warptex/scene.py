@@ -281,9 +281,13 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
         if len(geom.faces) == 0:
             continue
         verts = np.asarray(geom.vertices, np.float64)
+        faces = np.asarray(geom.faces, np.int64)
+        if verts.ndim != 2 or verts.shape[1] != 3:
+            raise WarptexError(f"mesh {gname!r} has vertex positions of shape {verts.shape}, not [N, 3]", path)
+        if faces.ndim != 2 or faces.shape[1] != 3 or faces.min() < 0 or faces.max() >= len(verts):
+            raise WarptexError(f"mesh {gname!r} has faces that are not triangles of its {len(verts)} vertices", path)
         if not np.all(np.isfinite(verts)):
             raise WarptexError(f"mesh {gname!r} has non-finite (NaN or infinite) vertex positions", path)
-        faces = np.asarray(geom.faces, np.int64)
 
         visual = geom.visual
         if gname not in geometry_materials:
