@@ -1,6 +1,9 @@
 """`write_outputs` / `final_textures` from Python: unseen texels keep their start or are filled,
 gutters are dilated, only optimized maps are touched, coverage maps land in the report.
 One tiny run (2 views of 32 px, a 64^2 asset texture, flat start) is shared by the module."""
+import os
+import stat
+
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -47,8 +50,17 @@ def test_unseen_texels_keep_the_start_or_are_filled(run):
 
 def test_write_outputs_dilates_optimized_maps_and_reports_coverage(run, tmp_path):
     scene, renderer, cameras, images, start, result, count, seen = run
-    written = write_outputs(tmp_path, scene, renderer, cameras, images[..., :3], result, before_textures=start,
-                            fill_unseen=True)
+    old_umask = os.umask(0o022)
+    try:
+        written = write_outputs(tmp_path, scene, renderer, cameras, images[..., :3], result,
+                                before_textures=start, fill_unseen=True)
+    finally:
+        os.umask(old_umask)
+    # from Python too, every file follows the umask (the report and the plots were 0600)
+    modes = {p.relative_to(tmp_path).as_posix(): stat.S_IMODE(p.stat().st_mode)
+             for p in tmp_path.rglob("*") if p.is_file()}
+    assert {"report.html", "convergence.png", "views/after_000.png", "warped/grid_000.png"} <= set(modes)
+    assert set(modes.values()) == {0o644}, modes
     island = island_mask(scene, 0, *count.shape, margin=0.0)
     gutter = ~(island | seen)
     after = written["textures"].image("base_color", 0)

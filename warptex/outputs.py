@@ -2,6 +2,7 @@
 the convergence plot, the optimized GLB and the HTML report. Every file is written atomically."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -160,4 +161,9 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
         notes = f"Interrupted after {result.steps_done} steps: these are the results of the last finished step."
     report = write_report(out, title, views=views, maps=maps, convergence=convergence, metrics=metrics,
                           notes=notes)
+    # The report's writer creates its temporary file 0600; a web server or another user must be
+    # able to read the report like every other output (0666 & ~umask, as a plain open() would).
+    from .run_folder import current_umask
+
+    os.chmod(report, 0o666 & ~current_umask())
     return {"report": report, "views": views, "maps": maps, "textures": textures, "coverage": texel_views}

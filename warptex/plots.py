@@ -3,7 +3,6 @@ image previews, each written as a PNG (atomically, so a crash never leaves a hal
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 
 import matplotlib
@@ -40,10 +39,15 @@ def _atomic_target(path) -> tuple[str, str]:
     if not os.path.isdir(folder):
         raise WarptexError("output folder does not exist", folder)
     # The temp file must live in the destination folder: os.replace is only atomic within one
-    # file system.
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".png", dir=folder)
-    os.close(fd)
-    return path, tmp
+    # file system. Created 0666 & ~umask (mkstemp's 0600 would stay on the renamed file).
+    for attempt in range(100):
+        tmp = os.path.join(folder, f".tmp-{os.getpid()}-{attempt}-{os.path.basename(path)}")
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        except FileExistsError:
+            continue
+        return path, tmp
+    raise WarptexError("cannot write: no free temporary file name", path)
 
 
 def _write_png(rgb: np.ndarray, path) -> str:

@@ -106,6 +106,8 @@ class RunFolder:
     staging: Path | None = field(init=False, default=None)
     _created: bool = field(init=False, default=False)
     _previous: dict = field(init=False, default_factory=dict)  # relpath -> [size, mtime_ns] of ours
+    _stale_staging: list = field(init=False, default_factory=list)  # staging folders of killed runs
+    _warned: bool = field(init=False, default=False)
 
     def __post_init__(self):
         if not str(self.out).strip():
@@ -159,7 +161,7 @@ class RunFolder:
             raise WarptexError(f"{clash[0]} is in the way of this run's outputs and was not written by warptex "
                                f"(or was changed since){f' (and {len(clash) - 1} more)' if len(clash) > 1 else ''}; "
                                "warptex never overwrites it: move it or choose another --out", out)
-        if interrupted and not getattr(self, "_warned", False):
+        if interrupted and not self._warned:
             self._warned = True
             warnings.warn(f"{out}: holds an incomplete warptex run (interrupted while writing); it is replaced",
                           stacklevel=2)
@@ -184,7 +186,7 @@ class RunFolder:
             if not self.path.exists():
                 self.path.mkdir(parents=True)
                 self._created = True
-            for old in getattr(self, "_stale_staging", []):
+            for old in self._stale_staging:
                 pid = old.name[len(STAGING_PREFIX):].split("-")[0]
                 if not (pid.isdigit() and int(pid) != os.getpid() and _pid_alive(int(pid))):
                     shutil.rmtree(old, ignore_errors=True)
