@@ -51,6 +51,25 @@ def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr:
     return Renderer(scene, shader=shader, supersample=supersample, device=resolve_device_arg(device), ldr=ldr)
 
 
+def check_out_dir(out: str, force: bool) -> Path:
+    """Check, without creating anything, that `out` can become an output folder (the rules of
+    `run_folder.RunFolder.check` for optimize's outputs). Jobs use RunFolder itself, which also
+    stages and commits; this stays for callers that write into a folder directly."""
+    from .run_folder import OPTIMIZE_OUTPUTS, RunFolder
+
+    return RunFolder(out, OPTIMIZE_OUTPUTS, force=force).check().path
+
+
+def prepare_out_dir(out: str, force: bool) -> Path:
+    """`check_out_dir`, then create the folder."""
+    path = check_out_dir(out, force)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise WarptexError(f"cannot create the output folder: {exc.strerror or exc}", out) from None
+    return path
+
+
 def _input_paths(asset: str, cameras: str | None = None, frames=()) -> tuple:
     """The files a job reads (for the inside-OUT check): the asset, the cameras file, targets, masks."""
     paths = [None if asset == "default" else asset, cameras]
