@@ -33,3 +33,26 @@ def test_demo_refuses_a_folder_of_other_files(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("warptex: error: ") and str(out) in err and len(err.strip().splitlines()) == 1
     assert (out / "report.html").read_text() == "my own page" and sorted(p.name for p in out.iterdir()) == ["report.html"]
+
+
+def test_demo_folder_rule(tmp_path):
+    """The demo's OUT: an earlier demo is replaced; a user's file, or another command's run, is refused."""
+    import pytest
+
+    from warptex.errors import WarptexError
+    from warptex.run_folder import DEMO_OUTPUTS, RunFolder
+
+    def previous_run(out, command):
+        folder = RunFolder(str(out), DEMO_OUTPUTS, replace_previous=True).check()
+        (folder.stage() / "report.html").write_text(f"{command} page")
+        folder.commit({"command": command})
+
+    demo, other = tmp_path / "demo", tmp_path / "other"
+    previous_run(demo, "demo")
+    previous_run(other, "optimize")
+    RunFolder(str(demo), DEMO_OUTPUTS, replace_previous=True, only_replaces="demo").check()
+    with pytest.raises(WarptexError, match="not an earlier demo"):
+        RunFolder(str(other), DEMO_OUTPUTS, replace_previous=True, only_replaces="demo").check()
+    (demo / "notes.txt").write_text("mine")  # no output lands on it, but the folder is no longer the demo's
+    with pytest.raises(WarptexError, match="notes.txt was not written by warptex"):
+        RunFolder(str(demo), DEMO_OUTPUTS, replace_previous=True, only_replaces="demo").check()

@@ -22,33 +22,34 @@ def _readable(table: str) -> str:
     return "| " + " | ".join(_HEADERS.get(c, c) for c in cells) + " |\n" + rest
 
 
-def _check_demo_folder(out: Path) -> None:
-    """The demo writes fixed names: it may re-run into its own earlier output (the README's first
-    command, run twice), never into a folder of someone else's files."""
-    from .errors import WarptexError
-
-    if out.exists() and not out.is_dir():
-        raise WarptexError("output path exists and is not a folder", out)
-    if not out.is_dir() or not any(out.iterdir()):
-        return
-    report = out / "report.html"
-    try:
-        ours = report.is_file() and "warptex demo" in report.read_text(encoding="utf-8", errors="replace")[:4000]
-    except OSError:
-        ours = False
-    if not ours:
-        raise WarptexError("output folder is not empty and holds no earlier warptex demo (choose another --out)", out)
-
-
 def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict:
+    """Write the demo into the folder `out`, staged and committed like optimize's OUT
+    (`run_folder.RunFolder`): `out` may be new, empty or hold an earlier warptex demo (the README's
+    first command, run twice, replaces it as a whole); a folder holding anything else is refused
+    before any work, since the demo writes fixed names and has no --force."""
+    from .run_folder import DEMO_OUTPUTS, RunFolder
+
+    folder = RunFolder(out, DEMO_OUTPUTS, replace_previous=True, only_replaces="demo").check()
+    device = resolve_device(device)
+    stage = folder.stage()
+    try:
+        written = _write_demo(stage, device, steps, progress, shown_out=folder.path)
+        folder.commit({"command": "demo"})
+    except BaseException:
+        folder.abort()
+        raise
+    return {**written, "report": str(folder.path / Path(written["report"]).name)}
+
+
+def _write_demo(out: Path, device: str, steps, progress: bool, shown_out: Path) -> dict:
+    """The demo's files, written into the staging folder `out`; `shown_out`: the output folder the
+    printed report path names (the staging folder is moved into it at the end)."""
     from .bench import make
     from .imageio import write_png
     from .outputs import write_outputs
     from .synthetic import evaluate
 
     t0 = time.perf_counter()
-    _check_demo_folder(Path(out))
-    device = resolve_device(device)
     size = SIZES["quick"] if steps is None else replace(SIZES["quick"], steps=int(steps))
     renderer, case = make(size, device)
     out = Path(out)
@@ -80,5 +81,6 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
                             label="multiphase", compare={"plain": results["plain"]},
                             references=case.clean_train, run_info=info,
                             title="warptex demo: plain vs multiphase on corrupted targets")
-    print(f"\nreport: {written['report']}  ({time.perf_counter() - t0:.0f} s)")
+    report = Path(shown_out) / Path(written["report"]).name
+    print(f"\nreport: {report}  ({time.perf_counter() - t0:.0f} s)")
     return {"rows": rows, "report": written["report"]}

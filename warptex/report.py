@@ -432,6 +432,7 @@ def write_report(
 
 
 def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    # read, not set and restored, where the system allows: another thread's files keep their mode
+    from .run_folder import current_umask
+
+    return current_umask()

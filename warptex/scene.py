@@ -11,10 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .asset_files import check_asset_files
 from .errors import WarptexError
 from .imageio import srgb_to_linear
 
 MAX_TEXTURE_SIZE = 4096
+# Asset scale that float32 positions render correctly (see load_scene).
+MIN_EXTENT = 1e-6
+MAX_COORDINATE = 1e7
 
 
 @dataclass
@@ -116,6 +120,47 @@ def _limit_size(a: np.ndarray, what: str, path, max_size: int) -> tuple[np.ndarr
     return resize_map(a, nh, nw), (h, w)
 
 
+def _base_color_map(img, path, max_size: int) -> tuple[np.ndarray, np.ndarray | None, tuple[int, int] | None]:
+    """(linear colour [H, W, 3], alpha [H, W] or None, original (H, W) when downscaled) of a base
+    colour texture, as `_limit_size(srgb_to_linear(...))` computes it.
+
+    An 8-bit image is decoded through a 256-entry table, and one larger than max_size by a whole
+    factor is box-reduced in strips of rows as it is decoded, so an 8192^2 texture never exists
+    as float32 whole (it took 3.7 GB and 51 s on the 2-core CPU; the float pipeline is the fallback
+    for other sizes and modes)."""
+    a = np.asarray(img) if getattr(img, "mode", None) in ("L", "LA", "RGB", "RGBA") else None
+    if a is None or a.dtype != np.uint8:
+        color, alpha = _rgb(_image_array(img))
+        color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+        return color, None if alpha is None else resize_map(alpha, *color.shape[:2]), orig
+    a = a[:, :, None] if a.ndim == 2 else a
+    h, w, c = a.shape
+    k = -(-max(h, w) // max_size)  # the whole reduction factor that fits max_size
+    if k > 1 and (h % k or w % k):
+        color, alpha = _rgb(_image_array(img))
+        color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+        return color, None if alpha is None else resize_map(alpha, *color.shape[:2]), orig
+    color_channels = c if c in (1, 3) else c - 1
+    srgb_table = srgb_to_linear(np.arange(256, dtype=np.float32) / 255.0)
+    alpha_table = np.arange(256, dtype=np.float32) / 255.0
+    out = np.empty((h // k, w // k, c), np.float32)
+    rows = k * max(1, 256 // k)
+    for y in range(0, h, rows):
+        strip = a[y:y + rows]
+        block = np.empty(strip.shape, np.float32)
+        block[..., :color_channels] = srgb_table[strip[..., :color_channels]]
+        block[..., color_channels:] = alpha_table[strip[..., color_channels:]]
+        if k > 1:
+            # sum the k columns, then the k rows, of each block: contiguous passes
+            block = block.reshape(-1, w // k, k, c).sum(axis=2).reshape(-1, k, w // k, c).sum(axis=1) / (k * k)
+        out[y // k:(y + rows) // k] = block
+    if k > 1:
+        warnings.warn(f"{path}: base color texture is {w}x{h}, larger than {max_size}; downscaled to "
+                      f"{w // k}x{h // k} for optimization (export scales it back to {w}x{h})", stacklevel=4)
+    color, alpha = _rgb(out)
+    return color, alpha, (h, w) if k > 1 else None
+
+
 def resize_map(a: np.ndarray, height: int, width: int) -> np.ndarray:
     """Resize a float32 map [H, W] or [H, W, C] (box filter down, bilinear up)."""
     from PIL import Image
@@ -158,8 +203,7 @@ def _convert_material(mat, name: str, path, max_size: int) -> Material:
         out.base_color_factor = bcf
         out.metallic_factor, out.roughness_factor = metallic_factor, roughness_factor
         if mat.baseColorTexture is not None:
-            color, alpha = _rgb(_image_array(mat.baseColorTexture))
-            color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+            color, alpha, orig = _base_color_map(mat.baseColorTexture, path, max_size)
             out.base_color = (color * bcf[:3]).astype(np.float32)
             out.base_color_factor = np.array([1, 1, 1, bcf[3]], np.float32)
             out.base_color_alpha = None if alpha is None else resize_map(alpha, *color.shape[:2])
@@ -193,8 +237,7 @@ def _convert_material(mat, name: str, path, max_size: int) -> Material:
         if mat.image is not None:
             # OBJ viewers show map_Kd unmodulated; trimesh invents a 0.4 grey Kd when the MTL has
             # none, so multiplying would darken most assets
-            color, alpha = _rgb(_image_array(mat.image))
-            color, orig = _limit_size(srgb_to_linear(color), "base color", path, max_size)
+            color, alpha, orig = _base_color_map(mat.image, path, max_size)
             out.base_color = color
             out.base_color_factor = np.array([1, 1, 1, diffuse[3]], np.float32)
             out.base_color_alpha = None if alpha is None else resize_map(alpha, *color.shape[:2])
@@ -208,40 +251,6 @@ def _convert_material(mat, name: str, path, max_size: int) -> Material:
 
 
 # ----------------------------------------------------------------------------- loading
-def _check_referenced_images(p: Path) -> None:
-    """Fail (glTF) or warn (OBJ) when a texture file the asset names is missing: trimesh would
-    silently load the asset untextured, and the export would then drop the texture."""
-    import json
-    from urllib.parse import unquote
-
-    if p.suffix.lower() == ".gltf":
-        try:
-            header = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, ValueError, UnicodeDecodeError):
-            return  # trimesh reports the real problem
-        for img in header.get("images", []) if isinstance(header, dict) else []:
-            uri = img.get("uri") if isinstance(img, dict) else None
-            if uri and not uri.startswith("data:") and not (p.parent / unquote(uri)).exists():
-                raise WarptexError(f"references texture image {uri!r}, which does not exist", p)
-    elif p.suffix.lower() == ".obj":
-        try:
-            with open(p, encoding="utf-8", errors="replace") as f:
-                libs = [line.split(None, 1)[1].strip() for line in f if line.startswith("mtllib ") and " " in line.strip()]
-        except OSError:
-            return
-        for lib in libs:
-            mtl = p.parent / lib
-            if not mtl.exists():
-                warnings.warn(f"{p}: material library {lib!r} not found; materials use defaults", stacklevel=3)
-                continue
-            for line in mtl.read_text(encoding="utf-8", errors="replace").splitlines():
-                parts = line.split()
-                if parts and parts[0].lower().startswith("map_") and len(parts) > 1:
-                    name = parts[-1].replace("\\", "/")
-                    if not (p.parent / name).exists() and not (p.parent / Path(name).name).exists():
-                        warnings.warn(f"{p}: texture {name!r} named in {lib} not found; loaded without it", stacklevel=3)
-
-
 def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE) -> Scene:
     """Load an OBJ(+MTL), glTF or GLB asset into one world-space Scene.
 
@@ -258,10 +267,14 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
         raise WarptexError("file not found", path)
     if p.is_dir():
         raise WarptexError("is a folder, not a mesh file", path)
-    _check_referenced_images(p)
+    # trimesh drops what it cannot decode without a word: its files are checked first
+    check_asset_files(p)
     try:
-        # process=False: keep the file's vertices exactly (no merging), so that export is faithful
-        src = trimesh.load(str(p), force="scene", process=False)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # trimesh's numpy warnings on odd data are noise here: the checks below name the file
+            warnings.simplefilter("ignore", RuntimeWarning)
+            # process=False: keep the file's vertices exactly (no merging), so that export is faithful
+            src = trimesh.load(str(p), force="scene", process=False)
     except Exception as e:
         raise WarptexError(f"cannot load as a mesh ({type(e).__name__}: {e})", path) from e
 
@@ -282,9 +295,13 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
         if len(geom.faces) == 0:
             continue
         verts = np.asarray(geom.vertices, np.float64)
+        faces = np.asarray(geom.faces, np.int64)
+        if verts.ndim != 2 or verts.shape[1] != 3:
+            raise WarptexError(f"mesh {gname!r} has vertex positions of shape {verts.shape}, not [N, 3]", path)
+        if faces.ndim != 2 or faces.shape[1] != 3 or faces.min() < 0 or faces.max() >= len(verts):
+            raise WarptexError(f"mesh {gname!r} has faces that are not triangles of its {len(verts)} vertices", path)
         if not np.all(np.isfinite(verts)):
             raise WarptexError(f"mesh {gname!r} has non-finite (NaN or infinite) vertex positions", path)
-        faces = np.asarray(geom.faces, np.int64)
 
         visual = geom.visual
         if gname not in geometry_materials:
@@ -293,16 +310,28 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
             if key not in material_index:
                 if mat is None and hasattr(visual, "main_color"):
                     mat = visual  # ColorVisuals: its main colour becomes the factor
-                name = getattr(mat, "name", None) or f"material_{len(materials)}"
+                name = getattr(mat, "name", None)
+                name = name if isinstance(name, str) and name else f"material_{len(materials)}"
                 material_index[key] = len(materials)
-                materials.append(_convert_material(mat, str(name), path, max_texture_size))
+                try:
+                    materials.append(_convert_material(mat, name, path, max_texture_size))
+                except WarptexError:
+                    raise
+                except (TypeError, ValueError, AttributeError, IndexError, KeyError) as e:
+                    # trimesh hands on the file's material values unchecked (a factor of the wrong
+                    # length, a string where a number belongs)
+                    raise WarptexError(f"material {name!r} is malformed ({type(e).__name__}: {e})", path) from None
             geometry_materials[gname] = material_index[key]
         mid = geometry_materials[gname]
 
         uv = getattr(visual, "uv", None)
         corner_uv = None
         if uv is not None and len(uv) == len(verts):
-            uv = np.asarray(uv, np.float64)[:, :2]
+            uv = np.asarray(uv, np.float64)
+            if uv.ndim != 2 or uv.shape[1] < 2:
+                raise WarptexError(f"mesh {gname!r} has texture coordinates with {uv.shape[-1] if uv.ndim else 0} "
+                                   "component(s); UVs need 2", path)
+            uv = uv[:, :2]
             if not np.all(np.isfinite(uv)):
                 raise WarptexError(f"mesh {gname!r} has non-finite (NaN or infinite) UVs", path)
             corner_uv = uv[faces].copy()
@@ -360,7 +389,15 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
     corners = positions[triangles]  # [T, 3, 3] float64
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     twice_area = np.linalg.norm(cross, axis=1)
-    extent = float(np.ptp(positions, axis=0).max()) if len(positions) else 0.0
+    used = positions[np.unique(triangles)]
+    extent = float(np.ptp(used, axis=0).max()) if len(used) else 0.0
+    reach = float(np.abs(used).max()) if len(used) else 0.0
+    if not MIN_EXTENT <= extent or reach > MAX_COORDINATE:
+        # float32 positions and cameras framed on the bounding sphere: a mesh of 1e-25 units renders
+        # no pixel at all, one at 1e20 loses every vertex to rounding
+        raise WarptexError(f"the asset is {extent:.3g} units across and reaches {reach:.3g} from the origin; "
+                           f"warptex renders assets from {MIN_EXTENT:g} units across to {MAX_COORDINATE:g} "
+                           "from the origin: rescale it", path)
     # zero area up to float64 rounding at the asset's scale
     degenerate = twice_area <= 1e-12 * max(extent, 1e-30) ** 2
     if degenerate.all():
