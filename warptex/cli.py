@@ -1,4 +1,4 @@
-"""The `warptex` command line: render, optimize, demo, bench.
+"""The `warptex` command line: render, optimize, demo, bench, batch.
 
 Every user error (bad file, wrong size, unknown option) ends in one line naming the problem, not a
 traceback: WarptexError is caught here.
@@ -110,6 +110,26 @@ def _add_bench(sub):
     p.set_defaults(func=_cmd_bench)
 
 
+def _add_batch(sub):
+    p = sub.add_parser("batch", help="many assets: a manifest of optimize jobs, on this machine or a Ray cluster")
+    p.add_argument("manifest", help="JSON lines or CSV, one job per line (asset, cameras, optimize options), "
+                                    "or a folder of <name>/{asset.glb, views/transforms.json}")
+    p.add_argument("--out", required=True, help="batch folder: <name>/ per job, summary.csv/.json, index.html")
+    p.add_argument("--ray", default=None, metavar="auto|ADDRESS",
+                   help="run each job as a Ray task: 'auto' (this machine's cluster, else a local Ray) "
+                        "or a cluster address (needs pip install \"warptex[ray]\")")
+    p.add_argument("--gpus-per-job", type=float, default=None, metavar="F",
+                   help="GPUs per Ray task (default 1 on a cluster with GPUs, else 0; 0.5 packs two per GPU)")
+    p.add_argument("--max-retries", type=int, default=1, metavar="N",
+                   help="runs again a job that failed unexpectedly (not by its inputs) up to N times (default 1)")
+    p.add_argument("--resume", action="store_true", help="skip the jobs complete in --out, redo the others")
+    p.add_argument("--device", default=None,
+                   help="Warp device(s), comma-separated: one job per listed device at a time "
+                        "(default: every CUDA device, else cpu)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_batch)
+
+
 def _cmd_render(args) -> int:
     from .jobs import render_job
 
@@ -139,10 +159,24 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_batch(args) -> int:
+    """0 when every job is done, 1 when some failed (each one's error is in the summary)."""
+    from .batch import run
+
+    results = run(args.manifest, args.out, ray=args.ray, gpus_per_job=args.gpus_per_job,
+                  max_retries=args.max_retries, resume=args.resume, device=args.device, progress=not args.quiet)
+    failed = [r for r in results if r.status == "failed"]
+    for r in failed:
+        print(f"warptex: job {r.name} failed: {r.error}", file=sys.stderr)
+    done = sum(r.status in ("done", "skipped") for r in results)
+    print(f"batch: {done} of {len(results)} jobs done; summary in {args.out}/summary.csv, {args.out}/index.html")
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="warptex", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    for add in (_add_render, _add_optimize, _add_demo, _add_bench):
+    for add in (_add_render, _add_optimize, _add_demo, _add_bench, _add_batch):
         add(sub)
     return parser
 
