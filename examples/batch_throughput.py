@@ -79,6 +79,35 @@ def run_processes(path: Path, out: Path, device: str | None) -> dict:
             "slots": 1}
 
 
+class GpuUtilization:
+    """Mean utilization per GPU while a mode runs, sampled by nvidia-smi every 200 ms (none
+    without nvidia-smi)."""
+
+    def __enter__(self):
+        import shutil
+
+        self.proc = None
+        if shutil.which("nvidia-smi"):
+            self.proc = subprocess.Popen(["nvidia-smi", "--query-gpu=index,utilization.gpu", "--format=csv,noheader,nounits",
+                                          "-lms", "200"], stdout=subprocess.PIPE, text=True)
+        return self
+
+    def __exit__(self, *exc):
+        self.mean = {}
+        if self.proc is None:
+            return
+        self.proc.terminate()
+        out, _ = self.proc.communicate()
+        samples = {}
+        for line in out.splitlines():
+            try:
+                index, value = (int(x) for x in line.split(","))
+            except ValueError:
+                continue
+            samples.setdefault(index, []).append(value)
+        self.mean = {i: sum(v) / len(v) for i, v in samples.items()}
+
+
 def max_map_difference(out_a: Path, out_b: Path) -> float:
     from warptex.imageio import read_image
 
@@ -115,6 +144,7 @@ def main() -> None:
     for mode in args.modes.split(","):
         out = work / f"{mode}-{stamp}"
         outs[mode] = out
+        util = GpuUtilization().__enter__()
         if mode == "local":
             t0 = time.perf_counter()
             results = batch.run(path, out, device=args.device, progress=False)
@@ -142,6 +172,9 @@ def main() -> None:
             report["modes"][mode] = run_processes(path, out, args.device)
         else:
             raise SystemExit(f"unknown mode {mode}")
+        util.__exit__(None, None, None)
+        if util.mean:
+            report["modes"][mode]["gpu_utilization_percent"] = util.mean
         print(mode, json.dumps(report["modes"][mode]), flush=True)
     first = next(iter(outs))
     report["max_map_difference_vs_" + first] = {m: max_map_difference(outs[first], o) for m, o in outs.items()}

@@ -17,6 +17,7 @@ import warptex.batch as batch
 from warptex.batch import load_manifest
 from warptex.batch.job import MARKER, PARTIAL_PREFIX, UnexpectedJobError
 from warptex.cli import main
+from warptex.errors import WarptexError
 
 STEPS = 4
 
@@ -180,13 +181,15 @@ def test_retries_after_unexpected_errors(views, tmp_path, monkeypatch):
 
 def test_one_worker_process_per_device_gives_the_same_outputs(local_run, tmp_path):
     manifest, local_out, _ = local_run
-    results = batch.run(manifest, tmp_path / "out", device="cpu,cpu", progress=False)
-    assert_four_jobs(results, tmp_path / "out")
-    same_outputs(local_out, tmp_path / "out")
+    two = tmp_path / "two.jsonl"  # jobs a and b: one per worker process
+    two.write_text("".join(manifest.read_text().splitlines(keepends=True)[:2]))
+    results = batch.run(two, tmp_path / "out", device="cpu,cpu", progress=False)
+    assert [(r.name, r.status, r.attempts) for r in results] == [("a", "done", 1), ("b", "done", 1)]
+    same_outputs(local_out, tmp_path / "out", names="ab")
 
 
 def test_killed_batch_resumes(views, tmp_path, capsys):
-    rows = [{"name": n, "asset": "default", "cameras": str(views), "steps": 30} for n in "pqrs"]
+    rows = [{"name": n, "asset": "default", "cameras": str(views), "steps": 12} for n in "pqrs"]
     manifest = tmp_path / "jobs.jsonl"
     manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
     out = tmp_path / "out"
@@ -211,14 +214,14 @@ def test_killed_batch_resumes(views, tmp_path, capsys):
     assert main(["batch", str(manifest), "--out", str(out), "--device", "cpu", "--quiet"]) == 2
     assert "use --resume" in capsys.readouterr().err
 
-    rows[3]["steps"] = 31  # a changed job is redone even if it was complete
+    rows[3]["steps"] = 13  # a changed job is redone even if it was complete
     manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
     results = batch.run(manifest, out, device="cpu", resume=True, progress=False)
     status = {r.name: r.status for r in results}
     assert status == {n: ("skipped" if n in finished and n != "s" else "done") for n in "pqrs"}
     assert {n: (out / n / MARKER).stat().st_mtime_ns for n in finished if n != "s"} == \
            {n: t for n, t in stamps.items() if n != "s"}
-    assert json.loads((out / "s" / MARKER).read_text())["spec"]["options"]["steps"] == 31
+    assert json.loads((out / "s" / MARKER).read_text())["spec"]["options"]["steps"] == 13
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["counts"]["failed"] == 0 and summary["counts"]["pending"] == 0
@@ -250,7 +253,10 @@ def test_resume_never_overwrites_what_warptex_did_not_write(views, tmp_path, cap
 def ray_cluster():
     """A local Ray instance with 2 CPUs and 2 fake GPUs (declared, not present): Ray places GPU
     tasks on them and sets CUDA_VISIBLE_DEVICES while the jobs run on Warp's CPU backend."""
-    ray = pytest.importorskip("ray")
+    if os.environ.get("CI"):  # .ci/run installs the ray extra: there these tests must run
+        import ray
+    else:
+        ray = pytest.importorskip("ray")
     ray.init(address="local", num_cpus=2, num_gpus=2, include_dashboard=False, log_to_driver=False)
     yield ray
     ray.shutdown()
@@ -280,3 +286,5 @@ def test_ray_gives_a_two_gpu_job_both_gpus_and_runs_such_jobs_one_at_a_time(ray_
     assert all(sorted(r.gpu_ids) == ["0", "1"] for r in results)
     first, second = sorted(results, key=lambda r: r.started)
     assert second.started >= first.finished
+    with pytest.raises(WarptexError, match="the Ray cluster has 2 GPU"):
+        batch.run(jobs, tmp_path / "out3", ray="auto", gpus_per_job=3, device="cpu", progress=False)

@@ -71,6 +71,7 @@ def run(jobs, out, *, ray: str | None = None, gpus_per_job: float | None = None,
             ray_module, started_ray = ray_runner.connect(ray)
             if gpus_per_job is None:
                 gpus_per_job = ray_runner.default_gpus_per_job(ray_module)
+            ray_runner.check_gpus(ray_module, gpus_per_job)
             slots = ray_runner.slots(ray_module, gpus_per_job)
             info["runner"] = f"ray ({ray}, {gpus_per_job:g} GPU per job, {slots} at once)"
         else:

@@ -56,6 +56,13 @@ def default_gpus_per_job(ray) -> float:
     return 1.0 if ray.cluster_resources().get("GPU", 0) > 0 else 0.0
 
 
+def check_gpus(ray, gpus_per_job: float) -> None:
+    """Tasks asking for more GPUs than the cluster has would wait forever: refuse them now."""
+    have = ray.cluster_resources().get("GPU", 0)
+    if gpus_per_job > have:
+        raise WarptexError(f"--gpus-per-job {gpus_per_job:g}: the Ray cluster has {have:g} GPU(s)")
+
+
 def run_ray(ray, todo, out_root, gpus_per_job, max_retries, device, started, ended) -> None:
     """Submit every (index, Job) of `todo` as a task and gather the results as they finish."""
     task = ray.remote(_job_task).options(num_cpus=1, num_gpus=gpus_per_job, max_retries=max_retries,
