@@ -137,6 +137,13 @@ def test_unreadable_manifests_are_one_line_errors(tmp_path, capsys):
     assert main(["batch", str(tmp_path / "j.csv"), "--out", str(tmp_path / "out")]) == 2
     assert "must name its columns" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+    # A batch whose jobs fail runs to its end and exits 1, each job's error on its own line.
+    (tmp_path / "j.jsonl").write_text('{"name": "x", "asset": "default", "cameras": "no.json"}\n')
+    assert main(["batch", str(tmp_path / "j.jsonl"), "--out", str(tmp_path / "out"), "--device", "cpu",
+                 "--quiet"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == f"warptex: job x failed: {tmp_path / 'no.json'}: cannot read camera file: No such file or directory"
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["counts"]["failed"] == 1
 
 
 # ---------------------------------------------------------------------------------- local
@@ -156,6 +163,10 @@ def test_local_batch_isolates_the_bad_job_and_writes_the_summary(local_run):
     assert summary["jobs_per_minute"] > 0
     index = (out / "index.html").read_text()
     assert index.count('href="') == 3 and '<a href="a/report.html">a</a>' in index
+    umask = os.umask(0)
+    os.umask(umask)
+    for path, mode in ((out / "summary.csv", 0o666), (out / "a" / MARKER, 0o666), (out / "a", 0o777)):
+        assert path.stat().st_mode & 0o777 == mode & ~umask, path
 
 
 def test_retries_after_unexpected_errors(views, tmp_path, monkeypatch):
