@@ -299,3 +299,36 @@ def test_ray_gives_a_two_gpu_job_both_gpus_and_runs_such_jobs_one_at_a_time(ray_
     assert second.started >= first.finished
     with pytest.raises(WarptexError, match="the Ray cluster has 2 GPU"):
         batch.run(jobs, tmp_path / "out3", ray="auto", gpus_per_job=3, device="cpu", progress=False)
+
+
+def _dying_task(job, out_root, device):
+    """A Ray task body whose worker process dies: on every attempt of job 'always', on the first
+    of any other job (attempts are counted in a file beside the batch folder)."""
+    import os
+    from pathlib import Path
+
+    from warptex.batch.ray_runner import _job_task
+
+    count = Path(out_root).parent / f"{job.name}.attempts"
+    with open(count, "a") as f:
+        f.write("x")
+    if job.name == "always" or count.read_text() == "x":
+        os._exit(1)
+    return _job_task(job, out_root, device)
+
+
+def test_ray_retries_a_task_whose_worker_died(ray_cluster, views, tmp_path, monkeypatch):
+    from ray import cloudpickle
+
+    from warptex.batch import ray_runner
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this test file
+    monkeypatch.setattr(ray_runner, "_job_task", _dying_task)
+    jobs = [{"name": n, "asset": "default", "cameras": str(views), "steps": 2} for n in ("once", "always")]
+    once, always = batch.run(jobs, tmp_path / "out", ray="auto", gpus_per_job=0, max_retries=1, device="cpu",
+                             progress=False)
+    assert once.status == "done" and (tmp_path / "once.attempts").read_text() == "xx"
+    assert always.status == "failed" and (tmp_path / "always.attempts").read_text() == "xx"
+    assert "\n" not in always.error and "died" in always.error.lower(), always.error
+    assert always.error.endswith("(ran 2 times)") and always.attempts == 2
+    assert not (tmp_path / "out" / "always").exists()

@@ -95,7 +95,8 @@ def run_ray(ray, todo, out_root, gpus_per_job, max_retries, device, started, end
                 except Exception as exc:  # RayTaskError after the retries, a lost node, ...
                     cause = getattr(exc, "cause", None) or exc
                     text = str(cause).strip().splitlines()
-                    result = failed_result(job, f"{type(cause).__name__}: {text[-1] if text else ''}", exc=exc)
+                    result = failed_result(job, f"{type(cause).__name__}: {text[-1] if text else ''} "
+                                                f"(ran {max_retries + 1} times)", attempts=max_retries + 1, exc=exc)
                 ended(index, result)
             show_running()
     except KeyboardInterrupt:
