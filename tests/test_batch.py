@@ -146,6 +146,15 @@ def test_unreadable_manifests_are_one_line_errors(tmp_path, capsys):
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["counts"]["failed"] == 1
 
 
+def test_ray_missing_is_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    (tmp_path / "j.jsonl").write_text('{"name": "x", "asset": "default", "cameras": "no.json"}\n')
+    assert main(["batch", str(tmp_path / "j.jsonl"), "--out", str(tmp_path / "out"), "--ray", "auto"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == \
+        ['warptex: error: --ray needs Ray: pip install "warptex[ray]"']
+    assert not (tmp_path / "out").exists()
+
+
 # ---------------------------------------------------------------------------------- local
 
 
@@ -299,6 +308,7 @@ def test_ray_gives_a_two_gpu_job_both_gpus_and_runs_such_jobs_one_at_a_time(ray_
     assert second.started >= first.finished
     with pytest.raises(WarptexError, match="the Ray cluster has 2 GPU"):
         batch.run(jobs, tmp_path / "out3", ray="auto", gpus_per_job=3, device="cpu", progress=False)
+    assert not (tmp_path / "out3").exists()
 
 
 def _dying_task(job, out_root, device):

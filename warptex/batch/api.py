@@ -50,76 +50,85 @@ def run(jobs, out, *, ray: str | None = None, gpus_per_job: float | None = None,
     if gpus_per_job is not None and not gpus_per_job >= 0:
         raise WarptexError(f"--gpus-per-job must be >= 0, got {gpus_per_job}")
     devices = _devices(device)
-    out = _prepare_out(out, resume)
-    lock = _lock(out)
-    t0 = time.time()
-    results: list[JobResult] = []
-    try:
-        remove_partials(out)  # what killed runs left: only warptex writes these
-        todo = []
-        for index, job in enumerate(jobs):
-            earlier = completed(job, out) if resume and not job.error else None
-            results.append(earlier or JobResult(name=job.name, status="pending"))
-            if earlier is None:
-                todo.append((index, job))
-        skipped = len(jobs) - len(todo)
-        info = {"runner": None, "started": t0, "wall_seconds": 0.0}
-        ray_module, started_ray = None, False
-        if ray is not None:
-            from . import ray_runner
+    # The runner first: a batch that cannot start (no Ray, too few GPUs) writes nothing at all.
+    ray_module, started_ray = None, False
+    if ray is not None:
+        from . import ray_runner
 
-            ray_module, started_ray = ray_runner.connect(ray)
+        ray_module, started_ray = ray_runner.connect(ray)
+    try:
+        if ray_module is not None:
             if gpus_per_job is None:
                 gpus_per_job = ray_runner.default_gpus_per_job(ray_module)
             ray_runner.check_gpus(ray_module, gpus_per_job)
             slots = ray_runner.slots(ray_module, gpus_per_job)
-            info["runner"] = f"ray ({ray}, {gpus_per_job:g} GPU per job, {slots} at once)"
+            runner = f"ray ({ray}, {gpus_per_job:g} GPU per job, {slots} at once)"
         else:
             from .local import default_devices
 
             devices = devices or default_devices()
             slots = len(devices)
-            info["runner"] = f"local ({', '.join(devices)})"
-        bar = BatchProgress(len(jobs), skipped=skipped, slots=slots, stream=stream, enabled=progress)
-        bar.say(f"{len(jobs)} jobs into {out}/ ({skipped} complete from an earlier run); runner {info['runner']}")
-
-        def summarize():
-            info["wall_seconds"] = time.time() - t0
-            ran = sum(r.status in ("done", "failed") for r in results)
-            info["jobs_per_minute"] = 60.0 * ran / info["wall_seconds"] if info["wall_seconds"] > 0 else None
-            return write_summary(out, results, info)
-
-        def started(index, where):
-            bar.started(jobs[index].name, where)
-
-        def ended(index, result):
-            results[index] = result
-            bar.ended(result)
-            summarize()
-
-        summarize()
-        # A job whose manifest line is wrong fails here, without a task or a device.
-        for index, job in [(i, j) for i, j in todo if j.error]:
-            ended(index, run_job(job, out, "none"))
-        todo = [(i, j) for i, j in todo if not j.error]
+            runner = f"local ({', '.join(devices)})"
+        out = _prepare_out(out, resume)
+        lock = _lock(out)
         try:
-            if todo and ray_module is not None:
-                from .ray_runner import run_ray
-
-                run_ray(ray_module, todo, out, gpus_per_job, max_retries,
-                        devices[0] if devices else None, started, ended)
-            elif todo:
-                from .local import run_local
-
-                run_local(todo, out, devices, max_retries, started, ended)
+            return _run(jobs, out, resume, runner, slots, ray_module, gpus_per_job, max_retries, devices,
+                        progress, stream)
         finally:
-            paths = summarize()
-            if started_ray:
-                ray_module.shutdown()
-        bar.say(f"finished in {info['wall_seconds']:.1f} s: {bar.status()}; summary {paths['html']}")
+            remove_partials(out)
+            _unlock(lock, out)
     finally:
-        remove_partials(out)
-        _unlock(lock, out)
+        if started_ray:
+            ray_module.shutdown()
+
+
+def _run(jobs, out, resume, runner, slots, ray_module, gpus_per_job, max_retries, devices, progress,
+         stream) -> list[JobResult]:
+    t0 = time.time()
+    remove_partials(out)  # what killed runs left: only warptex writes these
+    results, todo = [], []
+    for index, job in enumerate(jobs):
+        earlier = completed(job, out) if resume and not job.error else None
+        results.append(earlier or JobResult(name=job.name, status="pending"))
+        if earlier is None:
+            todo.append((index, job))
+    skipped = len(jobs) - len(todo)
+    info = {"runner": runner, "started": t0, "wall_seconds": 0.0}
+    bar = BatchProgress(len(jobs), skipped=skipped, slots=slots, stream=stream, enabled=progress)
+    bar.say(f"{len(jobs)} jobs into {out}/ ({skipped} complete from an earlier run); runner {runner}")
+
+    def summarize():
+        info["wall_seconds"] = time.time() - t0
+        ran = sum(r.status in ("done", "failed") for r in results)
+        info["jobs_per_minute"] = 60.0 * ran / info["wall_seconds"] if info["wall_seconds"] > 0 else None
+        return write_summary(out, results, info)
+
+    def started(index, where):
+        bar.started(jobs[index].name, where)
+
+    def ended(index, result):
+        results[index] = result
+        bar.ended(result)
+        summarize()
+
+    summarize()
+    # A job whose manifest line is wrong fails here, without a task or a device.
+    for index, job in [(i, j) for i, j in todo if j.error]:
+        ended(index, run_job(job, out, "none"))
+    todo = [(i, j) for i, j in todo if not j.error]
+    try:
+        if todo and ray_module is not None:
+            from .ray_runner import run_ray
+
+            run_ray(ray_module, todo, out, gpus_per_job, max_retries, devices[0] if devices else None,
+                    started, ended)
+        elif todo:
+            from .local import run_local
+
+            run_local(todo, out, devices, max_retries, started, ended)
+    finally:
+        paths = summarize()
+    bar.say(f"finished in {info['wall_seconds']:.1f} s: {bar.status()}; summary {paths['html']}")
     return results
 
 
