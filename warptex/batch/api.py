@@ -49,6 +49,8 @@ def run(jobs, out, *, ray: str | None = None, gpus_per_job: float | None = None,
         raise WarptexError(f"--max-retries must be >= 0, got {max_retries}")
     if gpus_per_job is not None and not gpus_per_job >= 0:
         raise WarptexError(f"--gpus-per-job must be >= 0, got {gpus_per_job}")
+    if gpus_per_job is not None and ray is None:
+        raise WarptexError("--gpus-per-job applies to --ray only (locally each job has one device)")
     devices = _devices(device)
     # The runner first: a batch that cannot start (no Ray, too few GPUs) writes nothing at all.
     ray_module, started_ray = None, False
