@@ -6,7 +6,7 @@ texels a pixel's d_p is added to. `footprint_count` + a scan + `footprint_fill` 
 pixel on a textured material, its pixel index and its targets: indices into the combined
 accumulator [texel_response | parent_response] (2 N floats, N = mip.size // C), -1 for none, or
 (-2, ..) for a pixel that needs the general support (odd or 1-wide levels, a weight of exactly 0
-at level l + 1). `scatter_footprints` then reads d_p and adds it to its targets: 4 atomics and
+at level l + 1), from the engine-reported level of detail (`UVMap.lod`). `scatter_footprints` then reads d_p and adds it to its targets: 4 atomics and
 no level-of-detail, wrap or table arithmetic per pixel and step, and no thread for the
 background. Pixels of weight 0 have d_p = 0 (kernels/loss) and are skipped.
 """
@@ -20,11 +20,11 @@ GENERAL = wp.constant(-2)
 
 
 @wp.func
-def footprint_targets(m: int, q: wp.vec2, uv_dx: wp.vec2, uv_dy: wp.vec2, level_offset: wp.array2d(dtype=wp.int32),
+def footprint_targets(m: int, q: wp.vec2, lod: float, level_offset: wp.array2d(dtype=wp.int32),
                       level_width: wp.array2d(dtype=wp.int32), level_height: wp.array2d(dtype=wp.int32),
                       n_levels: int, channels: int, n_texels: int) -> wp.vec4i:
     """The combined-accumulator targets of a pixel on material m (which has the map)."""
-    lam = mip_lambda(uv_dx, uv_dy, level_width[m, 0], level_height[m, 0], n_levels)
+    lam = wp.clamp(lod, 0.0, float(n_levels - 1))
     lv = int(wp.floor(lam))
     f = lam - float(lv)
     w = level_width[m, lv]
@@ -84,8 +84,7 @@ def footprint_count(material: wp.array(dtype=wp.int32), levels: wp.array(dtype=w
 def footprint_fill(
     material: wp.array(dtype=wp.int32),  # [P]
     uv: wp.array(dtype=wp.vec2),  # [P]
-    uv_dx: wp.array(dtype=wp.vec2),  # [P]
-    uv_dy: wp.array(dtype=wp.vec2),  # [P]
+    lod: wp.array(dtype=float),  # [P] UVMap.lod of this map
     level_offset: wp.array2d(dtype=wp.int32),
     level_width: wp.array2d(dtype=wp.int32),
     level_height: wp.array2d(dtype=wp.int32),
@@ -104,7 +103,7 @@ def footprint_fill(
     m = material[p]
     i = position[p]
     pixel[i] = p
-    targets[i] = footprint_targets(m, uv[p], uv_dx[p], uv_dy[p], level_offset, level_width, level_height, levels[m],
+    targets[i] = footprint_targets(m, uv[p], lod[p], level_offset, level_width, level_height, levels[m],
                                    channels, n_texels)
 
 
@@ -115,8 +114,7 @@ def scatter_footprints(
     targets: wp.array(dtype=wp.vec4i),  # [n]
     material: wp.array(dtype=wp.int32),  # [P] (the general path only)
     uv: wp.array(dtype=wp.vec2),
-    uv_dx: wp.array(dtype=wp.vec2),
-    uv_dy: wp.array(dtype=wp.vec2),
+    lod: wp.array(dtype=float),
     level_offset: wp.array2d(dtype=wp.int32),
     level_width: wp.array2d(dtype=wp.int32),
     level_height: wp.array2d(dtype=wp.int32),
@@ -134,7 +132,7 @@ def scatter_footprints(
     if t[0] == GENERAL:
         m = material[p]
         n_levels = levels[m]
-        lam = mip_lambda(uv_dx[p], uv_dy[p], level_width[m, 0], level_height[m, 0], n_levels)
+        lam = wp.clamp(lod[p], 0.0, float(n_levels - 1))
         lv = int(wp.floor(lam))
         q = uv[p]
         # Only minified pixels (f > 0, lv + 1 < n_levels) take the general path.
@@ -145,3 +143,25 @@ def scatter_footprints(
     for k in range(4):
         if t[k] >= 0:
             wp.atomic_add(accumulator, t[k], d)
+
+
+@wp.kernel(enable_backward=False)
+def footprint_lod(
+    material: wp.array(dtype=wp.int32),  # [P]
+    uv_dx: wp.array(dtype=wp.vec2),  # [P] d uv / d pixel x
+    uv_dy: wp.array(dtype=wp.vec2),  # [P]
+    level_width: wp.array2d(dtype=wp.int32),
+    level_height: wp.array2d(dtype=wp.int32),
+    levels: wp.array(dtype=wp.int32),
+    lod: wp.array(dtype=float),  # [P] out
+):
+    """The level of detail an isotropic trilinear sampler picks from the uv footprint
+    (`scatter.mip_lambda`): the stand-in for an engine whose uv map reports no `lod`. dim = P."""
+    p = wp.tid()
+    m = material[p]
+    out = float(0.0)
+    if m >= 0:
+        n_levels = levels[m]
+        if n_levels > 0:
+            out = mip_lambda(uv_dx[p], uv_dy[p], level_width[m, 0], level_height[m, 0], n_levels)
+    lod[p] = out

@@ -217,3 +217,12 @@ def sample_material_maps(base_map: TextureSet, rough_map: TextureSet, metal_map:
     if not share_m:
         metal = sample_trilinear(metal_map, material, uv, uv_dx, uv_dy)[0]
     return base, rough, metal
+
+
+@wp.kernel(enable_backward=False)
+def sampler_lod(ts: TextureSet, material: wp.array(dtype=wp.int32), uv_dx: wp.array(dtype=wp.vec2),
+                uv_dy: wp.array(dtype=wp.vec2), lod: wp.array(dtype=float)):
+    """The level of detail `sample_trilinear` uses at each pixel: what the engine reports in its
+    uv map (`UVMap.lod`) so that the optimizer's scatter transposes exactly this sampler. dim = P."""
+    p = wp.tid()
+    lod[p] = mip_lambda(ts, material[p], uv_dx[p], uv_dy[p])

@@ -26,6 +26,13 @@ the pixels by S_pt once more and so is not a rescaled gradient (tests/test_scatt
 8x8 texture its mean over draws stalls at cosine ~0.90 with the dense direction, while the
 unbiased one reaches 0.98 / 0.995 / 0.999 after 400 / 1600 / 6400 draws).
 
+The level of detail. lambda is not re-derived here: every scatter kernel reads the per-pixel
+`lod` that the engine reported in its uv map (`UVMap.lod`, the level its sampler used: the Warp
+engine's `mip_lambda`, OpenGL's `textureQueryLod`), so an engine with another LOD formula, a LOD
+bias or derivatives of its own is still transposed exactly. What the scatter still assumes of
+the sampler: isotropic trilinear filtering over a 2x2 box mip chain with sizes halving (rounded
+down), wrap addressing, texel centres at (i + 0.5) / size (docs/engines.md).
+
 Level-0 Z is never stored: it is regenerated from (seed, step, map_id); only its coarse levels
 Zbar (a third of the map's size) are built per step by `perturbation_mip_level`, the same box
 filter as the engine's build_mip_level.
@@ -66,8 +73,8 @@ _vec6 = wp.types.vector(length=6, dtype=wp.float32)
 @wp.func
 def mip_lambda(uv_dx: wp.vec2, uv_dy: wp.vec2, w0: int, h0: int, levels: int) -> float:
     """Level of detail: log2 of the longer pixel footprint axis in level-0 texels, clamped to
-    [0, levels - 1]. The engine's sampler (kernels/sampling.py) must use exactly this formula, or
-    the scatter is no longer the transpose of what it samples."""
+    [0, levels - 1]: the Warp sampler's formula (kernels/sampling.py), used only where an engine
+    reports no per-pixel lod (kernels/footprint.footprint_lod)."""
     dx = wp.vec2(uv_dx[0] * float(w0), uv_dx[1] * float(h0))
     dy = wp.vec2(uv_dy[0] * float(w0), uv_dy[1] * float(h0))
     rho2 = wp.max(wp.dot(dx, dx), wp.dot(dy, dy))
@@ -174,8 +181,7 @@ def scatter_response(
     response: wp.array(dtype=float),  # [P] d_p from kernels/loss.pixel_loss (already times weight)
     material: wp.array(dtype=wp.int32),  # [P] -1 = skip
     uv: wp.array(dtype=wp.vec2),  # [P] glTF uv
-    uv_dx: wp.array(dtype=wp.vec2),  # [P] d uv / d pixel x
-    uv_dy: wp.array(dtype=wp.vec2),  # [P] d uv / d pixel y
+    lod: wp.array(dtype=float),  # [P] the level of detail the engine's sampler used (UVMap.lod)
     weight: wp.array(dtype=float),  # [P] coverage * mask (the loss's target_weight)
     level_offset: wp.array2d(dtype=wp.int32),  # [M, MAX_MIP_LEVELS] floats, -1 absent (MipLayout)
     level_width: wp.array2d(dtype=wp.int32),  # [M, MAX_MIP_LEVELS]
@@ -199,7 +205,7 @@ def scatter_response(
     d = response[p]
     if wgt == 0.0 or (d == 0.0 and accumulate_weight == 0):
         return
-    lam = mip_lambda(uv_dx[p], uv_dy[p], level_width[m, 0], level_height[m, 0], n_levels)
+    lam = wp.clamp(lod[p], 0.0, float(n_levels - 1))
     lv = int(wp.floor(lam))
     f = lam - float(lv)
     use_next = int(0)

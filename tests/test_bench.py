@@ -117,7 +117,7 @@ def test_stage_names_and_byte_model():
     for module in (F, S):
         for name in dir(module):
             obj = getattr(module, name)
-            if isinstance(obj, wp.Kernel) and name not in ("footprint_count", "footprint_fill"):
+            if isinstance(obj, wp.Kernel) and name not in ("footprint_count", "footprint_fill", "footprint_lod"):
                 assert profiling.stage_of(f"forward kernel {obj.key}_abc") != "setup", name
     assert profiling.stage_of("forward kernel perturb_a330") == "perturb"
     assert profiling.stage_of("forward kernel pixel_loss_update_1") == "loss"

@@ -61,12 +61,20 @@ class Scatter:
         self.tables = [self.buf.level_offset, self.buf.level_width, self.buf.level_height, self.buf.levels]
         self.rows = self.buf.levels.shape[0]
 
+    def lod(self, material, uv_dx, uv_dy):
+        out = wp.zeros(material.shape[0], dtype=float, device=self.device)
+        wp.launch(F.footprint_lod, dim=material.shape[0], device=self.device,
+                  inputs=[material, uv_dx, uv_dy, *self.tables[1:]], outputs=[out])
+        return out
+
     def __call__(self, response, material, uv, uv_dx, uv_dy, weight, step, footprint_weighted=0,
-                 min_weight=0.0, accumulate_weight=1, parents=False, accumulated=False):
-        """parents: the footprint-list scatter (kernels/footprint.py; no weight accumulation);
+                 min_weight=0.0, accumulate_weight=1, parents=False, accumulated=False, lod=None):
+        """lod: the per-pixel level of detail (default: footprint_lod from uv_dx, uv_dy, what
+        the Warp sampler uses); parents: the footprint-list scatter (kernels/footprint.py; no weight accumulation);
         accumulated: the top-down gather (accumulate_down + gather_gradient_accumulated), with the
         W_t of the previous call."""
         dev, C = self.device, self.layout.channels
+        lod = lod if lod is not None else self.lod(material, uv_dx, uv_dy)
         self.accumulator.zero_()
         if accumulate_weight:
             self.pyr_weight.zero_()
@@ -80,18 +88,18 @@ class Scatter:
             pixel = wp.zeros(n, dtype=wp.int32, device=dev)
             targets = wp.zeros(n, dtype=wp.vec4i, device=dev)
             wp.launch(F.footprint_fill, dim=P, device=dev,
-                      inputs=[material, uv, uv_dx, uv_dy, *self.tables, C, self.pyr_response.shape[0], listed, position],
+                      inputs=[material, uv, lod, *self.tables, C, self.pyr_response.shape[0], listed, position],
                       outputs=[pixel, targets])
             np.testing.assert_array_equal(pixel.numpy(), np.flatnonzero(listed.numpy()))
             self.general = int((targets.numpy()[:, 0] == -2).sum())
             # Pixels of weight 0 carry d = 0 (the loss kernel's rule), which the list skips.
             masked = wp.array(np.where(weight.numpy() > 0, response.numpy(), 0.0).astype(np.float32), device=dev)
             wp.launch(F.scatter_footprints, dim=n, device=dev,
-                      inputs=[masked, pixel, targets, material, uv, uv_dx, uv_dy, *self.tables, C],
+                      inputs=[masked, pixel, targets, material, uv, lod, *self.tables, C],
                       outputs=[self.accumulator])
         else:
             wp.launch(S.scatter_response, dim=len(material), device=dev,
-                      inputs=[response, material, uv, uv_dx, uv_dy, weight, *self.tables, C, footprint_weighted,
+                      inputs=[response, material, uv, lod, weight, *self.tables, C, footprint_weighted,
                               accumulate_weight],
                       outputs=[self.pyr_response, self.pyr_weight])
         for lv in range(1, self.buf.max_levels):
@@ -171,6 +179,31 @@ def test_parent_tap_scatter_matches_reference(name, device, rng):
     # pass vacuously otherwise).
     assert (scatter.pyr_parent.numpy() != 0).sum() > 40
     assert 0 < scatter.general < 200
+
+
+def test_scatter_uses_the_reported_lod(device, rng):
+    """An engine whose sampler picks other levels (here: a +1 bias and per-pixel jitter, as a
+    driver's own LOD formula would) is transposed through the lod it reports, on the general
+    and the fast path alike, not through the uv footprint."""
+    shapes = [(16, 16), (5, 6), (8, 4)]
+    layout = make_layout("base_color", shapes)
+    pix = list(random_pixels(rng, 500, shapes, minified_fraction=0.6, max_lambda=3.0))
+    scatter = Scatter(layout, device)
+    arrs = [_v(pix[0], float, device), _v(pix[1], wp.int32, device), _v(pix[2], wp.vec2, device),
+            _v(pix[3], wp.vec2, device), _v(pix[4], wp.vec2, device), _v(pix[5], float, device)]
+    derived = scatter.lod(arrs[1], arrs[3], arrs[4]).numpy()
+    reported = (derived + 1.0 + rng.uniform(-0.3, 0.3, derived.shape)).astype(np.float32)
+    lod = _v(reported, float, device)
+    grad, gw = (a.copy() for a in scatter(*arrs, step=3, min_weight=0.05, lod=lod))  # (CPU: views)
+    rgrad, rgw = R.scatter_gradient(*pix, layout, SEED, 3, MAP_ID, 0, min_weight=0.05, lod=reported)
+    np.testing.assert_allclose(gw, rgw, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(grad, rgrad, rtol=1e-5, atol=1e-5 * np.abs(rgrad).max())
+    fast, _ = scatter(*arrs, step=4, min_weight=0.05, accumulate_weight=0, parents=True, accumulated=True, lod=lod)
+    rfast, _ = R.scatter_gradient(*pix, layout, SEED, 4, MAP_ID, 0, min_weight=0.05, lod=reported)
+    np.testing.assert_allclose(fast, rfast, rtol=1e-5, atol=1e-5 * np.abs(rfast).max())
+    # The footprint-derived levels give another support: the reported lod is really used.
+    _, gw_derived = scatter(*arrs, step=3, min_weight=0.05)
+    assert np.abs(gw_derived - gw).max() > 0.1 * np.abs(gw).max()
 
 
 def test_never_hit_texels_get_their_share(device, rng):

@@ -5,7 +5,7 @@ and a camera batch is rasterized once and cached, like a real-time engine's visi
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import warp as wp
@@ -13,6 +13,7 @@ import warp as wp
 from .device import resolve_device
 from .kernels import elementwise
 from .kernels import post as post_kernels
+from .kernels.sampling import sampler_lod
 from .kernels.shading import DEFAULT_LAUNCH_BOUNDS, make_shade_kernel, shader_by_name
 from .lights import LightRig, default_light_rig
 from .rasterizer import TileRasterizer, gbuffer
@@ -34,6 +35,10 @@ class UVMap:
     views: int
     height: int
     width: int
+    # Map name -> float32 [V*H*W]: the level of detail the engine's sampler used for that map at
+    # each pixel (0 where the material has no such map). The scatter reads it instead of
+    # re-deriving it from uv_dx / uv_dy (kernels/scatter.py, docs/engines.md).
+    lod: dict = field(default_factory=dict)
 
 
 class Renderer:
@@ -223,5 +228,9 @@ class Renderer:
             wp.launch(elementwise.alpha_channel, dim=n, device=self.device,
                       inputs=[self.render(cameras).flatten()], outputs=[coverage])
         uvm = UVMap(material, gb.uv, gb.uv_dx, gb.uv_dy, coverage, len(cameras), cameras.height, cameras.width)
+        for name, maps in self._maps.items():  # the sampler's own level of detail, per map
+            uvm.lod[name] = wp.empty(n, dtype=float, device=self.device)
+            wp.launch(sampler_lod, dim=n, device=self.device, inputs=[maps.struct, material, gb.uv_dx, gb.uv_dy],
+                      outputs=[uvm.lod[name]])
         self._uvmaps[key] = uvm
         return uvm

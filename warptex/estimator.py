@@ -20,6 +20,14 @@ def _threads_per_view(pixels: int) -> int:
     return max(1, min(4096, pixels // 256))
 
 
+def _as_float_pixels(array, device) -> wp.array:
+    """An engine's per-pixel float field as a flat wp.array on `device` (numpy is accepted)."""
+    if isinstance(array, wp.array) and array.device == wp.get_device(device):
+        return array.flatten() if array.ndim > 1 else array
+    return wp.array(np.ascontiguousarray(np.asarray(array.numpy() if isinstance(array, wp.array) else array,
+                                                    np.float32).reshape(-1)), dtype=float, device=device)
+
+
 class PixelLoss:
     """Per-pixel robust loss of one step: outputs `d` (the FD response times g) and `loss`."""
 
@@ -99,6 +107,7 @@ class _MapTables(MipTables):
         self.grad_weight = wp.zeros(max(layout.size // C, 1), dtype=float, device=device)
         self.perturbed = wp.zeros(max(layout.size, 1), dtype=float, device=device)
         self.weight_ready = False
+        self.lod = None  # the uv map's per-pixel level of detail of this map (FiniteDifferenceEstimator._lod)
 
 
 class FiniteDifferenceEstimator:
@@ -124,7 +133,22 @@ class FiniteDifferenceEstimator:
                   inputs=[texels, int(seed), int(step), int(map_id), float(eps), float(sign)], outputs=[out])
         return out
 
-    def _list_footprints(self, t) -> None:
+    def _lod(self, name, t) -> wp.array:
+        """The engine-reported level of detail of this map (`UVMap.lod`), looked up once; an
+        engine that reports none gets the isotropic trilinear formula from its uv footprint."""
+        if t.lod is None:
+            uvm = self.uv_map
+            reported = getattr(uvm, "lod", None) or {}
+            if name in reported:
+                t.lod = _as_float_pixels(reported[name], self.device)
+            else:
+                t.lod = wp.empty(uvm.material.shape[0], dtype=float, device=self.device)
+                wp.launch(footprint_kernels.footprint_lod, dim=uvm.material.shape[0], device=self.device,
+                          inputs=[uvm.material, uvm.uv_dx, uvm.uv_dy, t.level_width, t.level_height, t.levels],
+                          outputs=[t.lod])
+        return t.lod
+
+    def _list_footprints(self, t, lod) -> None:
         """The static per-pixel scatter targets of one map (kernels/footprint.py); one host sync
         for the list length."""
         uvm = self.uv_map
@@ -139,7 +163,7 @@ class FiniteDifferenceEstimator:
         t.footprint_targets = wp.empty(max(n, 1), dtype=wp.vec4i, device=self.device)[:n]
         if n:
             wp.launch(footprint_kernels.footprint_fill, dim=P, device=self.device,
-                      inputs=[uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, t.level_offset, t.level_width,
+                      inputs=[uvm.material, uvm.uv, lod, t.level_offset, t.level_width,
                               t.level_height, t.levels, t.channels, t.texel_response.shape[0], listed, position],
                       outputs=[t.footprint_pixel, t.footprint_targets])
 
@@ -155,19 +179,20 @@ class FiniteDifferenceEstimator:
         t.accumulator.zero_()
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
         first = not t.weight_ready
+        lod = self._lod(name, t)
         if first:
             t.texel_weight.zero_()
             wp.launch(scatter_kernels.scatter_response, dim=response.shape[0], device=self.device,
-                      inputs=[response, uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, weight, *tables, 0, 1],
+                      inputs=[response, uvm.material, uvm.uv, lod, weight, *tables, 0, 1],
                       outputs=[t.texel_response, t.texel_weight])
             t.weight_ready = True
         else:
             if t.footprint_pixel is None:
-                self._list_footprints(t)
+                self._list_footprints(t, lod)
             if t.footprint_pixel.shape[0] > 0:
                 wp.launch(footprint_kernels.scatter_footprints, dim=t.footprint_pixel.shape[0], device=self.device,
-                          inputs=[response, t.footprint_pixel, t.footprint_targets, uvm.material, uvm.uv, uvm.uv_dx,
-                                  uvm.uv_dy, *tables], outputs=[t.accumulator])
+                          inputs=[response, t.footprint_pixel, t.footprint_targets, uvm.material, uvm.uv, lod,
+                                  *tables], outputs=[t.accumulator])
         for lv in range(1, t.max_levels):
             wp.launch(scatter_kernels.perturbation_mip_level, dim=(t.rows, t.level_texels[lv]), device=self.device,
                       inputs=[int(seed), int(step), int(map_id), lv, *tables], outputs=[t.perturbation_mip])

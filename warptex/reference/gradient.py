@@ -120,10 +120,14 @@ def bilinear_vector(u, v, w, h) -> np.ndarray:
     return out
 
 
-def pixel_level_weights(uv, uv_dx, uv_dy, w0, h0):
-    """(level l, c [w_l*h_l]): the pixel samples level-0 texels with weights S_p = c @ D^l."""
+def pixel_level_weights(uv, uv_dx, uv_dy, w0, h0, lod=None):
+    """(level l, c [w_l*h_l]): the pixel samples level-0 texels with weights S_p = c @ D^l.
+    lod: the engine-reported level of detail (clamped to the chain); None = from uv_dx, uv_dy."""
     sizes = mip_sizes(w0, h0)
-    lam = mip_lambda(uv_dx, uv_dy, w0, h0, len(sizes))
+    if lod is None:
+        lam = mip_lambda(uv_dx, uv_dy, w0, h0, len(sizes))
+    else:
+        lam = float(np.clip(np.float32(lod), 0.0, len(sizes) - 1))
     lv = int(np.floor(lam))
     f = lam - lv
     c = (1 - f) * bilinear_vector(uv[0], uv[1], *sizes[lv])
@@ -134,22 +138,23 @@ def pixel_level_weights(uv, uv_dx, uv_dy, w0, h0):
     return lv, c
 
 
-def sampling_matrix(uv, uv_dx, uv_dy, material, w0, h0, m_index):
+def sampling_matrix(uv, uv_dx, uv_dy, material, w0, h0, m_index, lod=None):
     """[P, w0*h0] the engine's linear weights of material `m_index`'s level-0 texels per pixel."""
     mats = mip_matrices(w0, h0)
     s = np.zeros((len(uv), w0 * h0))
     for p in range(len(uv)):
         if material[p] == m_index:
-            lv, c = pixel_level_weights(uv[p], uv_dx[p], uv_dy[p], w0, h0)
+            lv, c = pixel_level_weights(uv[p], uv_dx[p], uv_dy[p], w0, h0, None if lod is None else lod[p])
             s[p] = c @ mats[lv]
     return s
 
 
 def scatter_gradient(response, material, uv, uv_dx, uv_dy, weight, layout, seed, step, map_id,
-                     footprint_weighted=0, min_weight=0.0):
+                     footprint_weighted=0, min_weight=0.0, lod=None):
     """Reference of scatter_response + perturbation_mip_level + gather_gradient.
 
-    layout: warptex.textures.MapLayout. Returns (grad [layout.size], grad_weight [layout.size // C]).
+    layout: warptex.textures.MapLayout; lod: [P] engine-reported levels of detail, None = the
+    footprint formula. Returns (grad [layout.size], grad_weight [layout.size // C]).
     """
     C = layout.channels
     grad = np.zeros(layout.size)
@@ -166,7 +171,7 @@ def scatter_gradient(response, material, uv, uv_dx, uv_dy, weight, layout, seed,
         for p in range(len(response)):
             if material[p] != m or weight[p] == 0:
                 continue
-            lv, c = pixel_level_weights(uv[p], uv_dx[p], uv_dy[p], w0, h0)
+            lv, c = pixel_level_weights(uv[p], uv_dx[p], uv_dy[p], w0, h0, None if lod is None else lod[p])
             d_l = mats[lv]
             zbar = d_l @ z  # the perturbation the engine sees at level lv
             for k in np.nonzero(c > 0)[0]:
