@@ -1,0 +1,299 @@
+"""The OpenGL engine: the same Scene rendered by GLSL shaders through a headless EGL context
+(moderngl), with the hardware's own mipmaps, trilinear (optionally anisotropic) filtering, MSAA
+and level of detail. The worked example of docs/engines.md.
+
+On a machine without a GPU, EGL runs on Mesa's llvmpipe; on an NVIDIA machine on its EGL driver
+(`GLCONTEXT_DEVICE_INDEX` picks the EGL device).
+"""
+from __future__ import annotations
+
+from importlib import resources
+
+import numpy as np
+import warp as wp
+
+from ...device import resolve_device
+from ...engine import TONEMAPS, UVMap
+from ...errors import WarptexError
+from ...lights import LightRig, default_light_rig
+from ...textures import MAP_NAMES, Textures
+from .context import gl_context
+
+SHADERS = {"unlit": 0, "lambert": 1, "standard": 2}
+MAX_LIGHTS = 8  # the GLSL uniform arrays' size
+MAX_TARGET_SIZE = 8192  # the side of the tiled framebuffer one pass renders into
+
+
+def _source(name: str) -> str:
+    return resources.files(__package__).joinpath("shaders", name).read_text()
+
+
+def _set(program, name, value) -> None:
+    """Set a uniform the GLSL compiler kept (unused ones are optimized away)."""
+    if name in program:
+        program[name].value = value
+
+
+class OpenGLEngine:
+    """Renders a Scene from a batch of Cameras in OpenGL, behind `render` and `uv_map`.
+
+    scene, shader ("unlit" | "lambert" | "standard"), lights, supersample, exposure, tonemap,
+    cull_backfaces, ldr: as `warptex.Renderer` (the same light rig, camera conventions and
+    linear-in, linear-out colour handling).
+    msaa:        hardware multisampling, samples per pixel (0 = off); resolved by the driver.
+    anisotropy:  the sampler's maximum anisotropy (1 = isotropic trilinear, what the scatter
+                 transposes exactly; docs/engines.md).
+    device:      the Warp device the uv map's arrays are put on (the optimizer's), None = CUDA
+                 when present. Frames come back as numpy [V,H,W,4].
+    """
+
+    def __init__(self, scene, shader="standard", lights: LightRig | None = None, supersample: int = 1,
+                 device: str | None = None, exposure: float = 0.0, tonemap: str = "none",
+                 cull_backfaces: bool = False, ldr: bool = False, msaa: int = 0, anisotropy: float = 1.0):
+        if not isinstance(shader, str) or shader not in SHADERS:
+            raise WarptexError(f"the OpenGL engine has the shaders {', '.join(SHADERS)}, not {shader!r}")
+        if supersample < 1:
+            raise WarptexError(f"supersample must be >= 1, got {supersample}")
+        if tonemap not in TONEMAPS:
+            raise WarptexError(f"unknown tonemap {tonemap!r}; choose {', '.join(TONEMAPS)}")
+        self.ctx = gl_context()
+        if msaa and msaa > self.ctx.max_samples:
+            raise WarptexError(f"msaa {msaa} exceeds this OpenGL driver's {self.ctx.max_samples} samples")
+        self.scene = scene
+        self.device = resolve_device(device)
+        self.shader_name = shader
+        self.supersample = int(supersample)
+        self.exposure = float(exposure)
+        self.tonemap = TONEMAPS[tonemap]
+        self.cull_backfaces = bool(cull_backfaces)
+        self.ldr = bool(ldr)
+        self.msaa = int(msaa)
+        self.anisotropy = float(anisotropy)
+        self.lights = lights or default_light_rig()
+        if len(self.lights) > MAX_LIGHTS:
+            raise WarptexError(f"the OpenGL engine takes at most {MAX_LIGHTS} lights, got {len(self.lights)}")
+        self.textures = Textures.from_scene(scene)
+        """The asset's own maps (the optimizer's starting point, part of the engine protocol)."""
+
+        vert = _source("scene.vert")
+        self._shade = self.ctx.program(vertex_shader=vert, fragment_shader=_source("shade.frag"))
+        self._uvmap = self.ctx.program(vertex_shader=vert, fragment_shader=_source("uvmap.frag"))
+        self._geometry(scene)
+        for program in (self._shade, self._uvmap):
+            for unit, name in enumerate(MAP_NAMES):
+                _set(program, f"{name}_map", unit)
+        self._lighting()
+        self._white = self.ctx.texture((1, 1), 4, np.ones(4, np.float32).tobytes(), dtype="f4")
+        # Per map and material its GL texture; the floats last uploaded, to upload only changes.
+        self._gl_maps = {n: [None] * len(scene.materials) for n in MAP_NAMES}
+        self._uploaded = {n: [None] * len(scene.materials) for n in MAP_NAMES}
+        for n in MAP_NAMES:
+            self._upload(n, self.textures[n])
+        self._uvmaps = {}
+
+    # -- set-up ---------------------------------------------------------------------------------
+    def _geometry(self, scene) -> None:
+        """One unindexed vertex buffer, triangles grouped by material (one draw per material)."""
+        tri = np.asarray(scene.triangles, np.int64)
+        order = np.argsort(np.asarray(scene.material_ids), kind="stable")
+        pos = np.asarray(scene.positions, np.float32)[tri[order]]  # [T,3,3]
+        nrm = np.asarray(scene.normals, np.float32)[order]
+        uv = np.asarray(scene.uvs, np.float32)[order]
+        has = np.repeat(np.asarray(scene.has_uv, np.float32)[order][:, None, None], 3, axis=1)
+        data = np.concatenate([pos, nrm, uv, has], axis=2).astype(np.float32)
+        self._vbo = self.ctx.buffer(np.ascontiguousarray(data).tobytes())
+        self._vao = {id(p): self.ctx.vertex_array(p, [self._layout(p)]) for p in (self._shade, self._uvmap)}
+        counts = np.bincount(np.asarray(scene.material_ids), minlength=len(scene.materials))
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        self._ranges = [(m, int(3 * s), int(3 * c)) for m, (s, c) in enumerate(zip(starts, counts)) if c > 0]
+
+    def _layout(self, program):
+        """The vertex buffer's format for `program`, padding over attributes its GLSL dropped."""
+        fields = (("in_position", "3f", 12), ("in_normal", "3f", 12), ("in_uv", "2f", 8), ("in_has_uv", "1f", 4))
+        used = [name for name, _, _ in fields if name in program]
+        fmt = " ".join(f if name in program else f"{nbytes}x" for name, f, nbytes in fields)
+        return (self._vbo, fmt, *used)
+
+    def _lighting(self) -> None:
+        rig = self.lights
+        n = len(rig)
+        dirs = np.zeros((MAX_LIGHTS, 3), np.float32)
+        cols = np.zeros((MAX_LIGHTS, 3), np.float32)
+        dirs[:n], cols[:n] = rig.directions, rig.colors
+        p = self._shade
+        _set(p, "light_count", n)
+        if "light_directions" in p:
+            p["light_directions"].write(dirs.tobytes())
+            p["light_colors"].write(cols.tobytes())
+        _set(p, "ambient", tuple(float(x) for x in rig.ambient))
+        _set(p, "shader", SHADERS[self.shader_name])
+        _set(p, "exposure", self.exposure)
+        _set(p, "tonemap", self.tonemap)
+        _set(p, "ldr", int(self.ldr))
+
+    # -- texture maps ---------------------------------------------------------------------------
+    def _upload(self, name, flat) -> None:
+        """Upload the materials' slices of a flat map that differ from what the GL texture holds,
+        and let the driver rebuild their mipmaps (glGenerateMipmap)."""
+        layout = self.textures.layouts[name]
+        if layout.size == 0:
+            return
+        flat = flat.numpy() if isinstance(flat, wp.array) else np.asarray(flat, np.float32)
+        flat = flat.reshape(-1)
+        if flat.size != layout.size:
+            raise WarptexError(f"map {name!r}: expected {layout.size} floats, got {flat.size}")
+        C = layout.channels
+        for m in range(len(layout.offsets)):
+            o = int(layout.offsets[m])
+            if o < 0:
+                continue
+            w, h = int(layout.widths[m]), int(layout.heights[m])
+            data = flat[o:o + w * h * C]
+            last = self._uploaded[name][m]
+            if last is not None and np.array_equal(last, data):
+                continue
+            tex = self._gl_maps[name][m]
+            if tex is None:
+                tex = self.ctx.texture((w, h), C, dtype="f4")
+                tex.repeat_x = tex.repeat_y = True  # wrap addressing
+                self._gl_maps[name][m] = tex
+            # Row 0 of the map (v = 0, glTF's top) is the GL texture's first row, t = 0.
+            tex.write(np.ascontiguousarray(data, np.float32).tobytes())
+            tex.build_mipmaps(0, 1000)
+            tex.filter = (self.ctx.LINEAR_MIPMAP_LINEAR, self.ctx.LINEAR)
+            tex.anisotropy = self.anisotropy
+            self._uploaded[name][m] = data.copy()
+
+    def _bind_material(self, program, m) -> None:
+        mat = self.scene.materials[m]
+        for unit, name in enumerate(MAP_NAMES):
+            (self._gl_maps[name][m] or self._white).use(location=unit)
+        if program is self._shade:
+            _set(program, "base_color_factor", tuple(float(x) for x in mat.base_color_factor))
+            _set(program, "metallic_factor", float(mat.metallic_factor))
+            _set(program, "roughness_factor", float(mat.roughness_factor))
+            _set(program, "emissive_factor", tuple(float(x) for x in mat.emissive_factor))
+        else:
+            _set(program, "material", m)
+
+    # -- drawing --------------------------------------------------------------------------------
+    def _passes(self, views, width, height):
+        """Chunks of views and the tile grid (columns, rows) of one framebuffer per chunk."""
+        cols_max = max(1, MAX_TARGET_SIZE // width)
+        rows_max = max(1, MAX_TARGET_SIZE // height)
+        per_pass = cols_max * rows_max
+        for start in range(0, views, per_pass):
+            n = min(per_pass, views - start)
+            cols = min(cols_max, n)
+            yield start, n, cols, -(-n // cols)
+
+    def _draw(self, program, cameras, attachments, samples):
+        """Draw every view of `cameras` into tiles of one framebuffer per pass; returns the
+        attachments read back as [V,H,W,4] float32 each."""
+        ctx = self.ctx
+        V, W, H = len(cameras), cameras.width, cameras.height
+        w2c = cameras.world_to_camera().astype(np.float32)
+        proj = cameras.projection_matrices().astype(np.float32)
+        proj[:, 1, :] *= -1.0  # window y = image row (y down), so read-back rows need no flip
+        centers = cameras.centers().astype(np.float32)
+        out = [np.empty((V, H, W, 4), np.float32) for _ in range(attachments)]
+        vao = self._vao[id(program)]
+        for start, n, cols, rows in self._passes(V, W, H):
+            size = (cols * W, rows * H)
+            color = [ctx.renderbuffer(size, 4, samples=samples, dtype="f4") for _ in range(attachments)]
+            fbo = ctx.framebuffer(color, ctx.depth_renderbuffer(size, samples=samples))
+            fbo.use()
+            ctx.enable(ctx.DEPTH_TEST)  # (fbo.scissor turns the scissor test on)
+            if self.cull_backfaces:
+                ctx.enable(ctx.CULL_FACE)
+                ctx.front_face = "cw"  # the y flip mirrors glTF's counter-clockwise front faces
+            else:
+                ctx.disable(ctx.CULL_FACE)
+            fbo.scissor = None
+            # The uv pass's background is material -1 (its other attachments are masked later).
+            fbo.clear(0.0, 0.0, -1.0 if program is self._uvmap else 0.0, 0.0, depth=1.0)
+            for i in range(n):
+                v = start + i
+                tile = ((i % cols) * W, (i // cols) * H, W, H)
+                fbo.viewport = tile
+                fbo.scissor = tile
+                program["world_to_camera"].write(w2c[v].T.copy().tobytes())  # GL matrices are column-major
+                program["projection"].write(proj[v].T.copy().tobytes())
+                _set(program, "camera_center", tuple(float(x) for x in centers[v]))
+                for m, first, count in self._ranges:
+                    self._bind_material(program, m)
+                    vao.render(ctx.TRIANGLES, vertices=count, first=first)
+            if samples:
+                resolved = [ctx.renderbuffer(size, 4, dtype="f4") for _ in range(attachments)]
+                target = ctx.framebuffer(resolved)
+                ctx.copy_framebuffer(target, fbo)
+                read_fbo = target
+            else:
+                read_fbo = fbo
+            for a in range(attachments):
+                raw = np.frombuffer(read_fbo.read(viewport=(0, 0) + size, components=4, attachment=a, dtype="f4"),
+                                    np.float32).reshape(rows, H, cols, W, 4)
+                tiles = raw.transpose(0, 2, 1, 3, 4).reshape(rows * cols, H, W, 4)
+                out[a][start:start + n] = tiles[:n]
+            for obj in (*color, fbo) + ((*resolved, target) if samples else ()):
+                obj.release()
+        return out
+
+    # -- the engine protocol --------------------------------------------------------------------
+    def render(self, cameras, textures=None) -> np.ndarray:
+        """Shade every view of `cameras`: numpy [V,H,W,4] float32, linear rgb premultiplied by
+        coverage, coverage in the 4th channel (the Warp engine's frame, `Renderer.render`).
+
+        textures: mapping map name -> flat [layout.size] float32 (numpy or wp.array) in
+        `self.textures.layouts`; maps not given are the asset's own. Only the materials' maps
+        whose values changed since the last upload are uploaded.
+        """
+        textures = textures if textures is not None else {}
+        for n in MAP_NAMES:
+            self._upload(n, textures[n] if n in textures else self.textures[n])
+        k = self.supersample
+        cams = cameras.scaled(k) if k > 1 else cameras
+        (frame,) = self._draw(self._shade, cams, 1, self.msaa)
+        if k > 1:  # box resolve of k x k samples, as the Warp engine's
+            V, H, W = len(cameras), cameras.height, cameras.width
+            frame = frame.reshape(V, H, k, W, k, 4).mean(axis=(2, 4), dtype=np.float64).astype(np.float32)
+        return frame
+
+    def render_numpy(self, cameras, textures=None) -> np.ndarray:
+        """`render` (already numpy [V,H,W,4])."""
+        return self.render(cameras, textures)
+
+    def uv_map(self, cameras) -> UVMap:
+        """The engine's own footprint pass: per pixel material id, uv, uv derivatives, the level
+        of detail the sampler picks for each map (textureQueryLod) and coverage (cached)."""
+        key = (np.asarray(cameras.camera_to_world).tobytes(), cameras.intrinsics().tobytes(), cameras.width,
+               cameras.height, float(cameras.near), float(cameras.far))
+        cached = self._uvmaps.get(key)
+        if cached is not None:
+            return cached
+        uv, deriv, lod = self._draw(self._uvmap, cameras, 3, 0)
+        material = np.rint(uv[..., 2]).astype(np.int32).reshape(-1)
+        coverage = uv[..., 3].reshape(-1).copy()
+        if self.supersample > 1 or self.msaa:  # the anti-aliased alpha, as the frame carries it
+            coverage = self.render(cameras)[..., 3].reshape(-1).copy()
+        d = self.device
+
+        textured = material >= 0
+
+        def vec2(a):
+            a = np.where(textured[:, None], a.reshape(-1, 2), 0.0).astype(np.float32)
+            return wp.array(a, dtype=wp.vec2, device=d)
+
+        lod = {name: wp.array(np.where(textured, lod[..., i].reshape(-1), 0.0).astype(np.float32), dtype=float,
+                              device=d) for i, name in enumerate(MAP_NAMES)}
+        uvm = UVMap(wp.array(material, dtype=wp.int32, device=d), vec2(uv[..., :2]), vec2(deriv[..., :2]),
+                    vec2(deriv[..., 2:]), wp.array(coverage, dtype=float, device=d), len(cameras), cameras.height,
+                    cameras.width, lod)
+        if len(self._uvmaps) > 32:
+            self._uvmaps.pop(next(iter(self._uvmaps)))
+        self._uvmaps[key] = uvm
+        return uvm
+
+    def release_caches(self) -> None:
+        """Drop the cached uv maps."""
+        self._uvmaps.clear()
