@@ -1,0 +1,121 @@
+"""The engines subpackage: the protocol, the OpenGL engine (EGL on Mesa's llvmpipe here) against
+the Warp engine on the same Scene, its uploads, anti-aliasing and its error when there is no GL."""
+import numpy as np
+import pytest
+
+import warptex as wt
+from warptex.engines import ENGINE_NAMES, Engine, make_engine
+from warptex.errors import WarptexError
+from warptex.metrics import psnr
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return wt.default_scene(texture_size=64)
+
+
+@pytest.fixture(scope="module")
+def cameras(scene):
+    center, radius = scene.bounding_sphere()
+    return wt.fibonacci_cameras(center, radius, count=3, width=64, height=64)
+
+
+def test_both_engines_follow_the_protocol(scene, device):
+    for name in ENGINE_NAMES:
+        engine = make_engine(name, scene, shader="lambert", device=device)
+        assert isinstance(engine, Engine)
+        assert set(engine.textures.names()) >= {"base_color", "roughness", "metallic"}
+    with pytest.raises(WarptexError, match="unknown engine"):
+        make_engine("vulkan", scene)
+    with pytest.raises(WarptexError, match="shaders"):
+        make_engine("opengl", scene, shader="toon")
+
+
+@pytest.mark.parametrize("shader, tonemap, min_psnr", [("unlit", "none", 40.0), ("standard", "aces", 38.0)])
+def test_opengl_frames_match_the_warp_engine(scene, cameras, device, shader, tonemap, min_psnr):
+    """Same Scene, rig and cameras: coverage identical, colours equal up to the hardware's own
+    level of detail (llvmpipe's LOD approximation) and float rounding."""
+    warp = make_engine("warp", scene, shader=shader, tonemap=tonemap, device=device)
+    gl = make_engine("opengl", scene, shader=shader, tonemap=tonemap, device=device)
+    a = np.asarray(warp.render_numpy(cameras))
+    b = np.asarray(gl.render(cameras))
+    assert b.shape == a.shape == (3, 64, 64, 4) and b.dtype == np.float32
+    assert (a[..., 3] != b[..., 3]).mean() < 0.002
+    on = (a[..., 3] > 0) & (b[..., 3] > 0)
+    value = psnr(np.clip(b[..., :3], 0, 1)[on], np.clip(a[..., :3], 0, 1)[on])
+    print(f"{shader}/{tonemap}: PSNR OpenGL vs Warp {value:.2f} dB")
+    assert value > min_psnr
+    # The same frames for the same textures passed explicitly (the optimizer's call).
+    np.testing.assert_array_equal(gl.render(cameras, {"base_color": gl.textures["base_color"]}), b)
+
+
+def test_opengl_uv_map_is_the_engines(scene, cameras, device):
+    warp = make_engine("warp", scene, shader="unlit", device=device).uv_map(cameras)
+    gl = make_engine("opengl", scene, shader="unlit", device=device).uv_map(cameras)
+    ma, mb = warp.material.numpy(), gl.material.numpy()
+    assert (ma == mb).mean() > 0.998 and (mb == 0).any() and (mb == -1).any()
+    both = (ma == 0) & (mb == 0)
+    np.testing.assert_allclose(gl.uv.numpy()[both], warp.uv.numpy()[both], atol=1e-4)
+    cov = gl.coverage.numpy()
+    assert set(np.unique(cov)) == {0.0, 1.0} and (cov[mb >= 0] == 1).all() and ((cov == 1) & (mb < 0)).any()
+    assert (cov != warp.coverage.numpy()).mean() < 0.002  # the untextured stand covers, material -1
+    for name in ("base_color", "roughness", "metallic"):
+        la, lb = warp.lod[name].numpy(), gl.lod[name].numpy()
+        # Close but not equal: the hardware has its own LOD formula, which is the point.
+        assert np.abs(la - lb)[both].mean() < 0.15 and np.abs(la - lb)[both].max() > 1e-3
+        assert (lb[mb < 0] == 0).all()
+    # dFdxFine / dFdyFine are one-pixel differences, the Warp G-buffer's derivatives analytic.
+    for a, b in ((warp.uv_dx, gl.uv_dx), (warp.uv_dy, gl.uv_dy)):
+        a, b = a.numpy()[both], b.numpy()[both]
+        assert np.median(np.linalg.norm(a - b, axis=1) / np.linalg.norm(a, axis=1)) < 0.02
+
+
+def test_opengl_uploads_only_changed_maps(scene, cameras, device):
+    gl = make_engine("opengl", scene, shader="standard", device=device)
+    gl.render(cameras)
+    tex = gl._gl_maps["base_color"][0]
+    writes = []
+    real_write = tex.write
+    tex.write = lambda *a, **k: (writes.append(1), real_write(*a, **k))
+    same = gl.render(cameras, {"base_color": gl.textures["base_color"].copy()})
+    assert writes == []
+    changed = gl.textures["base_color"].copy()
+    changed[:3] = 0.0
+    other = gl.render(cameras, {"base_color": changed})
+    assert writes == [1] and gl._gl_maps["base_color"][0] is tex
+    assert not np.array_equal(other, same)
+    # And back: the asset's own map is uploaded again when it is no longer passed.
+    np.testing.assert_array_equal(gl.render(cameras), same)
+    assert writes == [1, 1]
+
+
+def test_opengl_antialiasing_and_ldr(scene, cameras, device):
+    plain = make_engine("opengl", scene, shader="standard", device=device).render(cameras)
+    assert set(np.unique(plain[..., 3])) <= {0.0, 1.0}
+    for options in ({"msaa": 4}, {"supersample": 2}):
+        aa = make_engine("opengl", scene, shader="standard", device=device, **options)
+        frame = aa.render(cameras)
+        edge = (frame[..., 3] > 0) & (frame[..., 3] < 1)
+        assert edge.sum() > 50, options
+        # Premultiplied: rgb scales with coverage at the edges.
+        assert (frame[..., :3].max(-1)[edge] <= frame[..., 3][edge] * plain[..., :3].max() + 1e-5).all()
+        np.testing.assert_allclose(aa.uv_map(cameras).coverage.numpy(), frame[..., 3].reshape(-1))
+    bright = make_engine("opengl", scene, shader="standard", exposure=3.0, device=device)
+    assert bright.render(cameras)[..., :3].max() > 1.0
+    ldr = make_engine("opengl", scene, shader="standard", exposure=3.0, ldr=True, device=device)
+    assert ldr.render(cameras)[..., :3].max() <= 1.0
+
+
+def test_no_gl_context_says_what_to_install(monkeypatch):
+    import moderngl
+
+    from warptex.engines.opengl import context
+
+    def fail(**_):
+        raise Exception("libEGL.so: cannot open shared object file")
+
+    monkeypatch.setattr(context, "_CONTEXT", None)
+    monkeypatch.setattr(moderngl, "create_standalone_context", fail)
+    with pytest.raises(WarptexError, match="apt-get install libegl1") as info:
+        context.gl_context()
+    assert "libEGL.so" in str(info.value) and "--engine warp" in str(info.value)
