@@ -11,7 +11,8 @@ import warp as wp
 
 from .config import preset
 from .corrupt import CorruptionConfig
-from .engine import TONEMAPS, Renderer
+from .engine import TONEMAPS
+from .engines import make_engine
 from .optimize import optimize
 from .synthetic import DegradeConfig, evaluate, make_case
 
@@ -88,20 +89,20 @@ def run(case, name: str, size: BenchSize, device: str, engine=None, evaluate_in=
     return row
 
 
-def make(size: BenchSize, device: str, shader="standard", tonemap="none", seed=0, asset=None):
+def make(size: BenchSize, device: str, shader="standard", tonemap="none", seed=0, asset=None, engine="warp"):
     from .jobs import load_asset
     from .procedural import default_scene
 
     scene = default_scene(texture_size=size.texture, stand=False) if asset in (None, "default") else load_asset(asset)
-    renderer = Renderer(scene, shader=shader, tonemap=tonemap, device=device)
+    renderer = make_engine(engine, scene, shader=shader, tonemap=tonemap, device=device)
     case = make_case(renderer, views=size.views, resolution=size.resolution, heldout=size.heldout,
                      corruption=CorruptionConfig(seed=seed, amplitude_px=size.elastic_px),
                      degrade=DegradeConfig(maps=("base_color",)), seed=seed)
     return renderer, case
 
 
-def suite_table1(size, device, asset=None, progress=False, with_flip=True):
-    renderer, case = make(size, device, asset=asset)
+def suite_table1(size, device, asset=None, progress=False, with_flip=True, engine="warp"):
+    renderer, case = make(size, device, asset=asset, engine=engine)
     rows = [{"method": "start (degraded)", **evaluate(case, case.start_textures, with_flip=with_flip)}]
     for name in TABLE1:
         rows.append(run(case, name, size, device, progress=progress, with_flip=with_flip))
@@ -117,7 +118,7 @@ SWEEPS = {"eps": [5e-4, 1e-3, 2e-3, 1e-2, 5e-2], "grid": [16, 32, 64, 128, 256],
 """The paper's Table 2 (eps, grid nodes per side) and Table 3 (training views) values."""
 
 
-def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True):
+def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True, engine="warp"):
     """One multiphase run per value of the paper's sweep. Grids with more nodes per side than the
     image has pixels are skipped (a row with a `note`): their nodes outnumber the pixels that
     drive them, so the paper's 256 only makes sense at its 1024 px. The views sweep renders a new
@@ -128,11 +129,11 @@ def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True):
     difference is exact for every eps and the sweep measured identical results to 1e-4 dB."""
     rows = []
     tonemap = "aces" if kind == "eps" else "none"
-    case = None if kind == "views" else make(size, device, tonemap=tonemap, asset=asset)[1]
+    case = None if kind == "views" else make(size, device, tonemap=tonemap, asset=asset, engine=engine)[1]
     for value in SWEEPS[kind]:
         if kind == "views":
             sub = replace(size, views=value)
-            _, c = make(sub, device, asset=asset)
+            _, c = make(sub, device, asset=asset, engine=engine)
             case = case or c
             row = run(c, "multiphase", sub, device, progress=progress, with_flip=with_flip)
         elif kind == "grid":
@@ -149,12 +150,12 @@ def suite_sweep(kind, size, device, asset=None, progress=False, with_flip=True):
     return rows, case.corruption
 
 
-def suite_gap(size, device, asset=None, progress=False, with_flip=True):
+def suite_gap(size, device, asset=None, progress=False, with_flip=True, engine="warp"):
     """Targets from engine B (standard + ACES, the deployment engine). Textures optimized through
     engine A (lambert, no tone mapping: an external renderer) and through B, both judged in B
     against B's clean renders of the truth (the case is rendered by B, so `evaluate` uses them)."""
-    renderer_b, case = make(size, device, shader="standard", tonemap="aces", asset=asset)
-    renderer_a = Renderer(renderer_b.scene, shader="lambert", tonemap="none", device=device)
+    renderer_b, case = make(size, device, shader="standard", tonemap="aces", asset=asset, engine=engine)
+    renderer_a = make_engine(engine, renderer_b.scene, shader="lambert", tonemap="none", device=device)
     start = {"method": "start (degraded), shown in B",
              **evaluate(case, case.start_textures, renderer=renderer_b, with_flip=with_flip)}
     in_a = run(case, "multiphase", size, device, engine=renderer_a, evaluate_in=renderer_b, progress=progress,
@@ -166,17 +167,38 @@ def suite_gap(size, device, asset=None, progress=False, with_flip=True):
     return [start, in_a, in_b], case.corruption
 
 
+def suite_engines(size, device, asset=None, progress=False, with_flip=True, engine="warp"):
+    """The rendering gap between two real engines: the Warp engine and the OpenGL engine
+    (warptex.engines), both `standard` + ACES. For each engine as the deployment engine B (its
+    renders are the targets and the judge), the textures are optimized through the other engine
+    and through B itself (multiphase, the Table 1 corruption). `engine` is ignored: both run."""
+    rows, record = [], None
+    for target_engine, other in (("opengl", "warp"), ("warp", "opengl")):
+        renderer_b, case = make(size, device, shader="standard", tonemap="aces", asset=asset, engine=target_engine)
+        renderer_a = make_engine(other, renderer_b.scene, shader="standard", tonemap="aces", device=device)
+        record = case.corruption
+        rows.append({"method": f"start (degraded), shown in {target_engine}",
+                     **evaluate(case, case.start_textures, renderer=renderer_b, with_flip=with_flip)})
+        for through in (renderer_a, renderer_b):
+            row = run(case, "multiphase", size, device, engine=through, evaluate_in=renderer_b, progress=progress,
+                      with_flip=with_flip)
+            name = other if through is renderer_a else target_engine
+            row["method"] = f"optimized in {name}, shown in {target_engine}"
+            rows.append(row)
+    return rows, record
+
+
 INIT_PRESETS = ("single_phase", "multiphase")
 
 
-def suite_init(size, device, asset=None, progress=False, with_flip=True):
+def suite_init(size, device, asset=None, progress=False, with_flip=True, engine="warp"):
     """What texture initialization gives `single_phase` and `multiphase` (paper Sec. 4.3: with the
     supplementary's initialization single phase matches multiphase). Each preset from the
     degraded start and from the shading-aware back-projection of the corrupted targets onto it
     (`initial_textures(..., method="backproject", start=degraded)`)."""
     from .initialization import initial_textures
 
-    renderer, case = make(size, device, asset=asset)
+    renderer, case = make(size, device, asset=asset, engine=engine)
     t0 = time.perf_counter()
     projected = initial_textures(renderer, case.train, case.targets, case.masks, method="backproject",
                                  start=case.start_textures)
@@ -205,7 +227,7 @@ def _timed_fresh_run(renderer, cameras, targets, masks, config, start, device, p
     and uv map of the cameras are computed inside the timed region. Kernels must be compiled."""
     from .profiling import peak_memory, reset_peak_memory
 
-    fresh = Renderer(renderer.scene, shader=renderer.shader_name, device=device, exposure=renderer.exposure,
+    fresh = type(renderer)(renderer.scene, shader=renderer.shader_name, device=device, exposure=renderer.exposure,
                      tonemap={v: k for k, v in TONEMAPS.items()}[renderer.tonemap], ldr=renderer.ldr)
     wp.synchronize_device(device)
     own_peak = reset_peak_memory(device)
@@ -215,7 +237,7 @@ def _timed_fresh_run(renderer, cameras, targets, masks, config, start, device, p
     return time.perf_counter() - t0, result, peak_memory(device), own_peak
 
 
-def suite_speed(size, device, asset=None, progress=False, with_flip=True, repeats=3):
+def suite_speed(size, device, asset=None, progress=False, with_flip=True, repeats=3, engine="warp"):
     """Issue 6's measurement on one workload: `multiphase` wall time on a fresh engine (G-buffer
     setup included; kernel compilation and asset loading excluded by a 2-step warm-up and by
     building the engine before the clock starts), the run's peak mempool memory, the quality it
@@ -225,7 +247,7 @@ def suite_speed(size, device, asset=None, progress=False, with_flip=True, repeat
                             stage_times)
     from .textures import mip_layout
 
-    renderer, case = make(size, device, asset=asset)
+    renderer, case = make(size, device, asset=asset, engine=engine)
     config = _speed_config(size)
     optimize(renderer, case.train, case.targets, case.masks, replace(config, steps=2), textures=case.start_textures)
     renderer.release_caches()  # its G-buffers are not the timed run's: keep them out of its peak
@@ -289,7 +311,7 @@ def scaling_cases(size: BenchSize) -> list[tuple[int, int, int]]:
     return list(dict.fromkeys(cases))
 
 
-def suite_scaling(size, device, asset=None, progress=False, with_flip=True, cases=None):
+def suite_scaling(size, device, asset=None, progress=False, with_flip=True, cases=None, engine="warp"):
     """Wall time of `multiphase` against views, image size and texture size (fresh engine per
     case, clean renders as targets: the loop's cost does not depend on their content), with each
     run's peak mempool memory. Rows carry texture / views / image; `with_flip` is unused."""
@@ -302,7 +324,7 @@ def suite_scaling(size, device, asset=None, progress=False, with_flip=True, case
     for tex, views, res in cases or scaling_cases(size):
         if tex not in scenes:
             scenes[tex] = default_scene(texture_size=tex, stand=False)
-        renderer = Renderer(scenes[tex], device=device)
+        renderer = make_engine(engine, scenes[tex], device=device)
         c, radius = scenes[tex].bounding_sphere()
         cams = fibonacci_cameras(c, radius, views, res, res)
         targets = renderer.render_numpy(cams)
@@ -333,7 +355,7 @@ def scaling_table(rows) -> str:
     return "\n".join(lines)
 
 
-SUITES = ("table1", "eps", "grid", "views", "gap", "init")
+SUITES = ("table1", "eps", "grid", "views", "gap", "init", "engines")
 """What `--suite all` runs, in this order."""
 TIMING_SUITES = ("speed", "scaling")
 """Speed suites (issue 6), run on their own: `--suite speed`, `--suite scaling`."""
@@ -382,25 +404,34 @@ def bench_main(args) -> None:
         raise ValueError(f"unknown suite {unknown[0]!r}; choose {', '.join(SUITES + TIMING_SUITES)} or all")
     assets = getattr(args, "assets", None) or [None]
     progress = not getattr(args, "quiet", False)
-    out = {"device": _device_name(device), "size": args.size, "workload": asdict(size), "suites": {}}
+    engine = getattr(args, "engine", None) or "warp"
+    out = {"device": _device_name(device), "engine": engine, "size": args.size, "workload": asdict(size),
+           "suites": {}}
+    if engine == "opengl" or "engines" in suites:
+        from .engines.opengl.context import renderer_info
+
+        out["opengl"] = renderer_info()
     for asset in assets:
         for suite in suites:
             t0 = time.perf_counter()
             if suite == "table1":
-                rows, record = suite_table1(size, device, asset, progress=progress)
+                rows, record = suite_table1(size, device, asset, progress=progress, engine=engine)
             elif suite == "gap":
-                rows, record = suite_gap(size, device, asset, progress=progress)
+                rows, record = suite_gap(size, device, asset, progress=progress, engine=engine)
             elif suite == "init":
-                rows, record = suite_init(size, device, asset, progress=progress)
+                rows, record = suite_init(size, device, asset, progress=progress, engine=engine)
             elif suite == "speed":
-                rows, record = suite_speed(size, device, asset, progress=progress)
+                rows, record = suite_speed(size, device, asset, progress=progress, engine=engine)
             elif suite == "scaling":
-                rows, record = suite_scaling(size, device, asset, progress=progress)
+                rows, record = suite_scaling(size, device, asset, progress=progress, engine=engine)
+            elif suite == "engines":
+                rows, record = suite_engines(size, device, asset, progress=progress)
             else:
-                rows, record = suite_sweep(suite, size, device, asset, progress=progress)
+                rows, record = suite_sweep(suite, size, device, asset, progress=progress, engine=engine)
             name = f"{suite}:{asset or 'default'}"
             out["suites"][name] = {"rows": rows, "corruption": record, "seconds": time.perf_counter() - t0}
-            print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size} — {out['device']}\n")
+            print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size} — {out['device']}"
+                  f" — engine {engine}{' (' + out['opengl'] + ')' if 'opengl' in out else ''}\n")
             if suite == "scaling":
                 print(scaling_table(rows))
             else:
@@ -431,5 +462,5 @@ def _jsonable(obj):
 
 
 __all__ = ["SIZES", "SUITES", "TIMING_SUITES", "SWEEPS", "BenchSize", "run", "make", "suite_table1", "suite_sweep",
-           "suite_gap", "suite_init", "suite_speed", "suite_scaling", "scaling_cases", "markdown_table",
+           "suite_gap", "suite_engines", "suite_init", "suite_speed", "suite_scaling", "scaling_cases", "markdown_table",
            "stage_table", "scaling_table", "bench_main"]

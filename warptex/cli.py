@@ -42,6 +42,12 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _add_engine(p) -> None:
+    p.add_argument("--engine", default="warp", choices=("warp", "opengl"),
+                   help="the engine rendered and optimized through: Warp kernels, or OpenGL (GLSL through "
+                        "headless EGL; shaders unlit, lambert, standard) (default warp)")
+
+
 def _add_render(sub):
     p = sub.add_parser("render", help="render an asset from cameras; writes transforms.json + images")
     p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
@@ -55,6 +61,7 @@ def _add_render(sub):
     p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
     p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
     p.add_argument("--out", required=True, help="output folder")
+    _add_engine(p)
     p.set_defaults(func=_cmd_render)
 
 
@@ -85,6 +92,7 @@ def _add_optimize(sub):
                    help="fill texels no view sees smoothly from seen neighbours (default: keep their starting value)")
     p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine(p)
     p.set_defaults(func=_cmd_optimize)
 
 
@@ -94,6 +102,7 @@ def _add_demo(sub):
     p.add_argument("--device", default=None)
     p.add_argument("--steps", type=_positive_int, default=None, help="steps per run (default: a CPU-sized run)")
     p.add_argument("--quiet", action="store_true")
+    _add_engine(p)
     p.set_defaults(func=_cmd_demo)
 
 
@@ -101,12 +110,13 @@ def _add_bench(sub):
     p = sub.add_parser("bench", help="synthetic-corruption benchmark (the paper's Tables 1-3, the rendering gap)")
     p.add_argument("assets", nargs="*", help="assets (default: the bundled procedural asset)")
     p.add_argument("--suite", default="table1",
-                   choices=("table1", "eps", "grid", "views", "gap", "init", "all", "speed", "scaling"))
+                   choices=("table1", "eps", "grid", "views", "gap", "init", "engines", "all", "speed", "scaling"))
     p.add_argument("--size", default="quick", choices=("quick", "paper"))
     p.add_argument("--device", default=None)
     p.add_argument("--steps", type=_positive_int, default=None, help="override the size's step count")
     p.add_argument("--out", default="results.json")
     p.add_argument("--quiet", action="store_true")
+    _add_engine(p)
     p.set_defaults(func=_cmd_bench)
 
 
@@ -126,7 +136,8 @@ def _cmd_demo(args) -> int:
     from .demo import run_demo
     from .jobs import resolve_device_arg
 
-    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet)
+    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet,
+             engine=args.engine)
     return 0
 
 

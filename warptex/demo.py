@@ -10,7 +10,7 @@ from .bench import SIZES, markdown_table, run
 from .device import resolve_device
 
 
-def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict:
+def run_demo(out="warptex-demo", device=None, steps=None, progress=True, engine="warp") -> dict:
     from .bench import make
     from .imageio import write_png
     from .outputs import write_outputs
@@ -19,13 +19,13 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
     t0 = time.perf_counter()
     device = resolve_device(device)
     size = SIZES["quick"] if steps is None else replace(SIZES["quick"], steps=int(steps))
-    renderer, case = make(size, device)
+    renderer, case = make(size, device, engine=engine)
     out = Path(out)
     (out / "targets").mkdir(parents=True, exist_ok=True)
     for v, target in enumerate(case.targets):
         write_png(out / "targets" / f"target_{v:03d}.png", target)
     print(f"warptex demo: {len(case.train)} views of {size.resolution}^2, a {size.texture}^2 base color map, "
-          f"{size.steps} steps per run, device {device}")
+          f"{size.steps} steps per run, device {device}, engine {engine}")
     rows, results = [], {}
     for name in ("plain", "multiphase"):
         row = run(case, name, size, device, progress=progress, keep_result=True)
