@@ -119,3 +119,43 @@ def test_no_gl_context_says_what_to_install(monkeypatch):
     with pytest.raises(WarptexError, match="apt-get install libegl1") as info:
         context.gl_context()
     assert "libEGL.so" in str(info.value) and "--engine warp" in str(info.value)
+
+
+def test_cli_engine_flag(tmp_path, capsys):
+    from warptex.cli import main
+    from warptex.imageio import read_image
+
+    for engine in ("warp", "opengl"):
+        assert main(["render", "default", "--views", "2", "--resolution", "32", "--device", "cpu", "--engine", engine,
+                     "--out", str(tmp_path / engine)]) == 0
+    a = read_image(tmp_path / "warp" / "view_000.png")
+    b = read_image(tmp_path / "opengl" / "view_000.png")
+    assert psnr(b[..., :3], a[..., :3]) > 30.0
+    out = tmp_path / "result"
+    assert main(["optimize", "default", "--cameras", str(tmp_path / "warp" / "transforms.json"), "--out", str(out),
+                 "--steps", "3", "--device", "cpu", "--quiet", "--engine", "opengl"]) == 0
+    assert (out / "optimized.glb").is_file() and (out / "report.html").is_file()
+    capsys.readouterr()
+    code = main(["render", "default", "--views", "2", "--resolution", "32", "--engine", "opengl", "--shader", "toon",
+                 "--out", str(tmp_path / "toon")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("warptex: error: ") and err.count("\n") == 1 and "toon" in err
+
+
+def test_cli_without_gl_says_what_to_install(tmp_path, capsys, monkeypatch):
+    import moderngl
+
+    from warptex.cli import main
+    from warptex.engines.opengl import context
+
+    def fail(**_):
+        raise Exception("eglInitialize failed")
+
+    monkeypatch.setattr(context, "_CONTEXT", None)
+    monkeypatch.setattr(moderngl, "create_standalone_context", fail)
+    code = main(["render", "default", "--views", "2", "--resolution", "32", "--engine", "opengl",
+                 "--out", str(tmp_path / "v")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert "apt-get install" in err and "moderngl" in err
+    assert not (tmp_path / "v").exists()  # nothing written
