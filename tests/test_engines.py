@@ -159,3 +159,22 @@ def test_cli_without_gl_says_what_to_install(tmp_path, capsys, monkeypatch):
     assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
     assert "apt-get install" in err and "moderngl" in err
     assert not (tmp_path / "v").exists()  # nothing written
+
+
+def test_opengl_views_split_into_passes(scene, device, monkeypatch):
+    """More views than one framebuffer's tiles: several passes, the same frames and uv map."""
+    import warptex.engines.opengl as gl_module
+
+    center, radius = scene.bounding_sphere()
+    cams = wt.fibonacci_cameras(center, radius, count=5, width=32, height=24)
+    gl = make_engine("opengl", scene, shader="standard", device=device)
+    one_pass = gl.render(cams)
+    lod = gl.uv_map(cams).lod["base_color"].numpy()
+    monkeypatch.setattr(gl_module, "MAX_TARGET_SIZE", 64)  # 2 x 2 tiles of 32 x 24: passes of 4 and 1
+    assert [p[:2] for p in gl._passes(5, 32, 24)] == [(0, 4), (4, 1)]
+    gl.release_caches()
+    # Equal up to float rounding (each tile's placement is a different affine map in clip space).
+    np.testing.assert_allclose(gl.render(cams), one_pass, atol=1e-4)
+    np.testing.assert_allclose(gl.uv_map(cams).lod["base_color"].numpy(), lod, atol=2e-3)
+    # Each tile is its own view: a view rendered alone gives the same frame.
+    np.testing.assert_allclose(gl.render(cams[[3]])[0], one_pass[3], atol=1e-4)

@@ -22,10 +22,24 @@ from .context import gl_context
 SHADERS = {"unlit": 0, "lambert": 1, "standard": 2}
 MAX_LIGHTS = 8  # the GLSL uniform arrays' size
 MAX_TARGET_SIZE = 8192  # the side of the tiled framebuffer one pass renders into
+MAX_VIEWS = 64  # views per pass: the size of the shaders' per-view uniform arrays (scene.vert)
+GL_CLIP_DISTANCE0 = 0x3000
 
 
 def _source(name: str) -> str:
     return resources.files(__package__).joinpath("shaders", name).read_text()
+
+
+def _padded(a: np.ndarray) -> np.ndarray:
+    """Per-view rows padded to the shaders' MAX_VIEWS entries (uniform arrays are written whole)."""
+    out = np.zeros((MAX_VIEWS,) + a.shape[1:], np.float32)
+    out[:len(a)] = a
+    return out
+
+
+def _write(program, name, array: np.ndarray) -> None:
+    if name in program:
+        program[name].write(np.ascontiguousarray(array, np.float32).tobytes())
 
 
 def _set(program, name, value) -> None:
@@ -178,18 +192,19 @@ class OpenGLEngine:
 
     # -- drawing --------------------------------------------------------------------------------
     def _passes(self, views, width, height):
-        """Chunks of views and the tile grid (columns, rows) of one framebuffer per chunk."""
+        """Chunks of at most MAX_VIEWS views and the tile grid (columns, rows) of one framebuffer
+        per chunk."""
         cols_max = max(1, MAX_TARGET_SIZE // width)
         rows_max = max(1, MAX_TARGET_SIZE // height)
-        per_pass = cols_max * rows_max
+        per_pass = min(cols_max * rows_max, MAX_VIEWS)
         for start in range(0, views, per_pass):
             n = min(per_pass, views - start)
             cols = min(cols_max, n)
             yield start, n, cols, -(-n // cols)
 
     def _draw(self, program, cameras, attachments, samples):
-        """Draw every view of `cameras` into tiles of one framebuffer per pass; returns the
-        attachments read back as [V,H,W,4] float32 each."""
+        """Draw every view of `cameras` into tiles of one framebuffer per pass, one instanced draw
+        per material; returns the attachments read back as [V,H,W,4] float32 each."""
         ctx = self.ctx
         V, W, H = len(cameras), cameras.width, cameras.height
         w2c = cameras.world_to_camera().astype(np.float32)
@@ -203,26 +218,30 @@ class OpenGLEngine:
             color = [ctx.renderbuffer(size, 4, samples=samples, dtype="f4") for _ in range(attachments)]
             fbo = ctx.framebuffer(color, ctx.depth_renderbuffer(size, samples=samples))
             fbo.use()
-            ctx.enable(ctx.DEPTH_TEST)  # (fbo.scissor turns the scissor test on)
+            ctx.enable(ctx.DEPTH_TEST)
+            for plane in range(4):
+                ctx.enable_direct(GL_CLIP_DISTANCE0 + plane)
             if self.cull_backfaces:
                 ctx.enable(ctx.CULL_FACE)
                 ctx.front_face = "cw"  # the y flip mirrors glTF's counter-clockwise front faces
             else:
                 ctx.disable(ctx.CULL_FACE)
-            fbo.scissor = None
+            fbo.viewport = (0, 0) + size
             # The uv pass's background is material -1 (its other attachments are masked later).
             fbo.clear(0.0, 0.0, -1.0 if program is self._uvmap else 0.0, 0.0, depth=1.0)
-            for i in range(n):
-                v = start + i
-                tile = ((i % cols) * W, (i // cols) * H, W, H)
-                fbo.viewport = tile
-                fbo.scissor = tile
-                program["world_to_camera"].write(w2c[v].T.copy().tobytes())  # GL matrices are column-major
-                program["projection"].write(proj[v].T.copy().tobytes())
-                _set(program, "camera_center", tuple(float(x) for x in centers[v]))
-                for m, first, count in self._ranges:
-                    self._bind_material(program, m)
-                    vao.render(ctx.TRIANGLES, vertices=count, first=first)
+            i = np.arange(n)
+            tiles = np.zeros((MAX_VIEWS, 4), np.float32)
+            tiles[:n, 0], tiles[:n, 1] = W / size[0], H / size[1]
+            tiles[:n, 2] = (2.0 * (i % cols) * W + W) / size[0] - 1.0
+            tiles[:n, 3] = (2.0 * (i // cols) * H + H) / size[1] - 1.0
+            _write(program, "tile", tiles)
+            # GL matrices are column-major: the transposes.
+            _write(program, "world_to_camera", _padded(w2c[start:start + n].transpose(0, 2, 1)))
+            _write(program, "projection", _padded(proj[start:start + n].transpose(0, 2, 1)))
+            _write(program, "camera_centers", _padded(centers[start:start + n]))
+            for m, first, count in self._ranges:
+                self._bind_material(program, m)
+                vao.render(ctx.TRIANGLES, vertices=count, first=first, instances=n)
             if samples:
                 resolved = [ctx.renderbuffer(size, 4, dtype="f4") for _ in range(attachments)]
                 target = ctx.framebuffer(resolved)
@@ -233,8 +252,8 @@ class OpenGLEngine:
             for a in range(attachments):
                 raw = np.frombuffer(read_fbo.read(viewport=(0, 0) + size, components=4, attachment=a, dtype="f4"),
                                     np.float32).reshape(rows, H, cols, W, 4)
-                tiles = raw.transpose(0, 2, 1, 3, 4).reshape(rows * cols, H, W, 4)
-                out[a][start:start + n] = tiles[:n]
+                views = raw.transpose(0, 2, 1, 3, 4).reshape(rows * cols, H, W, 4)
+                out[a][start:start + n] = views[:n]
             for obj in (*color, fbo) + ((*resolved, target) if samples else ()):
                 obj.release()
         return out

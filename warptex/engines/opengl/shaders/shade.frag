@@ -11,6 +11,7 @@ in vec3 v_position;
 in vec3 v_normal;
 in vec2 v_uv;
 flat in float v_has_uv;
+flat in int v_view;
 
 uniform sampler2D base_color_map;  // linear rgb (sRGB decoded at load, as the Warp engine's)
 uniform sampler2D roughness_map;   // r
@@ -19,7 +20,7 @@ uniform vec4 base_color_factor;
 uniform float metallic_factor;
 uniform float roughness_factor;
 uniform vec3 emissive_factor;
-uniform vec3 camera_center;
+uniform vec3 camera_centers[64];  // per view of the pass (scene.vert's MAX_VIEWS)
 uniform int shader;                // 0 unlit, 1 lambert, 2 standard
 uniform int light_count;
 uniform vec3 light_directions[MAX_LIGHTS];  // towards each light
@@ -76,7 +77,7 @@ void main() {
     } else {  // opposite corner normals cancelled: the geometric normal
         n = normalize(cross(dFdx(v_position), dFdy(v_position)));
     }
-    vec3 view_dir = normalize(camera_center - v_position);
+    vec3 view_dir = normalize(camera_centers[v_view] - v_position);
     if (dot(n, view_dir) < 0.0) n = -n;  // two-sided, as the Warp G-buffer
 
     vec3 rgb;
