@@ -42,7 +42,7 @@ def test_opengl_frames_match_the_warp_engine(scene, cameras, device, shader, ton
     assert b.shape == a.shape == (3, 64, 64, 4) and b.dtype == np.float32
     assert (a[..., 3] != b[..., 3]).mean() < 0.002
     on = (a[..., 3] > 0) & (b[..., 3] > 0)
-    value = psnr(np.clip(b[..., :3], 0, 1)[on], np.clip(a[..., :3], 0, 1)[on])
+    value = psnr(np.clip(b[..., :3], 0, 1), np.clip(a[..., :3], 0, 1), mask=on)  # sRGB, object pixels
     print(f"{shader}/{tonemap}: PSNR OpenGL vs Warp {value:.2f} dB")
     assert value > min_psnr
     # The same frames for the same textures passed explicitly (the optimizer's call).
