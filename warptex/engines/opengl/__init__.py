@@ -103,6 +103,7 @@ class OpenGLEngine:
         self._uploaded = {n: [None] * len(scene.materials) for n in MAP_NAMES}
         for n in MAP_NAMES:
             self._upload(n, self.textures[n])
+        self._asset_loaded = {n: True for n in MAP_NAMES}  # the GL textures hold the asset's map
         self._uvmaps = {}
 
     # -- set-up ---------------------------------------------------------------------------------
@@ -269,7 +270,12 @@ class OpenGLEngine:
         """
         textures = textures if textures is not None else {}
         for n in MAP_NAMES:
-            self._upload(n, textures[n] if n in textures else self.textures[n])
+            if n in textures:
+                self._upload(n, textures[n])
+                self._asset_loaded[n] = False
+            elif not self._asset_loaded[n]:  # back to the asset's own map (compared, not re-read)
+                self._upload(n, self.textures[n])
+                self._asset_loaded[n] = True
         k = self.supersample
         cams = cameras.scaled(k) if k > 1 else cameras
         (frame,) = self._draw(self._shade, cams, 1, self.msaa)
