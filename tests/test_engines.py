@@ -178,3 +178,23 @@ def test_opengl_views_split_into_passes(scene, device, monkeypatch):
     np.testing.assert_allclose(gl.uv_map(cams).lod["base_color"].numpy(), lod, atol=2e-3)
     # Each tile is its own view: a view rendered alone gives the same frame.
     np.testing.assert_allclose(gl.render(cams[[3]])[0], one_pass[3], atol=1e-4)
+
+
+def test_warp_engine_reports_its_samplers_lod(scene, cameras, device):
+    """The Warp engine's lod is its sampler's formula (footprint_lod from uv_dx, uv_dy, bit for
+    bit); maps of the same sizes share one array."""
+    import warp as wp
+
+    from warptex.kernels import footprint
+    from warptex.texture_set import MipTables
+
+    engine = make_engine("warp", scene, shader="standard", device=device)
+    uvm = engine.uv_map(cameras)
+    assert uvm.lod["roughness"] is uvm.lod["base_color"]
+    tables = MipTables(engine.textures.layouts["base_color"], device)
+    derived = wp.empty(uvm.material.shape[0], dtype=float, device=device)
+    wp.launch(footprint.footprint_lod, dim=derived.shape[0], device=device,
+              inputs=[uvm.material, uvm.uv_dx, uvm.uv_dy, tables.level_width, tables.level_height, tables.levels],
+              outputs=[derived])
+    np.testing.assert_array_equal(uvm.lod["base_color"].numpy(), derived.numpy())
+    assert uvm.lod["base_color"].numpy().max() > 0.5

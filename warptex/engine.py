@@ -228,9 +228,15 @@ class Renderer:
             wp.launch(elementwise.alpha_channel, dim=n, device=self.device,
                       inputs=[self.render(cameras).flatten()], outputs=[coverage])
         uvm = UVMap(material, gb.uv, gb.uv_dx, gb.uv_dy, coverage, len(cameras), cameras.height, cameras.width)
+        chains = {}  # maps with the same level-0 sizes (glTF: usually all three) share one lod array
         for name, maps in self._maps.items():  # the sampler's own level of detail, per map
-            uvm.lod[name] = wp.empty(n, dtype=float, device=self.device)
-            wp.launch(sampler_lod, dim=n, device=self.device, inputs=[maps.struct, material, gb.uv_dx, gb.uv_dy],
-                      outputs=[uvm.lod[name]])
+            if maps.layout.size == 0:
+                continue
+            chain = (maps.layout.widths.tobytes(), maps.layout.heights.tobytes())  # 0 = no such map
+            if chain not in chains:
+                chains[chain] = wp.empty(n, dtype=float, device=self.device)
+                wp.launch(sampler_lod, dim=n, device=self.device, inputs=[maps.struct, material, gb.uv_dx, gb.uv_dy],
+                          outputs=[chains[chain]])
+            uvm.lod[name] = chains[chain]
         self._uvmaps[key] = uvm
         return uvm
