@@ -1,5 +1,7 @@
 """The engines subpackage: the protocol, the OpenGL engine (EGL on Mesa's llvmpipe here) against
 the Warp engine on the same Scene, its uploads, anti-aliasing and its error when there is no GL."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -198,3 +200,20 @@ def test_warp_engine_reports_its_samplers_lod(scene, cameras, device):
               outputs=[derived])
     np.testing.assert_array_equal(uvm.lod["base_color"].numpy(), derived.numpy())
     assert uvm.lod["base_color"].numpy().max() > 0.5
+
+
+def test_opengl_culls_the_same_back_faces(scene, cameras, device):
+    """glTF's counter-clockwise front faces survive the y flip: both engines drop the same faces."""
+    warp = make_engine("warp", scene, shader="unlit", cull_backfaces=True, device=device).render_numpy(cameras)
+    gl = make_engine("opengl", scene, shader="unlit", cull_backfaces=True, device=device).render(cameras)
+    assert (warp[..., 3] != gl[..., 3]).mean() < 0.002
+    assert gl[..., 3].mean() > 0.1
+    # Reversed winding: the faces towards the cameras are the back faces now, and the insides
+    # show; a wrong front-face convention would swap the two renders.
+    inside = dataclasses.replace(scene, triangles=np.ascontiguousarray(scene.triangles[:, ::-1]),
+                                 uvs=np.ascontiguousarray(scene.uvs[:, ::-1]),
+                                 normals=np.ascontiguousarray(scene.normals[:, ::-1]))
+    warp_in = make_engine("warp", inside, shader="unlit", cull_backfaces=True, device=device).render_numpy(cameras)
+    gl_in = make_engine("opengl", inside, shader="unlit", cull_backfaces=True, device=device).render(cameras)
+    assert (warp_in[..., 3] != gl_in[..., 3]).mean() < 0.002
+    assert np.abs(gl_in - gl).max() > 0.1
