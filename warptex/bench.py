@@ -431,7 +431,8 @@ def bench_main(args) -> None:
             name = f"{suite}:{asset or 'default'}"
             out["suites"][name] = {"rows": rows, "corruption": record, "seconds": time.perf_counter() - t0}
             print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size} — {out['device']}"
-                  f" — engine {engine}{' (' + out['opengl'] + ')' if 'opengl' in out else ''}\n")
+                  f" — engine {'warp and opengl' if suite == 'engines' else engine}"
+                  f"{' (OpenGL: ' + out['opengl'] + ')' if 'opengl' in out else ''}\n")
             if suite == "scaling":
                 print(scaling_table(rows))
             else:
