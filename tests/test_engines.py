@@ -217,3 +217,18 @@ def test_opengl_culls_the_same_back_faces(scene, cameras, device):
     gl_in = make_engine("opengl", inside, shader="unlit", cull_backfaces=True, device=device).render(cameras)
     assert (warp_in[..., 3] != gl_in[..., 3]).mean() < 0.002
     assert np.abs(gl_in - gl).max() > 0.1
+
+
+def test_bench_engines_suite_optimizes_in_one_and_shows_in_the_other(device):
+    from warptex import bench
+
+    tiny = bench.BenchSize(texture=48, views=2, resolution=32, steps=3, heldout=1, grid_size=4, texture_lr=0.005,
+                           grid_lr=0.003, uncertainty_lr=0.03, lr_decay=0.1)
+    rows, _ = bench.suite_engines(tiny, device, with_flip=False)
+    assert [r["method"] for r in rows] == [
+        "start (degraded), shown in opengl", "optimized in warp, shown in opengl", "optimized in opengl, shown in opengl",
+        "start (degraded), shown in warp", "optimized in opengl, shown in warp", "optimized in warp, shown in warp"]
+    for row in rows:
+        assert np.isfinite(row["train_psnr_masked"])
+    # The judge is the named engine: the starts are scored against each engine's own renders.
+    assert rows[0]["train_psnr_masked"] != rows[3]["train_psnr_masked"]
