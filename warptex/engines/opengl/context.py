@@ -25,10 +25,14 @@ def gl_context():
     except ImportError:
         raise WarptexError(f"the OpenGL engine needs moderngl: {INSTALL_HINT}") from None
     try:
-        _CONTEXT = moderngl.create_standalone_context(backend="egl", require=450)
+        context = moderngl.create_standalone_context(backend="egl", require=450)
     except Exception as exc:  # glcontext raises bare Exceptions for a missing libEGL or device
         reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise WarptexError(f"no OpenGL 4.5 context through EGL ({reason}): {INSTALL_HINT}") from None
+    # GL objects (textures, buffers, programs) are freed when their engine is dropped, so a
+    # process that builds many engines (the benchmarks, the tests) does not grow without bound.
+    context.gc_mode = "auto"
+    _CONTEXT = context
     return _CONTEXT
 
 
