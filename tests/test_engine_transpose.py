@@ -16,13 +16,13 @@ TEXTURE, TILING, RES, VIEWS = 8, 16.0, 48, 2
 SEED, MAP_ID = 7, 0
 
 
-def tiled_scene():
+def tiled_scene(shape=(TEXTURE, TEXTURE)):
     """The bundled box with an 8x8 base colour tiled 16 times per island: minified (lod 0..2) and
     magnified pixels, the wrap seam everywhere, and a dense Jacobian of only 64 renders."""
     scene = wt.default_scene(texture_size=48, stand=False)
     rng = np.random.default_rng(3)
     m = scene.materials[0]
-    m.base_color = rng.uniform(0.2, 0.8, (TEXTURE, TEXTURE, 3)).astype(np.float32)
+    m.base_color = rng.uniform(0.2, 0.8, shape + (3,)).astype(np.float32)
     m.roughness = rng.uniform(0.3, 0.8, (TEXTURE, TEXTURE)).astype(np.float32)
     m.metallic = np.zeros((TEXTURE, TEXTURE), np.float32)
     scene.uvs = (scene.uvs * TILING).astype(np.float32)
@@ -116,3 +116,29 @@ def test_scatter_is_the_transpose_of_the_engine(engine_name, setup, device):
     cos_shifted = _cosine(transposed(shifted, signed), jac.T @ signed)
     print(f"{engine_name}: with lod + 1, S^T w vs J^T w cosine {cos_shifted:.4f}")
     assert cos_shifted < 0.95
+
+
+def test_odd_sized_maps_are_transposed_too(setup, device):
+    """Drivers filter odd mip sizes their own way; the OpenGL engine uploads the 2x2 box chain
+    the scatter transposes there (Mesa's own filter gave cosine 0.81 on this 9 x 7 map)."""
+    from warptex.engines.opengl import box_mip_chain
+    from warptex.texture_set import TextureSetBuffer
+
+    _, cameras = setup
+    engine = make_engine("opengl", tiled_scene((7, 9)), shader="unlit", device=device)
+    layout = engine.textures.layouts["base_color"]
+    texels = engine.textures["base_color"].copy()
+    # The chain is the Warp engine's, level for level.
+    buffer = TextureSetBuffer(layout, device)
+    buffer.upload(texels)
+    np.testing.assert_allclose(np.concatenate([a.reshape(-1) for a in box_mip_chain(texels.reshape(7, 9, 3))]),
+                               buffer.numpy(), rtol=1e-6, atol=1e-7)
+    uvm = engine.uv_map(cameras)
+    jac = dense_jacobian(engine, cameras, texels)
+    P, n = jac.shape
+    signed = (np.random.default_rng(1).normal(size=P) * (uvm.material.numpy() >= 0)).astype(np.float32)
+    probe = FiniteDifferenceEstimator(uvm, {"base_color": layout}, P, device)
+    probe.texture_gradient("base_color", wp.zeros(P, dtype=float, device=device),
+                           wp.array(signed, dtype=float, device=device), SEED, 0, MAP_ID)
+    weights = probe.maps["base_color"].grad_weight.numpy()[:n].astype(np.float64)
+    assert _cosine(weights, jac.T @ signed) > 0.999

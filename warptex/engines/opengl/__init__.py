@@ -30,6 +30,26 @@ def _source(name: str) -> str:
     return resources.files(__package__).joinpath("shaders", name).read_text()
 
 
+def _power_of_two(n: int) -> bool:
+    return n > 0 and n & (n - 1) == 0
+
+
+def box_mip_chain(image: np.ndarray) -> list[np.ndarray]:
+    """Levels 0.. of the 2x2 box chain of an [h, w, C] image, down to 1 x 1: sizes halve rounding
+    down (odd sizes drop their last row / column), a 1-wide axis is kept (kernels/sampling's
+    build_mip_level, what the scatter transposes)."""
+    levels = [np.asarray(image, np.float32)]
+    while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
+        a = levels[-1].astype(np.float64)
+        h, w = a.shape[:2]
+        nh, nw = max(h // 2, 1), max(w // 2, 1)
+        y0, x0 = 2 * np.arange(nh), 2 * np.arange(nw)
+        y1, x1 = np.minimum(y0 + 1, h - 1), np.minimum(x0 + 1, w - 1)
+        mean = 0.25 * (a[y0][:, x0] + a[y0][:, x1] + a[y1][:, x0] + a[y1][:, x1])
+        levels.append(mean.astype(np.float32))
+    return levels
+
+
 def _padded(a: np.ndarray) -> np.ndarray:
     """Per-view rows padded to the shaders' MAX_VIEWS entries (uniform arrays are written whole)."""
     out = np.zeros((MAX_VIEWS,) + a.shape[1:], np.float32)
@@ -174,7 +194,13 @@ class OpenGLEngine:
                 self._gl_maps[name][m] = tex
             # Row 0 of the map (v = 0, glTF's top) is the GL texture's first row, t = 0.
             tex.write(np.ascontiguousarray(data, np.float32).tobytes())
-            tex.build_mipmaps(0, 1000)
+            tex.build_mipmaps(0, 1000)  # allocates the chain; the driver's filter for 2^n sizes
+            if not (_power_of_two(w) and _power_of_two(h)):
+                # Drivers filter odd sizes their own way (Mesa: a linear blit, measured cosine 0.81
+                # between the scatter and the engine's Jacobian on a 9 x 7 map); the scatter
+                # transposes the 2x2 box chain, so the levels are overwritten with it.
+                for level, image in enumerate(box_mip_chain(data.reshape(h, w, C))[1:], start=1):
+                    tex.write(np.ascontiguousarray(image, np.float32).tobytes(), level=level)
             tex.filter = (self.ctx.LINEAR_MIPMAP_LINEAR, self.ctx.LINEAR)
             tex.anisotropy = self.anisotropy
             self._uploaded[name][m] = data.copy()
