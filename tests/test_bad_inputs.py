@@ -287,6 +287,9 @@ ROWS = {
                                ["--out ''"], "empty path"),
     "bench --out folder": _option_row(lambda w: (w / "out").mkdir() or ["bench", "--out", str(w / "out")],
                                       ["out"], "is a folder"),
+    "bench quality suite --engine opengl": _option_row(
+        lambda w: ["bench", "--suite", "clean", "--engine", "opengl", "--device", "cpu", "--out", str(w / "r.json")],
+        ["--engine opengl"], "run on the Warp engine only"),
     # output folders
     "cameras inside OUT": _input_inside_out,
     "asset inside OUT": _asset_inside_out,

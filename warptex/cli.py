@@ -57,6 +57,12 @@ SUPERSAMPLE_HELP = (f"anti-aliasing: k x k shaded samples per pixel (default {DE
                     "warptex command; k = 2 smooths silhouettes and costs about 4x the shading)")
 
 
+def _add_engine(p) -> None:
+    p.add_argument("--engine", default="warp", choices=("warp", "opengl"),
+                   help="the engine rendered and optimized through: Warp kernels, or OpenGL (GLSL through "
+                        "headless EGL; shaders unlit, lambert, standard) (default warp)")
+
+
 def _add_render(sub):
     p = sub.add_parser("render", help="render an asset from cameras; writes transforms.json + images")
     p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
@@ -70,6 +76,7 @@ def _add_render(sub):
     p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
     p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--out", required=True, help="output folder")
+    _add_engine(p)
     p.set_defaults(func=_cmd_render)
 
 
@@ -109,6 +116,7 @@ def _add_optimize(sub):
                    help="fill texels no view sees smoothly from seen neighbours (default: keep their starting value)")
     p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine(p)
     p.set_defaults(func=_cmd_optimize)
 
 
@@ -119,6 +127,7 @@ def _add_demo(sub):
     p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--steps", type=_positive_int, default=None, help="steps per run (default 300: a CPU-sized run)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_engine(p)
     p.set_defaults(func=_cmd_demo)
 
 
@@ -127,7 +136,8 @@ def _add_bench(sub):
     p.add_argument("assets", nargs="*", help="assets (default: the bundled procedural asset)")
     p.add_argument("--suite", default="table1", metavar="SUITE",
                    help="table1 (the five presets, paper Table 1), eps / grid / views (sensitivity, Tables 2-3), "
-                        "gap (optimized in another engine), init (back-projection start), all (those six), "
+                        "gap (optimized in another engine), init (back-projection start), engines (the Warp and "
+                        "OpenGL engines, each as the other's deployment engine), all (those seven), "
                         "speed (timed paper workload), scaling (views, image and texture sizes); quality suites "
                         "(defaults, every asset given): clean, rates, misalign, hallucinate, colour, lighting, "
                         "starts, quality (those seven), several comma-separated (default table1)")
@@ -139,6 +149,7 @@ def _add_bench(sub):
     p.add_argument("--steps", type=_positive_int, default=None, help="override the size's step count")
     p.add_argument("--out", default="results.json", help="results file (JSON; the tables are printed) (default results.json)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_engine(p)
     p.set_defaults(func=_cmd_bench)
 
 
@@ -179,7 +190,8 @@ def _cmd_demo(args) -> int:
     from .jobs import resolve_device_arg
 
     # run_demo stages and commits OUT like optimize's: a rerun replaces the previous demo, never a user's file
-    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet)
+    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet,
+             engine=args.engine)
     return 0
 
 

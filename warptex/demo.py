@@ -22,18 +22,19 @@ def _readable(table: str) -> str:
     return "| " + " | ".join(_HEADERS.get(c, c) for c in cells) + " |\n" + rest
 
 
-def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict:
+def run_demo(out="warptex-demo", device=None, steps=None, progress=True, engine="warp") -> dict:
     """Write the demo into the folder `out`, staged and committed like optimize's OUT
     (`run_folder.RunFolder`): `out` may be new, empty or hold an earlier warptex demo (the README's
     first command, run twice, replaces it as a whole); a folder holding anything else is refused
-    before any work, since the demo writes fixed names and has no --force."""
+    before any work, since the demo writes fixed names and has no --force. engine: 'warp' or
+    'opengl' (warptex.engines), rendered and optimized through."""
     from .run_folder import DEMO_OUTPUTS, RunFolder
 
     folder = RunFolder(out, DEMO_OUTPUTS, replace_previous=True, only_replaces="demo").check()
     device = resolve_device(device)
     stage = folder.stage()
     try:
-        written = _write_demo(stage, device, steps, progress, shown_out=folder.path)
+        written = _write_demo(stage, device, steps, progress, engine, shown_out=folder.path)
         folder.commit({"command": "demo"})
     except BaseException:
         folder.abort()
@@ -41,7 +42,7 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
     return {**written, "report": str(folder.path / Path(written["report"]).name)}
 
 
-def _write_demo(out: Path, device: str, steps, progress: bool, shown_out: Path) -> dict:
+def _write_demo(out: Path, device: str, steps, progress: bool, engine: str, shown_out: Path) -> dict:
     """The demo's files, written into the staging folder `out`; `shown_out`: the output folder the
     printed report path names (the staging folder is moved into it at the end)."""
     from .bench import make
@@ -51,13 +52,13 @@ def _write_demo(out: Path, device: str, steps, progress: bool, shown_out: Path) 
 
     t0 = time.perf_counter()
     size = SIZES["quick"] if steps is None else replace(SIZES["quick"], steps=int(steps))
-    renderer, case = make(size, device)
+    renderer, case = make(size, device, engine=engine)
     out = Path(out)
     (out / "targets").mkdir(parents=True, exist_ok=True)
     for v, target in enumerate(case.targets):
         write_png(out / "targets" / f"target_{v:03d}.png", target)
     print(f"warptex demo: {len(case.train)} views of {size.resolution}^2, a {size.texture}^2 base color map, "
-          f"{size.steps} steps per run, device {device}")
+          f"{size.steps} steps per run, device {device}, engine {engine}")
     rows, results = [], {}
     for name in ("plain", "multiphase"):
         row = run(case, name, size, device, progress=progress, keep_result=True)
@@ -74,7 +75,8 @@ def _write_demo(out: Path, device: str, steps, progress: bool, shown_out: Path) 
                for r in [start, *rows]]
     seconds = {r["method"]: r["wall_s"] for r in rows}
     info = {"asset": "the bundled procedural asset (warptex.default_scene, 128^2 maps)",
-            "command": "warptex demo" + (f" --steps {steps}" if steps is not None else "") + f" --device {device}",
+            "command": "warptex demo" + (f" --steps {steps}" if steps is not None else "") + f" --device {device}"
+                       + (f" --engine {engine}" if engine != "warp" else ""),
             "seconds": seconds}
     written = write_outputs(out, renderer.scene, renderer, case.train, case.targets, results["multiphase"],
                             before_textures=case.start_textures, metrics=metrics, masks=case.masks,

@@ -44,12 +44,14 @@ def resolve_device_arg(device: str | None) -> str:
         raise WarptexError(f"--device: {exc}") from None
 
 
-def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr: bool = True):
-    """The CLI's engine. LDR by default: targets and renders travel as 8-bit PNGs, which cannot
-    hold highlights above 1, so the engine saturates like an 8-bit framebuffer (`--hdr`: off)."""
-    from .engine import Renderer
+def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr: bool = True, engine: str = "warp"):
+    """The CLI's engine (`--engine`: warptex.engines). LDR by default: targets and renders travel
+    as 8-bit PNGs, which cannot hold highlights above 1, so the engine saturates like an 8-bit
+    framebuffer (`--hdr`: off)."""
+    from .engines import make_engine
 
-    return Renderer(scene, shader=shader, supersample=supersample, device=resolve_device_arg(device), ldr=ldr)
+    return make_engine(engine, scene, shader=shader, supersample=supersample, device=resolve_device_arg(device),
+                       ldr=ldr)
 
 
 def check_out_dir(out: str, force: bool) -> Path:
@@ -105,7 +107,8 @@ def render_job(args) -> int:
     else:
         center, radius = scene.bounding_sphere()
         cameras = fibonacci_cameras(center, radius, args.views, resolution, resolution)
-    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))
+    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False),
+                             engine=getattr(args, "engine", "warp"))
     images = renderer.render_numpy(cameras)  # [V,H,W,4] linear rgb premultiplied by coverage
     empty = [v for v in range(len(images)) if not (images[v, ..., 3] > 0).any()]
     if len(empty) == len(images):
@@ -316,7 +319,8 @@ def optimize_job(args) -> int:
 
         scene = resample_scene_maps(scene, args.texture_size)
     targets, masks = read_targets(cameras, frames, args.cameras)
-    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))
+    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False),
+                             engine=getattr(args, "engine", "warp"))
     have = [n for n in config.maps if renderer.textures.layouts[n].size > 0]
     if not have:
         raise WarptexError(f"the asset has none of the maps to optimize ({', '.join(config.maps)}): "
