@@ -1,4 +1,4 @@
-"""The `warptex` command line: render, optimize, demo, bench.
+"""The `warptex` command line: render, optimize, demo, bench, batch.
 
 Every user error (bad file, wrong size, unknown option) ends in one line naming the problem, not a
 traceback: WarptexError is caught here.
@@ -11,7 +11,7 @@ import sys
 import warnings
 
 from .engine import DEFAULT_SUPERSAMPLE
-from .errors import WarptexError
+from .errors import WarptexError, printable
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 
@@ -57,6 +57,12 @@ SUPERSAMPLE_HELP = (f"anti-aliasing: k x k shaded samples per pixel (default {DE
                     "warptex command; k = 2 smooths silhouettes and costs about 4x the shading)")
 
 
+def _add_engine(p) -> None:
+    p.add_argument("--engine", default="warp", choices=("warp", "opengl"),
+                   help="the engine rendered and optimized through: Warp kernels, or OpenGL (GLSL through "
+                        "headless EGL; shaders unlit, lambert, standard) (default warp)")
+
+
 def _add_render(sub):
     p = sub.add_parser("render", help="render an asset from cameras; writes transforms.json + images")
     p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
@@ -70,6 +76,7 @@ def _add_render(sub):
     p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
     p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--out", required=True, help="output folder")
+    _add_engine(p)
     p.set_defaults(func=_cmd_render)
 
 
@@ -109,6 +116,7 @@ def _add_optimize(sub):
                    help="fill texels no view sees smoothly from seen neighbours (default: keep their starting value)")
     p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine(p)
     p.set_defaults(func=_cmd_optimize)
 
 
@@ -119,6 +127,7 @@ def _add_demo(sub):
     p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--steps", type=_positive_int, default=None, help="steps per run (default 300: a CPU-sized run)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_engine(p)
     p.set_defaults(func=_cmd_demo)
 
 
@@ -127,7 +136,8 @@ def _add_bench(sub):
     p.add_argument("assets", nargs="*", help="assets (default: the bundled procedural asset)")
     p.add_argument("--suite", default="table1", metavar="SUITE",
                    help="table1 (the five presets, paper Table 1), eps / grid / views (sensitivity, Tables 2-3), "
-                        "gap (optimized in another engine), init (back-projection start), all (those six), "
+                        "gap (optimized in another engine), init (back-projection start), engines (the Warp and "
+                        "OpenGL engines, each as the other's deployment engine), all (those seven), "
                         "speed (timed paper workload), scaling (views, image and texture sizes); quality suites "
                         "(defaults, every asset given): clean, rates, misalign, hallucinate, colour, lighting, "
                         "starts, quality (those seven), several comma-separated (default table1)")
@@ -139,7 +149,28 @@ def _add_bench(sub):
     p.add_argument("--steps", type=_positive_int, default=None, help="override the size's step count")
     p.add_argument("--out", default="results.json", help="results file (JSON; the tables are printed) (default results.json)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_engine(p)
     p.set_defaults(func=_cmd_bench)
+
+
+def _add_batch(sub):
+    p = sub.add_parser("batch", help="many assets: a manifest of optimize jobs, on this machine or a Ray cluster")
+    p.add_argument("manifest", help="JSON lines or CSV, one job per line (asset, cameras, optimize options), "
+                                    "or a folder of <name>/{asset.glb, views/transforms.json}")
+    p.add_argument("--out", required=True, help="batch folder: <name>/ per job, summary.csv/.json, index.html")
+    p.add_argument("--ray", default=None, metavar="auto|ADDRESS",
+                   help="run each job as a Ray task: 'auto' (this machine's cluster, else a local Ray) "
+                        "or a cluster address (needs pip install \"warptex[ray]\")")
+    p.add_argument("--gpus-per-job", type=float, default=None, metavar="F",
+                   help="GPUs per Ray task (default 1 on a cluster with GPUs, else 0; 0.5 packs two per GPU)")
+    p.add_argument("--max-retries", type=int, default=1, metavar="N",
+                   help="runs again a job that failed unexpectedly (not by its inputs) up to N times (default 1)")
+    p.add_argument("--resume", action="store_true", help="skip the jobs complete in --out, redo the others")
+    p.add_argument("--device", default=None,
+                   help="Warp device(s), comma-separated: one job per listed device at a time "
+                        "(default: every CUDA device, else cpu)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_batch)
 
 
 def _cmd_render(args) -> int:
@@ -158,7 +189,9 @@ def _cmd_demo(args) -> int:
     from .demo import run_demo
     from .jobs import resolve_device_arg
 
-    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet)
+    # run_demo stages and commits OUT like optimize's: a rerun replaces the previous demo, never a user's file
+    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet,
+             engine=args.engine)
     return 0
 
 
@@ -166,9 +199,40 @@ def _cmd_bench(args) -> int:
     from .bench import bench_main
     from .jobs import resolve_device_arg
 
+    _check_results_file(args.out)  # before a run of minutes, not after it
     args.device = resolve_device_arg(args.device)
     bench_main(args)
     return 0
+
+
+def _check_results_file(out: str) -> None:
+    """`bench --out`: a file path whose folder exists and is writable, not a folder."""
+    from pathlib import Path
+
+    if not str(out).strip():
+        raise WarptexError("empty path; give the results file's path", "--out ''")
+    path = Path(out)
+    if path.is_dir():
+        raise WarptexError("is a folder; --out names the results JSON file", out)
+    folder = path.absolute().parent
+    if not folder.is_dir():
+        raise WarptexError(f"folder {folder} does not exist", out)
+    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise WarptexError("cannot be written (permissions)", out)
+
+
+def _cmd_batch(args) -> int:
+    """0 when every job is done, 1 when some failed (each one's error is in the summary)."""
+    from .batch import run
+
+    results = run(args.manifest, args.out, ray=args.ray, gpus_per_job=args.gpus_per_job,
+                  max_retries=args.max_retries, resume=args.resume, device=args.device, progress=not args.quiet)
+    failed = [r for r in results if r.status == "failed"]
+    for r in failed:
+        print(f"warptex: job {r.name} failed: {r.error}", file=sys.stderr)
+    done = sum(r.status in ("done", "skipped") for r in results)
+    print(f"batch: {done} of {len(results)} jobs done; summary in {args.out}/summary.csv, {args.out}/index.html")
+    return 1 if failed else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -181,7 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="`warptex COMMAND --help` lists a command's options. Start with `warptex demo`.")
     parser.add_argument("--version", action="version", version=f"warptex {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for add in (_add_render, _add_optimize, _add_demo, _add_bench):
+    for add in (_add_render, _add_optimize, _add_demo, _add_bench, _add_batch):
         add(sub)
     return parser
 
@@ -201,7 +265,7 @@ def _one_line_warnings(show):
 
     def showwarning(message, category, filename, lineno, file=None, line=None):
         if os.path.abspath(filename).startswith(_PACKAGE_DIR + os.sep):
-            print(f"warptex: warning: {message}", file=sys.stderr)
+            print(f"warptex: warning: {printable(message)}", file=sys.stderr)
         else:
             show(message, category, filename, lineno, file, line)
 
@@ -222,14 +286,18 @@ def main(argv: list[str] | None = None) -> int:
         try:
             code = args.func(args)
         except WarptexError as exc:
-            print(f"warptex: error: {exc}", file=sys.stderr)
+            print(f"warptex: error: {printable(exc)}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("warptex: interrupted", file=sys.stderr)
             return 130
+        except MemoryError:  # past the documented limits, the machine's memory is the last one
+            print("warptex: error: out of memory: use fewer views, smaller images or smaller textures",
+                  file=sys.stderr)
+            return 2
         except OSError as exc:  # disk full, permissions: the environment, not a bug
             where = f"{exc.filename}: " if exc.filename else ""
-            print(f"warptex: error: {where}{exc.strerror or exc}", file=sys.stderr)
+            print(f"warptex: error: {printable(where)}{printable(exc.strerror or exc)}", file=sys.stderr)
             return 2
     return code or 0
 

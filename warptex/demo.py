@@ -22,41 +22,43 @@ def _readable(table: str) -> str:
     return "| " + " | ".join(_HEADERS.get(c, c) for c in cells) + " |\n" + rest
 
 
-def _check_demo_folder(out: Path) -> None:
-    """The demo writes fixed names: it may re-run into its own earlier output (the README's first
-    command, run twice), never into a folder of someone else's files."""
-    from .errors import WarptexError
+def run_demo(out="warptex-demo", device=None, steps=None, progress=True, engine="warp") -> dict:
+    """Write the demo into the folder `out`, staged and committed like optimize's OUT
+    (`run_folder.RunFolder`): `out` may be new, empty or hold an earlier warptex demo (the README's
+    first command, run twice, replaces it as a whole); a folder holding anything else is refused
+    before any work, since the demo writes fixed names and has no --force. engine: 'warp' or
+    'opengl' (warptex.engines), rendered and optimized through."""
+    from .run_folder import DEMO_OUTPUTS, RunFolder
 
-    if out.exists() and not out.is_dir():
-        raise WarptexError("output path exists and is not a folder", out)
-    if not out.is_dir() or not any(out.iterdir()):
-        return
-    report = out / "report.html"
+    folder = RunFolder(out, DEMO_OUTPUTS, replace_previous=True, only_replaces="demo").check()
+    device = resolve_device(device)
+    stage = folder.stage()
     try:
-        ours = report.is_file() and "warptex demo" in report.read_text(encoding="utf-8", errors="replace")[:4000]
-    except OSError:
-        ours = False
-    if not ours:
-        raise WarptexError("output folder is not empty and holds no earlier warptex demo (choose another --out)", out)
+        written = _write_demo(stage, device, steps, progress, engine, shown_out=folder.path)
+        folder.commit({"command": "demo"})
+    except BaseException:
+        folder.abort()
+        raise
+    return {**written, "report": str(folder.path / Path(written["report"]).name)}
 
 
-def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict:
+def _write_demo(out: Path, device: str, steps, progress: bool, engine: str, shown_out: Path) -> dict:
+    """The demo's files, written into the staging folder `out`; `shown_out`: the output folder the
+    printed report path names (the staging folder is moved into it at the end)."""
     from .bench import make
     from .imageio import write_png
     from .outputs import write_outputs
     from .synthetic import evaluate
 
     t0 = time.perf_counter()
-    _check_demo_folder(Path(out))
-    device = resolve_device(device)
     size = SIZES["quick"] if steps is None else replace(SIZES["quick"], steps=int(steps))
-    renderer, case = make(size, device)
+    renderer, case = make(size, device, engine=engine)
     out = Path(out)
     (out / "targets").mkdir(parents=True, exist_ok=True)
     for v, target in enumerate(case.targets):
         write_png(out / "targets" / f"target_{v:03d}.png", target)
     print(f"warptex demo: {len(case.train)} views of {size.resolution}^2, a {size.texture}^2 base color map, "
-          f"{size.steps} steps per run, device {device}")
+          f"{size.steps} steps per run, device {device}, engine {engine}")
     rows, results = [], {}
     for name in ("plain", "multiphase"):
         row = run(case, name, size, device, progress=progress, keep_result=True)
@@ -73,12 +75,14 @@ def run_demo(out="warptex-demo", device=None, steps=None, progress=True) -> dict
                for r in [start, *rows]]
     seconds = {r["method"]: r["wall_s"] for r in rows}
     info = {"asset": "the bundled procedural asset (warptex.default_scene, 128^2 maps)",
-            "command": "warptex demo" + (f" --steps {steps}" if steps is not None else "") + f" --device {device}",
+            "command": "warptex demo" + (f" --steps {steps}" if steps is not None else "") + f" --device {device}"
+                       + (f" --engine {engine}" if engine != "warp" else ""),
             "seconds": seconds}
     written = write_outputs(out, renderer.scene, renderer, case.train, case.targets, results["multiphase"],
                             before_textures=case.start_textures, metrics=metrics, masks=case.masks,
                             label="multiphase", compare={"plain": results["plain"]},
                             references=case.clean_train, run_info=info,
                             title="warptex demo: plain vs multiphase on corrupted targets")
-    print(f"\nreport: {written['report']}  ({time.perf_counter() - t0:.0f} s)")
+    report = Path(shown_out) / Path(written["report"]).name
+    print(f"\nreport: {report}  ({time.perf_counter() - t0:.0f} s)")
     return {"rows": rows, "report": written["report"]}

@@ -44,37 +44,23 @@ def resolve_device_arg(device: str | None) -> str:
         raise WarptexError(f"--device: {exc}") from None
 
 
-def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr: bool = True):
-    """The CLI's engine. LDR by default: targets and renders travel as 8-bit PNGs, which cannot
-    hold highlights above 1, so the engine saturates like an 8-bit framebuffer (`--hdr`: off)."""
-    from .engine import Renderer
+def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr: bool = True, engine: str = "warp"):
+    """The CLI's engine (`--engine`: warptex.engines). LDR by default: targets and renders travel
+    as 8-bit PNGs, which cannot hold highlights above 1, so the engine saturates like an 8-bit
+    framebuffer (`--hdr`: off)."""
+    from .engines import make_engine
 
-    return Renderer(scene, shader=shader, supersample=supersample, device=resolve_device_arg(device), ldr=ldr)
+    return make_engine(engine, scene, shader=shader, supersample=supersample, device=resolve_device_arg(device),
+                       ldr=ldr)
 
 
 def check_out_dir(out: str, force: bool) -> Path:
-    """Check, without creating anything, that `out` can become the output folder.
+    """Check, without creating anything, that `out` can become an output folder (the rules of
+    `run_folder.RunFolder.check` for optimize's outputs). Jobs use RunFolder itself, which also
+    stages and commits; this stays for callers that write into a folder directly."""
+    from .run_folder import OPTIMIZE_OUTPUTS, RunFolder
 
-    A non-empty folder is refused unless `force`: a second run must not mix its files in.
-    """
-    path = Path(out)
-    if path.exists():
-        if not path.is_dir():
-            raise WarptexError("output path exists and is not a folder", out)
-        if any(path.iterdir()) and not force:
-            raise WarptexError("output folder is not empty (use --force to write into it)", out)
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise WarptexError("output folder is not writable", out)
-        return path
-    # The folder will be created: its nearest existing ancestor must be a writable folder.
-    ancestor = path.absolute().parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise WarptexError(f"cannot create the output folder: {ancestor} is not a folder", out)
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise WarptexError(f"cannot create the output folder: {ancestor} is not writable", out)
-    return path
+    return RunFolder(out, OPTIMIZE_OUTPUTS, force=force).check().path
 
 
 def prepare_out_dir(out: str, force: bool) -> Path:
@@ -87,6 +73,14 @@ def prepare_out_dir(out: str, force: bool) -> Path:
     return path
 
 
+def _input_paths(asset: str, cameras: str | None = None, frames=()) -> tuple:
+    """The files a job reads (for the inside-OUT check): the asset, the cameras file, targets, masks."""
+    paths = [None if asset == "default" else asset, cameras]
+    for frame in frames:
+        paths += [frame.get("image_path"), frame.get("mask_path")]
+    return tuple(p for p in paths if p)
+
+
 # ----------------------------------------------------------------------------------------------
 # render
 
@@ -94,31 +88,52 @@ def prepare_out_dir(out: str, force: bool) -> Path:
 def render_job(args) -> int:
     from .cameras import fibonacci_cameras, load_cameras, save_cameras
     from .imageio import write_exr, write_png
+    from .limits import check_view_pixels
+    from .run_folder import RENDER_OUTPUTS, RunFolder
 
-    out = check_out_dir(args.out, force=True)  # rendering into an existing folder is fine
+    # rendering into an existing folder is fine: it replaces the previous render there, as a whole
+    folder = RunFolder(args.out, RENDER_OUTPUTS, replace_previous=True,
+                       inputs=_input_paths(args.asset, args.cameras)).check()
     if args.cameras and args.resolution is not None:
         raise WarptexError("--resolution applies to --views only (the cameras file sets the size)", args.cameras)
+    if not args.cameras:
+        resolution = 512 if args.resolution is None else args.resolution
+        check_view_pixels(args.views, resolution, resolution, args.supersample, "--views x --resolution")
     device = resolve_device_arg(args.device)
     scene = load_asset(args.asset)
     if args.cameras:
         cameras, _ = load_cameras(args.cameras)
+        check_view_pixels(len(cameras), cameras.width, cameras.height, args.supersample, args.cameras)
     else:
-        resolution = 512 if args.resolution is None else args.resolution
         center, radius = scene.bounding_sphere()
         cameras = fibonacci_cameras(center, radius, args.views, resolution, resolution)
-    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))
+    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False),
+                             engine=getattr(args, "engine", "warp"))
     images = renderer.render_numpy(cameras)  # [V,H,W,4] linear rgb premultiplied by coverage
-    out = prepare_out_dir(out, force=True)
-    names = []
-    for v, image in enumerate(images):
-        names.append(f"view_{v:03d}.png")
-        # PNG alpha is straight (unassociated) by the PNG spec: divide the coverage back out,
-        # read_targets multiplies it in again. EXR alpha is associated, so EXR keeps the render.
-        write_png(out / names[-1], straight_alpha(image), bits=8, srgb=True)
-        if args.exr:
-            write_exr(out / f"view_{v:03d}.exr", image)
-    save_cameras(out / "transforms.json", cameras, file_paths=names)
-    print(f"wrote {len(images)} views of {cameras.width}x{cameras.height} to {out}/")
+    empty = [v for v in range(len(images)) if not (images[v, ..., 3] > 0).any()]
+    if len(empty) == len(images):
+        # e.g. an asset far below the rasterizer's sub-pixel precision: nothing to write
+        where = args.cameras if args.cameras else (None if args.asset == "default" else args.asset)
+        raise WarptexError(f"no view covers a single pixel of the asset (extent "
+                           f"{float(np.ptp(scene.positions, axis=0).max()):.3g})", where)
+    if empty:
+        warnings.warn(f"{args.cameras or args.asset}: view(s) {empty[:10]} cover no pixel of the asset")
+    stage = folder.stage()
+    try:
+        names = []
+        for v, image in enumerate(images):
+            names.append(f"view_{v:03d}.png")
+            # PNG alpha is straight (unassociated) by the PNG spec: divide the coverage back out,
+            # read_targets multiplies it in again. EXR alpha is associated, so EXR keeps the render.
+            write_png(stage / names[-1], straight_alpha(image), bits=8, srgb=True)
+            if args.exr:
+                write_exr(stage / f"view_{v:03d}.exr", image)
+        save_cameras(stage / "transforms.json", cameras, file_paths=names)
+        folder.commit({"command": "render"})
+    except BaseException:
+        folder.abort()
+        raise
+    print(f"wrote {len(images)} views of {cameras.width}x{cameras.height} to {folder.path}/")
     return 0
 
 
@@ -143,19 +158,32 @@ def _same_aspect(h: int, w: int, H: int, W: int) -> bool:
     return abs(h * W / w - H) <= max(1.0, ASPECT_TOLERANCE * H) and abs(w * H / h - W) <= max(1.0, ASPECT_TOLERANCE * W)
 
 
-def _fit(image: np.ndarray, H: int, W: int, path, what: str) -> np.ndarray:
+def _fit(image: np.ndarray, H: int, W: int, path, what: str, original=None) -> np.ndarray:
     """`image` [h,w] or [h,w,C] at the camera's H x W: resized (with a warning) when only the size
     differs, an error naming the file when the aspect ratio differs."""
     h, w = image.shape[:2]
+    w0, h0 = original or (w, h)  # the file's size, when read_image already reduced it
+    if not _same_aspect(h0, w0, H, W):
+        raise WarptexError(f"{what} is {w0}x{h0} but the camera is {W}x{H} (another aspect ratio)", path)
+    if (w0, h0) != (W, H):
+        warnings.warn(f"{path}: {what} resized from {w0}x{h0} to the camera's {W}x{H}")
     if (h, w) == (H, W):
         return image
-    if not _same_aspect(h, w, H, W):
-        raise WarptexError(f"{what} is {w}x{h} but the camera is {W}x{H} (another aspect ratio)", path)
     from skimage.transform import resize
 
-    warnings.warn(f"{path}: {what} resized from {w}x{h} to the camera's {W}x{H}")
     return resize(image, (H, W) + image.shape[2:], order=1, anti_aliasing=h > H or w > W,
                   preserve_range=True).astype(np.float32)
+
+
+def _image_size(path) -> tuple[int, int] | None:
+    """(width, height) from the file's header, None when the header cannot tell (read_image then
+    names the problem)."""
+    from .cameras import _image_size as header_size
+
+    try:
+        return header_size(str(path))
+    except Exception:
+        return None
 
 
 def _raw_frames(json_path) -> list[dict]:
@@ -164,7 +192,9 @@ def _raw_frames(json_path) -> list[dict]:
     path = Path(json_path)
     if path.is_dir():
         path = path / "transforms.json"
-    return json.loads(path.read_text(encoding="utf-8"))["frames"]
+    from .cameras import read_json
+
+    return read_json(path, "camera file")["frames"]
 
 
 def read_targets(cameras, frames, json_path):
@@ -189,17 +219,24 @@ def read_targets(cameras, frames, json_path):
         raise WarptexError(f"{V} cameras but {named} frames name a target image"
                            + (f" (frame(s) {without} have no file_path)" if without else ""), json_file)
 
+    from .limits import check_view_pixels
+
+    check_view_pixels(V, W, H, 1, json_file)  # before the [V,H,W,3] allocation
     targets = np.zeros((V, H, W, 3), np.float32)
     masks = np.ones((V, H, W), np.float32)
+    no_alpha = []
     for v, (frame, raw) in enumerate(zip(frames, raw_frames)):
         path = frame.get("image_path")
         if path is None:
             raise WarptexError(f"target image not found (frame {v} of {json_file.name})", folder / raw["file_path"])
-        rgb, alpha = read_target(path)
+        original = _image_size(path)
+        rgb, alpha = read_target(path, reduce_to=(W, H))
+        if alpha is None and not (isinstance(raw.get("mask_path"), str) and raw["mask_path"]):
+            no_alpha.append(v)
         if alpha is None:
-            rgb = _fit(rgb, H, W, path, "image")
+            rgb = _fit(rgb, H, W, path, "image", original)
         else:
-            rgba = _fit(np.concatenate([rgb, alpha[..., None]], axis=-1), H, W, path, "image")
+            rgba = _fit(np.concatenate([rgb, alpha[..., None]], axis=-1), H, W, path, "image", original)
             rgb, alpha = rgba[..., :3], np.clip(rgba[..., 3], 0.0, 1.0)
             if not _is_exr(path):
                 rgb = rgb * alpha[..., None]
@@ -218,6 +255,18 @@ def read_targets(cameras, frames, json_path):
         targets[v] = rgb
         if mask is not None:
             masks[v] = np.clip(mask, 0.0, 1.0)
+            if not masks[v].any():
+                # the optimizer would refuse the camera later; the file at fault is this one
+                what = "mask" if isinstance(mask_name, str) and mask_name else "alpha channel (the mask)"
+                raise WarptexError(f"the {what} is 0 at every pixel: nothing of this target counts",
+                                   frame.get("mask_path") if what == "mask" else path)
+    if no_alpha:
+        # Not an error (a full-frame target is legitimate), but the background then counts as
+        # object, which is rarely what a generated RGB image means.
+        names = ", ".join(Path(frames[v]["image_path"]).name for v in no_alpha[:3])
+        more = f" and {len(no_alpha) - 3} more" if len(no_alpha) > 3 else ""
+        warnings.warn(f"{json_file}: target(s) {names}{more} have no alpha channel and no mask_path: every pixel "
+                      "of those frames is taken as the object, background included")
     return targets, masks
 
 
@@ -243,10 +292,13 @@ def optimize_job(args) -> int:
     from .config import preset
     from .initialization import initial_textures
     from .optimize import optimize
+    from .limits import check_view_pixels
     from .outputs import write_outputs
+    from .run_folder import OPTIMIZE_OUTPUTS, RunFolder
 
     # Every input is read and checked before any work; OUT is created only when the results exist.
-    out = check_out_dir(args.out, args.force)
+    folder = RunFolder(args.out, OPTIMIZE_OUTPUTS, force=args.force,
+                       inputs=_input_paths(args.asset, args.cameras)).check()
     overrides = {k: v for k, v in dict(steps=args.steps, texture_lr=args.texture_lr, grid_lr=args.grid_lr,
                                       uncertainty_lr=args.uncertainty_lr, seed=args.seed).items() if v is not None}
     maps = _parse_maps(args.maps)
@@ -257,14 +309,18 @@ def optimize_job(args) -> int:
     except ValueError as exc:
         raise WarptexError(str(exc)) from None
     device = resolve_device_arg(args.device)
+    cameras, frames = load_cameras(args.cameras)
+    check_view_pixels(len(cameras), cameras.width, cameras.height, args.supersample, args.cameras)
+    folder.inputs = _input_paths(args.asset, args.cameras, frames)
+    folder.check()
     scene = load_asset(args.asset)
     if getattr(args, "texture_size", None):
         from .resample import resample_scene_maps
 
         scene = resample_scene_maps(scene, args.texture_size)
-    cameras, frames = load_cameras(args.cameras)
     targets, masks = read_targets(cameras, frames, args.cameras)
-    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))
+    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False),
+                             engine=getattr(args, "engine", "warp"))
     have = [n for n in config.maps if renderer.textures.layouts[n].size > 0]
     if not have:
         raise WarptexError(f"the asset has none of the maps to optimize ({', '.join(config.maps)}): "
@@ -279,19 +335,45 @@ def optimize_job(args) -> int:
     except WarptexError as exc:
         # The optimizer's input errors (e.g. a camera that sees nothing) are about the cameras file.
         if exc.path is None:
-            raise WarptexError(exc.problem, args.cameras) from None
+            raise WarptexError(exc.problem + _targets_of(exc.problem, frames), args.cameras) from None
         raise
-    out = prepare_out_dir(out, force=True)
-    write_outputs(out, scene, renderer, cameras, targets, result, before_textures=start,
-                  fill_unseen=getattr(args, "fill_unseen", False), masks=masks, label=args.preset,
-                  run_info={"command": ["warptex", *getattr(args, "argv", [])], "asset": args.asset,
-                            "seconds": seconds})
+    losses = np.asarray([np.nan if v is None else v for v in result.history.get("loss", [])], np.float64)
+    if len(losses) and not np.isfinite(losses[-1]):
+        # A loss that overflowed or went NaN moves the textures by garbage: nothing worth writing.
+        raise WarptexError(f"the loss is not finite (at step {len(losses) - 1}; finite at "
+                           f"{int(np.isfinite(losses).sum())} of {len(losses)} steps): the targets' values or the "
+                           "learning rates are out of range", args.cameras)
+    stage = folder.stage()
+    try:
+        write_outputs(stage, scene, renderer, cameras, targets, result, before_textures=start,
+                      fill_unseen=getattr(args, "fill_unseen", False), masks=masks, label=args.preset,
+                      run_info={"command": ["warptex", *getattr(args, "argv", [])], "asset": args.asset,
+                                "seconds": seconds})
+        folder.commit({"command": "optimize", "interrupted": bool(result.interrupted),
+                       "steps_done": int(result.steps_done)})
+    except BaseException:
+        folder.abort()
+        raise
+    out = folder.path
     if result.interrupted:
         print(f"warptex: interrupted after {result.steps_done} of {config.steps} steps: the textures of the "
               f"last finished step are written to {out}/", file=sys.stderr)
         return 130
     print(f"done: {config.steps} steps; results in {out}/")
     return 0
+
+
+def _targets_of(problem: str, frames) -> str:
+    """' (targets: a.png, b.png)' for the views a 'camera(s) [i, j] ...' message names: the camera
+    and its target are at fault together, and the user fixes one of the two files."""
+    import re
+
+    found = re.match(r"camera\(s\) \[([\d, ]+)\]", problem)
+    if not found:
+        return ""
+    views = [int(v) for v in found.group(1).split(",") if v.strip()][:5]
+    names = [Path(frames[v]["image_path"]).name for v in views if v < len(frames) and frames[v].get("image_path")]
+    return f" (targets: {', '.join(names)})" if names else ""
 
 
 def _json_default(obj):
