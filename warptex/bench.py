@@ -404,7 +404,7 @@ def bench_main(args) -> None:
             raise WarptexError(f"--engine {args.engine}: the quality suites ({args.suite}) run on the Warp engine only")
         return quality_main(args, device, _device_name(device))
     if args.size not in SIZES:
-        raise ValueError(f"size {args.size!r} is for the quality suites ({', '.join(QUALITY_SUITES)}); "
+        raise WarptexError(f"size {args.size!r} is for the quality suites ({', '.join(QUALITY_SUITES)}); "
                          f"choose {', '.join(SIZES)}")
     size = SIZES[args.size]
     if getattr(args, "steps", None):
@@ -412,7 +412,7 @@ def bench_main(args) -> None:
     suites = SUITES if args.suite == "all" else (args.suite,)
     unknown = [x for x in suites if x not in SUITES + TIMING_SUITES]
     if unknown:
-        raise ValueError(f"unknown suite {unknown[0]!r}; choose {', '.join(SUITES + TIMING_SUITES)} or all")
+        raise WarptexError(f"unknown suite {unknown[0]!r}; choose {', '.join(SUITES + TIMING_SUITES)} or all")
     assets = getattr(args, "assets", None) or [None]
     progress = not getattr(args, "quiet", False)
     engine = getattr(args, "engine", None) or "warp"

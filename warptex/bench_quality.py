@@ -40,6 +40,17 @@ QUALITY_SUITES = ("clean", "rates", "misalign", "hallucinate", "colour", "lighti
 METRICS = ("train_psnr_masked", "heldout_psnr_masked", "train_ssim_masked", "heldout_ssim_masked", "texture_psnr")
 
 
+def point_light_rig():
+    """The quality suites' light rig, stated here so that their figures do not move with the
+    engine's default lighting: three directional lights and an ambient term."""
+    from .lights import LightRig
+
+    unit = lambda v: np.asarray(v, np.float32) / np.linalg.norm(v)  # noqa: E731
+    return LightRig(directions=np.stack([unit((0.5, 0.7, 0.5)), unit((-0.7, 0.2, 0.45)), unit((0.0, 0.55, -0.85))]),
+                    colors=np.array([[1.0, 0.96, 0.9], [0.3, 0.35, 0.42], [0.6, 0.6, 0.6]], np.float32),
+                    ambient=np.array([0.18, 0.19, 0.21], np.float32))
+
+
 def quality_case(asset, size: QualitySize, device, shader="lambert", seed=0, lights=None,
                  overrides: dict | None = None) -> SyntheticCase:
     """Clean renders of `asset` (a path, or None / 'default' for the bundled asset) with every base
@@ -55,7 +66,7 @@ def quality_case(asset, size: QualitySize, device, shader="lambert", seed=0, lig
     for m in scene.materials:
         if m.base_color is not None and m.base_color.shape[:2] != (size.texture, size.texture):
             m.base_color = resize_map(m.base_color, size.texture, size.texture)
-    renderer = Renderer(scene, shader=shader, device=device, lights=lights)
+    renderer = Renderer(scene, shader=shader, device=device, lights=lights or point_light_rig())
     center, radius = scene.bounding_sphere()
     train = fibonacci_cameras(center, radius, size.views, size.resolution, size.resolution)
     held = random_cameras(center, radius, size.heldout, size.resolution, size.resolution, seed=seed + 101,
