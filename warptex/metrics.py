@@ -171,13 +171,14 @@ def texture_psnr(a: np.ndarray, b: np.ndarray, valid: np.ndarray | None = None,
 
 
 def evaluate_views(renders: np.ndarray, references: np.ndarray, masks: np.ndarray,
-                   space: str = "srgb") -> dict:
+                   space: str = "srgb", with_flip: bool = True) -> dict:
     """All image metrics of renders against clean references, over the mask and the whole image.
 
     renders, references: [V,H,W,C] float linear, C >= 3 (only RGB is compared, so the [V,H,W,4]
     output of `Renderer.render_numpy` may be passed directly). masks: [V,H,W] object coverage.
     Returns {"psnr_masked", "psnr_full", "ssim_masked", "ssim_full", "flip_masked", "flip_full",
-    "views"}; the FLIP entries are None when flip_evaluator is missing.
+    "views"}; the FLIP entries are None when flip_evaluator is missing or with_flip is off (FLIP
+    runs on the CPU: 1 s per 12 x 128^2 here, more than the optimization itself on a GPU).
     """
     renders = np.asarray(renders)
     references = np.asarray(references)
@@ -192,7 +193,7 @@ def evaluate_views(renders: np.ndarray, references: np.ndarray, masks: np.ndarra
     result["psnr_full"] = psnr(a, b, space=space)
     result["ssim_masked"] = ssim(a, b, masks, space=space)
     result["ssim_full"] = ssim(a, b, space=space)
-    if _flip_module() is None:
+    if not with_flip or _flip_module() is None:
         result["flip_masked"] = result["flip_full"] = None
     else:
         result["flip_masked"] = flip(a, b, masks)

@@ -111,7 +111,7 @@ def evaluate(case: SyntheticCase, textures: Textures, renderer=None, with_flip: 
         reference = clean if renderer is case.renderer else renderer.render_numpy(cams, case.true_textures)
         render = renderer.render_numpy(cams, textures)
         mask = reference[..., 3]
-        metrics = evaluate_views(render[..., :3], reference[..., :3], mask)
+        metrics = evaluate_views(render[..., :3], reference[..., :3], mask, with_flip=with_flip)
         for key in ("psnr_masked", "psnr_full", "ssim_masked", "ssim_full", "flip_masked", "flip_full"):
             if with_flip or not key.startswith("flip"):
                 out[f"{split}_{key}"] = metrics.get(key)
