@@ -1,5 +1,6 @@
 """G-buffer kernel: per-pixel surface attributes (uv and its analytic screen derivatives, world
-position, camera-facing shading normal, material) from a visibility buffer, one launch for all views."""
+position, camera-facing shading normal, tangent frame where normal maps need one, material) from a
+visibility buffer, one launch for all views."""
 import warp as wp
 
 wp.set_module_options({"enable_backward": False})
@@ -16,6 +17,8 @@ def build_gbuffer(
     corner_normals: wp.array(dtype=wp.vec3),  # [3T]
     material_ids: wp.array(dtype=wp.int32),  # [T]
     has_uv: wp.array(dtype=wp.int32),  # [T]
+    corner_tangents: wp.array(dtype=wp.vec4),  # [3T] xyz + bitangent sign w (0: none), or [1] if has_tangents == 0
+    has_tangents: int,  # 0: no normal maps in the scene, no tangent work (out_tangent may be [1])
     camera_centers: wp.array(dtype=wp.vec3),  # [V] world
     world_to_camera: wp.array(dtype=wp.mat44),  # [V]
     intrinsics: wp.array(dtype=wp.vec4),  # [V] fx, fy, cx, cy
@@ -29,6 +32,7 @@ def build_gbuffer(
     out_uv_dx: wp.array(dtype=wp.vec2),
     out_uv_dy: wp.array(dtype=wp.vec2),
     out_depth: wp.array(dtype=wp.float32),
+    out_tangent: wp.array(dtype=wp.vec4),  # [V*H*W] unit, orthogonal to out_normal, flipped with it; w 0 = none
 ):
     p = wp.tid()
     t = vis_triangle[p]
@@ -41,6 +45,8 @@ def build_gbuffer(
         out_uv[p] = wp.vec2(0.0)
         out_uv_dx[p] = wp.vec2(0.0)
         out_uv_dy[p] = wp.vec2(0.0)
+        if has_tangents != 0:
+            out_tangent[p] = wp.vec4(0.0)
         return
     v = p // (height * width)
     rem = p - v * height * width
@@ -63,9 +69,29 @@ def build_gbuffer(
     else:
         # opposite corner normals can cancel: fall back to the geometric normal
         n = wp.normalize(wp.cross(w1 - w0, w2 - w0))
-    if wp.dot(n, camera_centers[v] - position) < 0.0:
+    flip = wp.dot(n, camera_centers[v] - position) < 0.0
+    if flip:
         n = -n
     out_normal[p] = n
+    if has_tangents != 0:
+        # Gram-Schmidt against the interpolated normal; on a back face the whole frame flips
+        # (T, B and N, as the glTF sample viewer does), which with B = cross(N, T) * w means -w.
+        tw = b0 * corner_tangents[3 * t] + bc[0] * corner_tangents[3 * t + 1] + bc[1] * corner_tangents[3 * t + 2]
+        tan = wp.vec3(tw[0], tw[1], tw[2])
+        tan = tan - n * wp.dot(n, tan)
+        sign = float(0.0)
+        if tw[3] > 1.0e-6:
+            sign = 1.0
+        elif tw[3] < -1.0e-6:
+            sign = -1.0
+        if has_uv[t] == 0 or sign == 0.0 or wp.length(tan) <= 1.0e-12:
+            sign = 0.0
+            tan = wp.vec3(0.0)
+        else:
+            tan = wp.normalize(tan)
+        if flip:
+            sign = -sign
+        out_tangent[p] = wp.vec4(tan[0], tan[1], tan[2], sign)
 
     uv = wp.vec2(0.0)
     uv_dx = wp.vec2(0.0)

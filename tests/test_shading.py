@@ -26,7 +26,7 @@ def custom_shader(surface: SurfaceSample, view_dir: wp.vec3, lights: LightRig, m
     return material.base_color * (w * w) + wp.vec3(material.roughness, material.metallic, 0.0) * 0.25
 
 
-def custom_reference(n, v, dirs, colors, ambient, mat):
+def custom_reference(n, v, dirs, colors, ambient, mat, env=None):
     w = 0.5 * (n @ dirs[0]) + 0.5
     extra = np.stack([mat["roughness"], mat["metallic"], np.zeros_like(w)], 1) * 0.25
     return mat["base_color"] * (w * w)[:, None] + extra
@@ -46,7 +46,9 @@ V, H, W = 2, 4, 5
 @pytest.fixture
 def scene(device, rng):
     """A hand-built G-buffer with 2 materials: base color only on 0, roughness only on 1,
-    metallic only on 0; a quarter of the pixels are background."""
+    metallic only on 0, occlusion on 0, normal and emissive maps on 1 (tangent w = 0 on some
+    pixels: no frame there); a quarter of the pixels are background. Lit by the default rig
+    (directional lights + the studio environment)."""
     p = V * H * W
     material = rng.integers(0, 2, p).astype(np.int32)
     material[rng.random(p) < 0.25] = -1
@@ -60,13 +62,21 @@ def scene(device, rng):
     uv = rng.uniform(-1, 2, (p, 2)).astype(np.float32)
     uv_dx = (rng.normal(size=(p, 2)) * 0.1).astype(np.float32)
     uv_dy = (rng.normal(size=(p, 2)) * 0.1).astype(np.float32)
-    shapes = {"base_color": [(6, 5), None], "roughness": [None, (4, 4)], "metallic": [(3, 3), None]}
+    tangent = np.cross(normal, rng.normal(size=(p, 3)))
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    tangent = np.concatenate([tangent, rng.choice([-1.0, 0.0, 1.0], (p, 1), p=[0.45, 0.1, 0.45])], 1).astype(np.float32)
+    shapes = {"base_color": [(6, 5), None], "roughness": [None, (4, 4)], "metallic": [(3, 3), None],
+              "normal": [None, (4, 6)], "occlusion": [(3, 4), None], "emissive": [None, (2, 3)]}
     maps, buffers = {}, {}
     for name, sh in shapes.items():
         layout = make_layout(name, sh)
         flat = rng.random(layout.size).astype(np.float32)
         if name == "roughness":
             flat = 0.3 + 0.7 * flat  # keep GGX peaks well conditioned in float32
+        if name == "normal":  # tangent-space normals within 45 degrees of +z, as baked maps are
+            flat = flat.reshape(-1, 3)
+            flat[:, 2] = 0.85 + 0.15 * flat[:, 2]
+            flat = flat.reshape(-1)
         buffers[name] = TextureSetBuffer(layout, device)
         buffers[name].upload(flat)
         maps[name] = ref.build_mips(flat, layout)
@@ -76,8 +86,8 @@ def scene(device, rng):
         roughness_factor=np.array([0.6, 1.0], np.float32),
         emissive_factor=np.array([[0.0, 0.0, 0.0], [0.05, 0.02, 0.0]], np.float32),
     )
-    return dict(material=material, position=position, normal=normal, uv=uv, uv_dx=uv_dx, uv_dy=uv_dy,
-                cams=cams, maps=maps, buffers=buffers, factors=factors, lights=default_light_rig())
+    return dict(material=material, position=position, normal=normal, tangent=tangent, uv=uv, uv_dx=uv_dx,
+                uv_dy=uv_dy, cams=cams, maps=maps, buffers=buffers, factors=factors, lights=default_light_rig())
 
 
 def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0, cache_mode=0, cache=None):
@@ -87,9 +97,9 @@ def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0, cache_mode=0,
     cache = cache if cache is not None else wp.zeros(1, dtype=wp.vec2, device=device)
     wp.launch(make_shade_kernel(shader_func), dim=V * H * W, device=device, inputs=[
         arr(s["material"], wp.int32), arr(s["position"], wp.vec3), arr(s["normal"], wp.vec3),
-        arr(s["uv"], wp.vec2), arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2),
+        arr(s["tangent"], wp.vec4), arr(s["uv"], wp.vec2), arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2),
         arr(s["cams"], wp.vec3), H, W,
-        s["buffers"]["base_color"].struct, s["buffers"]["roughness"].struct, s["buffers"]["metallic"].struct,
+        *[s["buffers"][n].struct for n in ("base_color", "roughness", "metallic", "normal", "occlusion", "emissive")],
         arr(f["base_color_factor"], wp.vec4), arr(f["metallic_factor"], float),
         arr(f["roughness_factor"], float), arr(f["emissive_factor"], wp.vec3),
         s["lights"].to_warp(device), exposure, tonemap, cache, cache_mode, out])
@@ -100,11 +110,13 @@ def reference_shade(scene, shader, exposure=0.0, tonemap=0):
     s = scene
     return ref.shade(s["material"], s["position"], s["normal"], s["uv"], s["uv_dx"], s["uv_dy"], s["cams"],
                      H, W, s["maps"], lights=s["lights"], exposure=exposure, tonemap=tonemap, shader=shader,
-                     **s["factors"])
+                     tangent=s["tangent"], **s["factors"])
 
 
+@pytest.mark.parametrize("environment", ["studio", "none"])
 @pytest.mark.parametrize("name", SHADER_NAMES)
-def test_builtin_shader_matches_reference(name, scene, device):
+def test_builtin_shader_matches_reference(name, environment, scene, device):
+    scene["lights"] = default_light_rig(environment=environment)
     got = run_shade(scene, shader_by_name(name), device, exposure=0.5)
     expected = reference_shade(scene, ref.SHADERS[name], exposure=0.5)
     np.testing.assert_allclose(got, expected, rtol=1e-4, atol=1e-4)

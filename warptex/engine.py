@@ -17,7 +17,7 @@ from .kernels.shading import DEFAULT_LAUNCH_BOUNDS, make_shade_kernel, shader_by
 from .lights import LightRig, default_light_rig
 from .rasterizer import TileRasterizer, gbuffer
 from .texture_set import TextureSetBuffer
-from .textures import MAP_NAMES, Textures
+from .textures import FIXED_MAP_NAMES, MAP_NAMES, Textures
 
 TONEMAPS = {"none": 0, "aces": 1}
 
@@ -42,7 +42,8 @@ class Renderer:
     scene:       warptex.Scene
     shader:      "unlit" | "lambert" | "standard" | "specular" | "toon", or a @wp.func with the
                  shader signature (kernels/shading.py)
-    lights:      LightRig (default: `default_light_rig()`, a 3-light studio rig + ambient)
+    lights:      LightRig (default: `default_light_rig()`, a 3-light rig lit by the bundled studio
+                 environment; `default_light_rig(environment=...)` for an .exr / .hdr or "none")
     supersample: anti-aliasing factor k (k x k samples per pixel, box-resolved)
     exposure:    EV stops;  tonemap: "none" | "aces"
     ldr:         clamp the frame to [0, 1] like an 8-bit framebuffer (to match LDR targets such
@@ -92,6 +93,17 @@ class Renderer:
         self._roughness_factor = wp.array(np.array([m.roughness_factor for m in mats], np.float32), dtype=float, device=d)
         self._emissive_factor = wp.array(np.array([m.emissive_factor for m in mats], np.float32).reshape(-1, 3),
                                          dtype=wp.vec3, device=d)
+        # Normal and occlusion maps are fixed: uploaded once, never part of `textures`.
+        fixed = Textures.from_scene(scene, FIXED_MAP_NAMES)
+        self._fixed_maps = {n: TextureSetBuffer(fixed.layouts[n], d) for n in FIXED_MAP_NAMES}
+        for n in FIXED_MAP_NAMES:
+            self._fixed_maps[n].upload(fixed[n])
+        # Tangent frames only where a normal map needs them: no normal map, no tangent work.
+        tangents = scene.ensure_tangents()
+        self._tangents = None
+        if tangents is not None and fixed.layouts["normal"].size > 0:
+            self._tangents = wp.array(np.asarray(tangents, np.float32).reshape(3 * T, 4), dtype=wp.vec4, device=d)
+        self._no_tangent = wp.zeros(1, dtype=wp.vec4, device=d)
 
         self.textures = Textures.from_scene(scene)
         """The asset's own maps (the optimizer's starting point, part of the engine protocol)."""
@@ -153,7 +165,7 @@ class Renderer:
                                          cams.near, cams.far, cull_backfaces=self.cull_backfaces)
             centers = wp.array(cams.centers().astype(np.float32), dtype=wp.vec3, device=self.device)
             gb = gbuffer(vis, self._positions, self._triangles, self._uvs, self._normals, self._material_ids,
-                         self._has_uv, centers, w2c, K)
+                         self._has_uv, centers, w2c, K, corner_tangents=self._tangents)
             gb.camera_centers = centers
             if len(self._gbuffers) > 32:  # camera batches (train batches, held-out, preview) stay cached
                 self._gbuffers.pop(next(iter(self._gbuffers)))
@@ -187,9 +199,12 @@ class Renderer:
         mode = self._cache_mode(gb)
         shaded = wp.empty(n_samples, dtype=wp.vec4, device=self.device)
         wp.launch(self._shade, dim=n_samples, device=self.device, block_dim=self.shade_block_dim,
-                  inputs=[gb.material, gb.position, gb.normal, gb.uv, gb.uv_dx, gb.uv_dy, gb.camera_centers,
-                          gb.height, gb.width, self._maps["base_color"].struct, self._maps["roughness"].struct,
-                          self._maps["metallic"].struct, self._base_color_factor, self._metallic_factor,
+                  inputs=[gb.material, gb.position, gb.normal,
+                          gb.tangent if gb.tangent is not None else self._no_tangent, gb.uv, gb.uv_dx, gb.uv_dy,
+                          gb.camera_centers, gb.height, gb.width, self._maps["base_color"].struct,
+                          self._maps["roughness"].struct, self._maps["metallic"].struct,
+                          self._fixed_maps["normal"].struct, self._fixed_maps["occlusion"].struct,
+                          self._maps["emissive"].struct, self._base_color_factor, self._metallic_factor,
                           self._roughness_factor, self._emissive_factor, self._lights, self.exposure,
                           self.tonemap, gb.sample_cache if mode else self._no_cache, mode, shaded])
         if self.ldr:  # per sample, before the resolve, as an LDR render target would

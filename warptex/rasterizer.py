@@ -40,6 +40,7 @@ class GBuffer:
     views: int
     height: int
     width: int
+    tangent: wp.array | None = None  # vec4 world tangent + bitangent sign (w 0: none); None: no normal maps
     # Set by the engine that owns the G-buffer: its camera centres, and its cache of raw
     # roughness / metallic samples with the map versions it holds and the versions last rendered.
     camera_centers: wp.array | None = None
@@ -179,13 +180,16 @@ def gbuffer(
     camera_centers: wp.array,
     world_to_camera: np.ndarray,
     intrinsics: np.ndarray,
+    corner_tangents: wp.array | None = None,
 ) -> GBuffer:
     """Surface attributes of every pixel of `vis`, on vis's device.
 
     positions: wp.array(vec3) [N]; triangles: wp.array(vec3i) [T]; corner_uvs: wp.array(vec2) [3T]
     (corner k of triangle t at 3t+k); corner_normals: wp.array(vec3) [3T]; material_ids, has_uv:
     wp.array(int32) [T]; camera_centers: wp.array(vec3) [V] world; world_to_camera [V,4,4] and
-    intrinsics [V,4] float32 as given to TileRasterizer.rasterize.
+    intrinsics [V,4] float32 as given to TileRasterizer.rasterize. corner_tangents:
+    wp.array(vec4) [3T] (xyz, w = bitangent sign, 0 = none) when the scene has normal maps; the
+    G-buffer's `tangent` is None without them.
     """
     world_to_camera, intrinsics = _camera_arrays(world_to_camera, intrinsics)
     device = vis.triangle.device
@@ -194,14 +198,19 @@ def gbuffer(
         wp.empty(n, dtype=dtype, device=device)
         for dtype in (wp.int32, wp.int32, wp.vec3, wp.vec3, wp.vec2, wp.vec2, wp.vec2, wp.float32)
     ]
+    has_tangents = corner_tangents is not None
+    tangent = wp.empty(n if has_tangents else 1, dtype=wp.vec4, device=device)
+    if not has_tangents:
+        corner_tangents = wp.zeros(1, dtype=wp.vec4, device=device)
     wp.launch(
         gbuffer_kernels.build_gbuffer,
         dim=n,
         inputs=[vis.triangle, vis.barycentric, vis.depth, positions, triangles, corner_uvs, corner_normals,
-                material_ids, has_uv, camera_centers, wp.array(world_to_camera, dtype=wp.mat44, device=device),
+                material_ids, has_uv, corner_tangents, int(has_tangents), camera_centers, wp.array(world_to_camera, dtype=wp.mat44, device=device),
                 wp.array(intrinsics, dtype=wp.vec4, device=device), vis.height, vis.width],
-        outputs=out,
+        outputs=out + [tangent],
         device=device,
     )  # fmt: skip
     triangle, material, position, normal, uv, uv_dx, uv_dy, depth = out
-    return GBuffer(triangle, material, position, normal, uv, uv_dx, uv_dy, depth, vis.views, vis.height, vis.width)
+    return GBuffer(triangle, material, position, normal, uv, uv_dx, uv_dy, depth, vis.views, vis.height, vis.width,
+                   tangent=tangent if has_tangents else None)

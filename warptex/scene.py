@@ -34,9 +34,9 @@ class Material:
     base_color: np.ndarray | None = None  # [Ht, Wt, 3] float32 linear (decoded from sRGB)
     roughness: np.ndarray | None = None  # [Ht, Wt] float32 (metallicRoughness G)
     metallic: np.ndarray | None = None  # [Ht, Wt] float32 (metallicRoughness B)
-    normal: np.ndarray | None = None  # [Hn, Wn, 3] float32 0..1 as stored (tangent-space), export only
-    occlusion: np.ndarray | None = None  # [Ho, Wo] float32 (R channel), export only
-    emissive: np.ndarray | None = None  # [He, We, 3] float32 linear, export only
+    normal: np.ndarray | None = None  # [Hn, Wn, 3] float32 0..1 as stored (tangent-space), shaded, never optimized
+    occlusion: np.ndarray | None = None  # [Ho, Wo] float32 (R channel), shaded, never optimized
+    emissive: np.ndarray | None = None  # [He, We, 3] float32 linear, emissive factor baked in (factor then 1)
     # --- kept so that the exporter can write the asset back faithfully
     base_color_alpha: np.ndarray | None = None  # [Ht, Wt] float32 alpha of the base color texture
     metallic_roughness_r: np.ndarray | None = None  # [Ht, Wt] R of the packed texture (often occlusion)
@@ -47,8 +47,9 @@ class Material:
     source_material: object | None = None  # the trimesh material it came from (original images)
 
     def has_maps(self) -> bool:
-        """True when the material has at least one optimizable map."""
-        return any(m is not None for m in (self.base_color, self.roughness, self.metallic))
+        """True when the material has at least one map (optimizable or not): its parts need UVs."""
+        return any(m is not None for m in (self.base_color, self.roughness, self.metallic, self.emissive,
+                                           self.normal, self.occlusion))
 
 
 @dataclass
@@ -66,6 +67,27 @@ class Scene:
     path: str | None = None
     # trimesh geometry name -> index into materials (what the exporter rewrites)
     geometry_materials: dict = field(default_factory=dict)
+    # [T, 3, 4] float32 per-corner tangents (xyz unit, w = bitangent sign, glTF) for triangles of
+    # normal-mapped materials (the file's TANGENT, else computed from the UVs); zeros elsewhere.
+    # None: no material has a normal map (or not computed yet: `ensure_tangents`).
+    tangents: np.ndarray | None = None
+
+    def needs_tangents(self) -> np.ndarray:
+        """[T] bool: triangles with UVs whose material has a normal map."""
+        mapped = np.array([m.normal is not None for m in self.materials], bool)
+        return mapped[self.material_ids] & np.asarray(self.has_uv, bool) if len(mapped) else np.zeros(0, bool)
+
+    def ensure_tangents(self) -> np.ndarray | None:
+        """The per-corner tangents, computed from the UVs (warptex.tangents) where the scene has a
+        normal-mapped triangle and none were loaded; None when no triangle needs them."""
+        need = self.needs_tangents()
+        if not need.any():
+            return self.tangents
+        if self.tangents is None:
+            from .tangents import compute_tangents
+
+            self.tangents = compute_tangents(self.positions, self.triangles, self.uvs, self.normals, need)
+        return self.tangents
 
     @property
     def triangle_count(self) -> int:
@@ -162,13 +184,21 @@ def _convert_material(mat, name: str, path, max_size: int) -> Material:
             if orig:
                 out.original_sizes["metallic_roughness"] = orig
         if mat.normalTexture is not None:
-            out.normal = _rgb(_image_array(mat.normalTexture))[0]
+            out.normal, _ = _limit_size(_rgb(_image_array(mat.normalTexture))[0], "normal", path, max_size)
         if mat.occlusionTexture is not None:
-            out.occlusion = np.ascontiguousarray(_image_array(mat.occlusionTexture)[:, :, 0])
-        if mat.emissiveTexture is not None:
-            out.emissive = srgb_to_linear(_rgb(_image_array(mat.emissiveTexture))[0])
+            occlusion = np.ascontiguousarray(_image_array(mat.occlusionTexture)[:, :, 0])
+            out.occlusion, _ = _limit_size(occlusion, "occlusion", path, max_size)
         if mat.emissiveFactor is not None:
             out.emissive_factor = np.asarray(mat.emissiveFactor, np.float32).reshape(3)
+        if mat.emissiveTexture is not None:
+            # glTF: emission = texture * factor. The factor is baked in like the other maps', so
+            # a mostly black map with factor [1, 1, 1] (Khronos' WaterBottle) stays mostly black.
+            emissive, orig = _limit_size(srgb_to_linear(_rgb(_image_array(mat.emissiveTexture))[0]), "emissive",
+                                         path, max_size)
+            out.emissive = np.ascontiguousarray(emissive * out.emissive_factor, np.float32)
+            out.emissive_factor = np.ones(3, np.float32)
+            if orig:
+                out.original_sizes["emissive"] = orig
         out.alpha_mode = mat.alphaMode
         out.alpha_cutoff = None if mat.alphaCutoff is None else float(mat.alphaCutoff)
         out.double_sided = bool(mat.doubleSided)
@@ -247,14 +277,15 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
     _check_referenced_images(p)
     try:
         # process=False: keep the file's vertices exactly (no merging), so that export is faithful
-        src = trimesh.load(str(p), force="scene", process=False)
+        src = _load_trimesh(p)
     except Exception as e:
         raise WarptexError(f"cannot load as a mesh ({type(e).__name__}: {e})", path) from e
 
     materials: list[Material] = []
     material_index: dict[int, int] = {}  # id(trimesh material) -> index; glTF primitives share them
     geometry_materials: dict[str, int] = {}
-    parts = []  # (world positions [n,3] f64, faces [t,3], uv [t,3,2] | None, normals [t,3,3] | None, mid, name)
+    parts = []  # (world positions [n,3] f64, faces [t,3], uv [t,3,2] | None, normals [t,3,3] | None, mid, name,
+    #            tangents [t,3,4] | None)
     skipped = set()
 
     for node in src.graph.nodes_geometry:
@@ -302,13 +333,25 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
             if vn.shape == verts.shape:
                 corner_n = (vn @ np.linalg.inv(transform[:3, :3])).reshape(-1, 3)[faces.reshape(-1)]
                 corner_n = corner_n.reshape(-1, 3, 3)
+        corner_t = None
+        from .tangents import LOADED_NAME
+
+        file_t = getattr(geom, "vertex_attributes", {}).get(LOADED_NAME)
+        if file_t is not None and np.shape(file_t) == (len(verts), 4) and np.all(np.isfinite(file_t)):
+            file_t = np.asarray(file_t, np.float64)
+            tw = file_t[:, :3] @ transform[:3, :3].T
+            tw /= np.maximum(np.linalg.norm(tw, axis=1, keepdims=True), 1e-20)
+            # a mirroring transform reverses the handedness of the frame
+            w = np.where(file_t[:, 3] < 0, -1.0, 1.0) * np.sign(np.linalg.det(transform[:3, :3]) or 1.0)
+            corner_t = np.concatenate([tw, w[:, None]], axis=1)[faces]
         if np.linalg.det(transform[:3, :3]) < 0:
             # a mirroring node transform turns the winding inside out; glTF flips it back
             order = [0, 2, 1]
             faces = faces[:, order]
             corner_uv = None if corner_uv is None else corner_uv[:, order]
             corner_n = None if corner_n is None else corner_n[:, order]
-        parts.append((world, faces, corner_uv, corner_n, mid, gname))
+            corner_t = None if corner_t is None else corner_t[:, order]
+        parts.append((world, faces, corner_uv, corner_n, mid, gname, corner_t))
 
     if not parts:
         raise WarptexError("contains no triangle meshes", path)
@@ -324,9 +367,9 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
     if missing:
         warnings.warn(f"{path}: textured mesh(es) {missing} have no UVs; shaded with material factors only")
 
-    positions, triangles, uvs, normals, mids, has_uv = [], [], [], [], [], []
+    positions, triangles, uvs, normals, mids, has_uv, tangents, file_tangents = [], [], [], [], [], [], [], []
     base = 0
-    for world, faces, corner_uv, corner_n, mid, _ in parts:
+    for world, faces, corner_uv, corner_n, mid, _, corner_t in parts:
         t = len(faces)
         positions.append(world)
         triangles.append(faces + base)
@@ -336,12 +379,16 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
         has_uv.append(np.full(t, textured))
         normals.append(corner_n if corner_n is not None else np.full((t, 3, 3), np.nan))
         mids.append(np.full(t, mid))
+        tangents.append(corner_t if corner_t is not None and textured else np.zeros((t, 3, 4)))
+        file_tangents.append(np.full(t, corner_t is not None and textured))
     positions = np.concatenate(positions)
     triangles = np.concatenate(triangles)
     uvs = np.concatenate(uvs)
     normals = np.concatenate(normals)
     mids = np.concatenate(mids)
     has_uv = np.concatenate(has_uv)
+    tangents = np.concatenate(tangents)
+    file_tangents = np.concatenate(file_tangents)
 
     corners = positions[triangles]  # [T, 3, 3] float64
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
@@ -355,6 +402,7 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
         warnings.warn(f"{path}: dropped {int(degenerate.sum())} degenerate (zero-area) triangles", stacklevel=2)
         keep = ~degenerate
         triangles, uvs, normals, mids, has_uv = triangles[keep], uvs[keep], normals[keep], mids[keep], has_uv[keep]
+        tangents, file_tangents = tangents[keep], file_tangents[keep]
         cross, twice_area = cross[keep], twice_area[keep]
 
     face_n = cross / twice_area[:, None]
@@ -363,7 +411,7 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
     normals = np.where(bad, face_n[:, None, :], normals / np.where(bad, 1.0, length))
 
     used, inverse = np.unique(triangles, return_inverse=True)
-    return Scene(
+    scene = Scene(
         positions=np.ascontiguousarray(positions[used], np.float32),
         triangles=np.ascontiguousarray(inverse.reshape(-1, 3), np.int32),
         uvs=np.ascontiguousarray(uvs, np.float32),
@@ -375,3 +423,33 @@ def load_scene(path: str | os.PathLike, max_texture_size: int = MAX_TEXTURE_SIZE
         path=str(path),
         geometry_materials=geometry_materials,
     )
+    need = scene.needs_tangents()
+    if need.any():
+        from .tangents import compute_tangents
+
+        computed = compute_tangents(scene.positions, scene.triangles, scene.uvs, scene.normals, need & ~file_tangents)
+        # the file's tangents, made orthogonal to the corner normals (the shading frame needs it)
+        t = tangents[:, :, :3]
+        t = t - scene.normals * np.sum(scene.normals * t, axis=2, keepdims=True)
+        t /= np.maximum(np.linalg.norm(t, axis=2, keepdims=True), 1e-20)
+        keep = (need & file_tangents)[:, None, None]
+        scene.tangents = np.where(keep, np.concatenate([t, tangents[:, :, 3:]], axis=2), computed).astype(np.float32)
+    return scene
+
+
+def _load_trimesh(p: Path):
+    """trimesh's scene of a file, with glTF TANGENT attributes kept (warptex.tangents)."""
+    import io
+
+    import trimesh
+
+    suffix = p.suffix.lower()
+    if suffix in (".glb", ".gltf"):
+        from .tangents import with_loadable_tangents
+
+        data = with_loadable_tangents(p.read_bytes(), suffix == ".glb")
+        if data is not None:
+            resolver = trimesh.resolvers.FilePathResolver(str(p))
+            return trimesh.load(io.BytesIO(data), file_type=suffix[1:], force="scene", process=False,
+                                resolver=resolver)
+    return trimesh.load(str(p), force="scene", process=False)

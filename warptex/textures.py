@@ -9,10 +9,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-MAP_NAMES = ("base_color", "roughness", "metallic")
-MAP_CHANNELS = {"base_color": 3, "roughness": 1, "metallic": 1}
+MAP_NAMES = ("base_color", "roughness", "metallic", "emissive")
+"""The optimizable maps (emissive only when asked for: OptimizeConfig.maps leaves it out)."""
+FIXED_MAP_NAMES = ("normal", "occlusion")
+"""Maps the engine samples but the optimizer never changes: they describe geometry and cavities,
+which the targets cannot correct, and the exporter writes them back unchanged."""
+MAP_CHANNELS = {"base_color": 3, "roughness": 1, "metallic": 1, "emissive": 3, "normal": 3, "occlusion": 1}
 # Valid value range of each map, used to clamp after every optimizer update.
-MAP_RANGE = {"base_color": (0.0, 1.0), "roughness": (0.0, 1.0), "metallic": (0.0, 1.0)}
+MAP_RANGE = {"base_color": (0.0, 1.0), "roughness": (0.0, 1.0), "metallic": (0.0, 1.0), "emissive": (0.0, 1.0)}
 MAX_MIP_LEVELS = 14  # 8192^2 needs 14 levels
 
 
@@ -111,10 +115,10 @@ class Textures:
         self.layouts = layouts
 
     @classmethod
-    def from_scene(cls, scene) -> "Textures":
-        """Pack every material's base color, roughness and metallic maps (linear float32)."""
+    def from_scene(cls, scene, names=MAP_NAMES) -> "Textures":
+        """Pack every material's maps of `names` (default: the optimizable ones; linear float32)."""
         data, layouts = {}, {}
-        for name in MAP_NAMES:
+        for name in names:
             maps = [getattr(mat, name) for mat in scene.materials]
             layout = make_layout(name, [None if a is None else a.shape[:2] for a in maps])
             flat = np.zeros(layout.size, np.float32)
@@ -127,7 +131,7 @@ class Textures:
 
     def names(self) -> list[str]:
         """Map kinds that at least one material has."""
-        return [n for n in MAP_NAMES if self.layouts[n].size > 0]
+        return [n for n in self.layouts if self.layouts[n].size > 0]
 
     def image(self, name: str, material: int) -> np.ndarray | None:
         """Material's map as an image view [Ht, Wt, C] (C = 3) or [Ht, Wt] (C = 1)."""
@@ -143,7 +147,7 @@ class Textures:
 
     def to_scene(self, scene) -> None:
         """Write the maps back into the scene's materials (copies)."""
-        for name in MAP_NAMES:
+        for name in self.layouts:
             for m, mat in enumerate(scene.materials):
                 img = self.image(name, m)
                 if img is not None:

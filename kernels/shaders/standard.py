@@ -1,10 +1,12 @@
 """Unity Standard (metallic setup): GGX / height-correlated Smith / Schlick specular, Lambert diffuse,
-uniform ambient with a Unity-style ambient specular term. `pbr_lighting` is shared with specular.py.
+uniform ambient with a Unity-style ambient specular term, and image-based lighting (SH9 diffuse +
+split-sum specular) when the rig has an environment. `pbr_lighting` is shared with specular.py.
 """
 import warp as wp
 
 wp.set_module_options({"enable_backward": False})
 
+from ..environment import environment_lighting  # noqa: E402
 from ..shading import LightRig, MaterialSample, SurfaceSample  # noqa: E402
 
 MIN_ROUGHNESS = wp.constant(0.045)  # perceptual; below this GGX is a near-delta and float32 breaks
@@ -39,6 +41,7 @@ def pbr_lighting(
     ambient = ambient * occlusion * (diffuse_albedo + lerp(f0, grazing, (1 - n.v)^5) / (alpha^2 + 1))
         grazing = saturate(1 - perceptual_roughness + reflectivity)  (Unity's FresnelLerp and
         surfaceReduction, with the uniform ambient standing in for the reflection probe)
+    ibl     = occlusion * environment_lighting(...)  (kernels/environment.py; 0 without an environment)
     """
     n = surface.normal
     nv = wp.max(wp.dot(n, view_dir), 1.0e-4)
@@ -60,7 +63,11 @@ def pbr_lighting(
             color = color + wp.cw_mul(lights.colors[i], diffuse_albedo + fresnel * (PI * ndf * vis)) * nl
     grazing = wp.clamp(1.0 - pr + reflectivity, 0.0, 1.0)
     ambient_spec = (f0 + (wp.vec3(grazing) - f0) * pow5(1.0 - nv)) / (a2 + 1.0)
-    return color + wp.cw_mul(lights.ambient, diffuse_albedo + ambient_spec) * occlusion
+    indirect = wp.cw_mul(lights.ambient, diffuse_albedo + ambient_spec)
+    if lights.environment.levels > 0:
+        indirect = indirect + environment_lighting(lights.environment, n, view_dir, diffuse_albedo, f0,
+                                                   perceptual_roughness)
+    return color + indirect * occlusion
 
 
 @wp.func

@@ -125,10 +125,12 @@ def rasterize(positions, triangles, world_to_camera, intrinsics, width, height, 
 
 
 def gbuffer(triangle, barycentric, depth, positions, triangles, corner_uvs, corner_normals, material_ids, has_uv,
-            camera_centers, world_to_camera, intrinsics):
+            camera_centers, world_to_camera, intrinsics, corner_tangents=None):
     """Reference G-buffer from a visibility buffer given as [V,H,W] / [V,H,W,2] arrays. corner_uvs
     [T,3,2], corner_normals [T,3,3], material_ids [T], has_uv [T] bool, camera_centers [V,3].
     uv derivatives by the quotient rule on b_k = L_k / sum L, L = adj([P0 P1 P2]) r (camera space).
+    corner_tangents [T,3,4] or None: adds "tangent" [V,H,W,4] (interpolated, orthogonal to the
+    normal, unit, flipped with it; w = sign, 0 where none).
     Returns dict of float64 arrays shaped [V,H,W,C] (material [V,H,W] int32)."""
     views, height, width = triangle.shape
     positions = np.asarray(positions, np.float64)
@@ -137,6 +139,8 @@ def gbuffer(triangle, barycentric, depth, positions, triangles, corner_uvs, corn
                normal=np.zeros((views, height, width, 3)), uv=np.zeros((views, height, width, 2)),
                uv_dx=np.zeros((views, height, width, 2)), uv_dy=np.zeros((views, height, width, 2)),
                depth=np.asarray(depth, np.float64).copy())  # fmt: skip
+    if corner_tangents is not None:
+        out["tangent"] = np.zeros((views, height, width, 4))
     camera = transform(positions, world_to_camera)
     for v in range(views):
         fx, fy, cx, cy = (float(a) for a in intrinsics[v])
@@ -151,8 +155,15 @@ def gbuffer(triangle, barycentric, depth, positions, triangles, corner_uvs, corn
                 w = positions[triangles[t]]
                 n = np.cross(w[1] - w[0], w[2] - w[0])
             n = n / np.linalg.norm(n)
-            if np.dot(n, camera_centers[v] - pos) < 0:
+            flip = np.dot(n, camera_centers[v] - pos) < 0
+            if flip:
                 n = -n
+            if corner_tangents is not None and has_uv[t]:
+                tw = b @ np.asarray(corner_tangents[t], np.float64)
+                tan = tw[:3] - n * np.dot(n, tw[:3])
+                sign = 0.0 if abs(tw[3]) <= 1e-6 else np.sign(tw[3])
+                if np.linalg.norm(tan) > 1e-12 and sign != 0:
+                    out["tangent"][v, y, x] = [*(tan / np.linalg.norm(tan)), -sign if flip else sign]
             out["material"][v, y, x] = material_ids[t]
             out["position"][v, y, x] = pos
             out["normal"][v, y, x] = n

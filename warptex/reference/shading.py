@@ -1,5 +1,6 @@
-"""numpy references (float64) of kernels/sampling.py, kernels/shading.py, kernels/shaders/ and
-kernels/post.py. Vectorized over N shading points; lights are [L,3] arrays."""
+"""numpy references (float64) of kernels/sampling.py, kernels/shading.py, kernels/shaders/,
+kernels/environment.py and kernels/post.py. Vectorized over N shading points; lights are [L,3]
+arrays; `env` is None or `warptex.lights.Environment.tables()`."""
 from __future__ import annotations
 
 import numpy as np
@@ -84,6 +85,92 @@ def sample_trilinear(chain, mip: MipLayout, material, uv, uv_dx, uv_dy) -> np.nd
     return np.where(t > 0, c0 + (c1 - c0) * t, c0)
 
 
+# --- image-based lighting (kernels/environment.py) -------------------------------------------
+
+SH_CONSTANTS = (0.282095, 0.488603, 1.092548, 0.315392, 0.546274)
+
+
+def sh9_irradiance(env, n):
+    """[N,3] irradiance / pi at unit normals n [N,3]."""
+    x, y, z = n[:, 0], n[:, 1], n[:, 2]
+    a, b, c, d, e = SH_CONSTANTS
+    basis = np.stack([np.full_like(x, a), b * y, b * z, b * x, c * x * y, c * y * z, d * (3 * z * z - 1),
+                      c * x * z, e * (x * x - y * y)], 1)
+    return np.maximum(basis @ np.asarray(env["sh"], np.float64), 0.0)
+
+
+def equirect_uv(d):
+    return np.stack([0.5 + np.arctan2(d[:, 0], -d[:, 2]) / (2 * np.pi), np.arccos(np.clip(d[:, 1], -1, 1)) / np.pi], 1)
+
+
+def sample_equirect(img, uv):
+    """[N,3] bilinear samples of img [h,w,3]: u wraps, v clamps."""
+    h, w = img.shape[:2]
+    sx = (uv[:, 0] - np.floor(uv[:, 0])) * w - 0.5
+    sy = np.clip(uv[:, 1] * h - 0.5, 0.0, h - 1)
+    fx, fy = np.floor(sx), np.floor(sy)
+    tx, ty = (sx - fx)[:, None], (sy - fy)[:, None]
+    x0 = fx.astype(int) % w
+    x1 = (x0 + 1) % w
+    y0 = fy.astype(int)
+    y1 = np.minimum(y0 + 1, h - 1)
+    top = img[y0, x0] * (1 - tx) + img[y0, x1] * tx
+    bottom = img[y1, x0] * (1 - tx) + img[y1, x1] * tx
+    return top * (1 - ty) + bottom * ty
+
+
+def prefiltered_radiance(env, d, perceptual_roughness):
+    levels = env["levels"]
+    lod = np.clip(perceptual_roughness, 0.0, 1.0) * (len(levels) - 1)
+    l0 = np.floor(lod).astype(int)
+    t = (lod - l0)[:, None]
+    uv = equirect_uv(d)
+    out = np.zeros((len(d), 3))
+    for lv in range(len(levels)):
+        here = l0 == lv
+        if here.any():
+            c0 = sample_equirect(np.asarray(levels[lv], np.float64), uv[here])
+            c1 = sample_equirect(np.asarray(levels[min(lv + 1, len(levels) - 1)], np.float64), uv[here])
+            out[here] = np.where(t[here] > 0, c0 + (c1 - c0) * t[here], c0)
+    return out
+
+
+def split_sum_brdf(env, nv, perceptual_roughness):
+    """[N,2] (A, B) bilinear in the table (rows roughness, columns n.v)."""
+    table = np.asarray(env["brdf"], np.float64)
+    s = table.shape[0]
+    fx = np.clip(nv, 0, 1) * (s - 1)
+    fy = np.clip(perceptual_roughness, 0, 1) * (s - 1)
+    x0 = np.minimum(fx.astype(int), s - 2)
+    y0 = np.minimum(fy.astype(int), s - 2)
+    tx, ty = (fx - x0)[:, None], (fy - y0)[:, None]
+    top = table[y0, x0] * (1 - tx) + table[y0, x0 + 1] * tx
+    bottom = table[y0 + 1, x0] * (1 - tx) + table[y0 + 1, x0 + 1] * tx
+    return top * (1 - ty) + bottom * ty
+
+
+def environment_lighting(env, n, v, diffuse, f0, perceptual_roughness):
+    if env is None:
+        return np.zeros_like(diffuse)
+    nv_raw = _dot(n, v)
+    nv = np.maximum(nv_raw, 1e-4)
+    r = n * (2 * nv_raw)[:, None] - v
+    r = r / np.linalg.norm(r, axis=1, keepdims=True)
+    ab = split_sum_brdf(env, nv, perceptual_roughness)
+    spec = prefiltered_radiance(env, r, perceptual_roughness)
+    return diffuse * sh9_irradiance(env, n) + spec * (f0 * ab[:, :1] + ab[:, 1:])
+
+
+def perturb_normal(n, tangent, texel):
+    """[N,3] normal-mapped normals (kernels.shading.perturb_normal); tangent [N,4], texel [N,3]."""
+    t = tangent[:, :3]
+    b = np.cross(n, t) * tangent[:, 3:]
+    m = t * (2 * texel[:, :1] - 1) + b * (2 * texel[:, 1:2] - 1) + n * (2 * texel[:, 2:] - 1)
+    length = np.linalg.norm(m, axis=1, keepdims=True)
+    keep = (tangent[:, 3:] == 0) | (length <= 1e-8)
+    return np.where(keep, n, m / np.where(length > 1e-8, length, 1.0))
+
+
 # --- shaders: n, v [N,3] unit; mat: dict of base_color [N,3], metallic, roughness [N],
 # emissive [N,3], occlusion [N]; dirs, colors [L,3]; ambient [3] ------------------------------
 
@@ -91,27 +178,34 @@ def _dot(a, b):
     return np.sum(a * b, axis=-1)
 
 
-def unlit(n, v, dirs, colors, ambient, mat):
+def unlit(n, v, dirs, colors, ambient, mat, env=None):
     return mat["base_color"] + mat["emissive"]
 
 
-def lambert(n, v, dirs, colors, ambient, mat):
+def _indirect_irradiance(n, ambient, env, occlusion):
     irr = np.broadcast_to(np.asarray(ambient, np.float64), n.shape).copy()
+    if env is not None:
+        irr += sh9_irradiance(env, n)
+    return irr * occlusion[:, None]
+
+
+def lambert(n, v, dirs, colors, ambient, mat, env=None):
+    irr = _indirect_irradiance(n, ambient, env, mat["occlusion"])
     for d, c in zip(dirs, colors):
         irr += np.maximum(n @ d, 0.0)[:, None] * c
-    return mat["base_color"] * irr
+    return mat["base_color"] * irr + mat["emissive"]
 
 
-def toon(n, v, dirs, colors, ambient, mat):
-    irr = np.broadcast_to(np.asarray(ambient, np.float64), n.shape).copy()
+def toon(n, v, dirs, colors, ambient, mat, env=None):
+    irr = _indirect_irradiance(n, ambient, env, mat["occlusion"])
     for d, c in zip(dirs, colors):
         irr += (np.ceil(np.maximum(n @ d, 0.0) * TOON_BANDS) / TOON_BANDS)[:, None] * c
     x = np.clip((1.0 - np.maximum(_dot(n, v), 0.0) - RIM_START) / (RIM_END - RIM_START), 0.0, 1.0)
     rim = RIM_STRENGTH * x * x * (3.0 - 2.0 * x)
-    return mat["base_color"] * (irr + rim[:, None])
+    return mat["base_color"] * (irr + rim[:, None]) + mat["emissive"]
 
 
-def pbr_lighting(n, v, dirs, colors, ambient, diffuse, f0, perceptual_roughness, reflectivity, occlusion):
+def pbr_lighting(n, v, dirs, colors, ambient, diffuse, f0, perceptual_roughness, reflectivity, occlusion, env=None):
     nv = np.maximum(_dot(n, v), 1e-4)
     pr = np.clip(perceptual_roughness, MIN_ROUGHNESS, 1.0)
     a2 = (pr * pr) ** 2
@@ -131,23 +225,24 @@ def pbr_lighting(n, v, dirs, colors, ambient, diffuse, f0, perceptual_roughness,
         out += np.where((nl > 0)[:, None], term, 0.0)
     grazing = np.clip(1.0 - pr + reflectivity, 0.0, 1.0)
     amb_spec = (f0 + (grazing[:, None] - f0) * ((1.0 - nv) ** 5)[:, None]) / (a2 + 1.0)[:, None]
-    return out + ambient * (diffuse + amb_spec) * occlusion[:, None]
+    indirect = ambient * (diffuse + amb_spec) + environment_lighting(env, n, v, diffuse, f0, perceptual_roughness)
+    return out + indirect * occlusion[:, None]
 
 
-def standard(n, v, dirs, colors, ambient, mat):
+def standard(n, v, dirs, colors, ambient, mat, env=None):
     m = np.clip(mat["metallic"], 0.0, 1.0)[:, None]
     base = mat["base_color"]
     f0 = DIELECTRIC_F0 + (base - DIELECTRIC_F0) * m
     refl = DIELECTRIC_F0 + (1 - DIELECTRIC_F0) * m[:, 0]
     return pbr_lighting(n, v, dirs, colors, ambient, base * (1 - m), f0, mat["roughness"], refl,
-                        mat["occlusion"]) + mat["emissive"]
+                        mat["occlusion"], env) + mat["emissive"]
 
 
-def specular(n, v, dirs, colors, ambient, mat):
+def specular(n, v, dirs, colors, ambient, mat, env=None):
     s = np.clip(mat["metallic"], 0.0, 1.0)
     f0 = np.repeat(s[:, None], 3, axis=1)
     return pbr_lighting(n, v, dirs, colors, ambient, mat["base_color"] * (1 - s[:, None]), f0,
-                        mat["roughness"], s, mat["occlusion"]) + mat["emissive"]
+                        mat["roughness"], s, mat["occlusion"], env) + mat["emissive"]
 
 
 SHADERS = {"unlit": unlit, "lambert": lambert, "standard": standard, "specular": specular, "toon": toon}
@@ -185,10 +280,11 @@ def downsample_box(img, k):
 
 def shade(material, position, normal, uv, uv_dx, uv_dy, camera_centers, height, width, maps,
           base_color_factor, metallic_factor, roughness_factor, emissive_factor, lights, exposure,
-          tonemap, shader):
+          tonemap, shader, tangent=None):
     """[P,4] reference of make_shade_kernel(shader): per-pixel arrays [P,...] as numpy;
-    maps: dict name -> (chain, MipLayout) for base_color, roughness, metallic; lights: a
-    warptex.lights.LightRig; shader: a function of SHADERS' signature."""
+    maps: dict name -> (chain, MipLayout) for base_color, roughness, metallic and optionally
+    normal, occlusion, emissive; lights: a warptex.lights.LightRig; shader: a function of
+    SHADERS' signature (custom ones may omit `env`); tangent: [P,4] where a normal map is given."""
     material = np.asarray(material)
     out = np.zeros((len(material), 4))
     fg = np.nonzero(material >= 0)[0]
@@ -204,19 +300,28 @@ def shade(material, position, normal, uv, uv_dx, uv_dy, camera_centers, height, 
     args = (m, uv[fg], uv_dx[fg], uv_dy[fg])
 
     def tri(name):
+        if name not in maps:
+            return np.ones((len(fg), 3))
         chain, mip = maps[name]
         return sample_trilinear(chain, mip, *args)
 
+    if "normal" in maps:
+        chain, mip = maps["normal"]
+        has = mip.levels[m] > 0
+        if has.any():
+            t = np.asarray(tangent, np.float64)[fg][has]
+            n[has] = perturb_normal(n[has], t, tri("normal")[has])
     mat = {
         "base_color": tri("base_color") * base_color_factor[m, :3],
         "alpha": base_color_factor[m, 3],
         "roughness": tri("roughness")[:, 0] * roughness_factor[m],
         "metallic": tri("metallic")[:, 0] * metallic_factor[m],
-        "emissive": emissive_factor[m].astype(np.float64),
-        "occlusion": np.ones(len(fg)),
+        "emissive": tri("emissive") * emissive_factor[m].astype(np.float64),
+        "occlusion": tri("occlusion")[:, 0],
     }
+    extra = {} if lights.environment is None else {"env": lights.environment.tables()}
     rgb = shader(n, v, lights.directions.astype(np.float64), lights.colors.astype(np.float64),
-                 lights.ambient.astype(np.float64), mat)
+                 lights.ambient.astype(np.float64), mat, **extra)
     out[fg, :3] = post_process(rgb, exposure, tonemap)
     out[fg, 3] = 1.0
     return out
