@@ -4,23 +4,24 @@ import numpy as np
 import pytest
 import warp as wp
 
+from warptex.kernels.shading import LightRig as KernelLightRig
 from warptex.kernels.post import aces_filmic, downsample_box, srgb_decode, srgb_encode
 from warptex.kernels.shading import (
     SHADER_NAMES,
-    LightRig,
     MaterialSample,
     SurfaceSample,
     make_shade_kernel,
     shader_by_name,
 )
-from warptex.lights import default_light_rig
+from warptex.lights import LightRig, default_light_rig
 from warptex.reference import shading as ref
 from warptex.texture_set import TextureSetBuffer
 from warptex.textures import make_layout
 
 
 @wp.func
-def custom_shader(surface: SurfaceSample, view_dir: wp.vec3, lights: LightRig, material: MaterialSample) -> wp.vec3:
+def custom_shader(surface: SurfaceSample, view_dir: wp.vec3, lights: KernelLightRig,
+                  material: MaterialSample) -> wp.vec3:
     """Half-Lambert on the first light, tinted by roughness and metallic."""
     w = 0.5 * wp.dot(surface.normal, lights.directions[0]) + 0.5
     return material.base_color * (w * w) + wp.vec3(material.roughness, material.metallic, 0.0) * 0.25
@@ -113,10 +114,17 @@ def reference_shade(scene, shader, exposure=0.0, tonemap=0):
                      tangent=s["tangent"], **s["factors"])
 
 
-@pytest.mark.parametrize("environment", ["studio", "none"])
+@pytest.mark.parametrize("environment", ["studio", "none", "both"])
 @pytest.mark.parametrize("name", SHADER_NAMES)
 def test_builtin_shader_matches_reference(name, environment, scene, device):
-    scene["lights"] = default_light_rig(environment=environment)
+    """studio: image-based lighting alone (the default rig); none: the point rig + ambient;
+    both: point lights, ambient and the environment together."""
+    if environment == "both":
+        point = default_light_rig(environment="none")
+        scene["lights"] = LightRig(point.directions, point.colors, point.ambient,
+                                   environment=default_light_rig().environment)
+    else:
+        scene["lights"] = default_light_rig(environment=environment)
     got = run_shade(scene, shader_by_name(name), device, exposure=0.5)
     expected = reference_shade(scene, ref.SHADERS[name], exposure=0.5)
     np.testing.assert_allclose(got, expected, rtol=1e-4, atol=1e-4)
@@ -127,6 +135,7 @@ def test_builtin_shader_matches_reference(name, environment, scene, device):
 
 def test_custom_shader_and_aces_through_factory(scene, device):
     assert make_shade_kernel(custom_shader) is make_shade_kernel(custom_shader)  # cached
+    scene["lights"] = default_light_rig(environment="none")  # the custom shader reads light 0
     got = run_shade(scene, custom_shader, device, exposure=1.0, tonemap=1)
     expected = reference_shade(scene, custom_reference, exposure=1.0, tonemap=1)
     np.testing.assert_allclose(got, expected, rtol=1e-4, atol=1e-4)

@@ -67,7 +67,7 @@ class Renderer:
         self.tonemap = TONEMAPS[tonemap]
         self.cull_backfaces = cull_backfaces
         self.ldr = bool(ldr)
-        self.lights = lights or default_light_rig()
+        self.lights = lights if lights is not None else default_light_rig()  # an empty rig is falsy (len 0)
         self._lights = self.lights.to_warp(self.device)
         try:
             func = shader_by_name(shader) if isinstance(shader, str) else shader

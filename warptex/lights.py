@@ -226,24 +226,26 @@ def _studio_radiance() -> np.ndarray:
     d = equirect_directions(h, w)[0]
     y = d[..., 1:2]
     # a grey studio: darker floor, brighter ceiling, a soft horizon band
-    floor = np.array([0.10, 0.095, 0.09])
-    wall = np.array([0.30, 0.30, 0.31])
-    ceiling = np.array([0.42, 0.44, 0.48])
+    floor = np.array([0.25, 0.24, 0.23])
+    wall = np.array([0.62, 0.62, 0.64])
+    ceiling = np.array([0.85, 0.88, 0.95])
     up = _smoothstep(0.0, 0.8, y)
     down = _smoothstep(0.0, -0.25, y)
     base = wall + (ceiling - wall) * up + (floor - wall) * down
     lights = (
-        _softbox(d, (0.5, 0.7, 0.5), 14.0, (5.0, 4.8, 4.5))  # key, where the key light is
-        + _softbox(d, (-0.7, 0.2, 0.45), 18.0, (1.2, 1.35, 1.6))  # fill
-        + _softbox(d, (0.0, 0.55, -0.85), 10.0, (3.0, 3.0, 3.0))  # rim
+        _softbox(d, (0.5, 0.7, 0.5), 14.0, (8.0, 7.7, 7.2))  # key, where the point rig's key light is
+        + _softbox(d, (-0.7, 0.2, 0.45), 18.0, (2.0, 2.3, 2.7))  # fill
+        + _softbox(d, (0.0, 0.55, -0.85), 10.0, (4.5, 4.5, 4.5))  # rim
     )
     return (base + lights).astype(np.float32)
 
 
 def studio_environment(intensity: float = 1.0) -> Environment:
     """The bundled procedural studio (256 x 128 equirect, y up, the asset seen from +z): grey
-    floor / walls / ceiling and three round softboxes where the default rig's key, fill and rim
-    lights are, so metals reflect light from everywhere and highlights where the lights are."""
+    floor (0.25) / walls (0.62) / ceiling (0.9) and three round softboxes where the point rig's
+    key, fill and rim lights are (radiance 8, 2.3, 4.5), so metals reflect light from every
+    direction and show highlights where the lights are. A white Lambert surface facing the key
+    shows about 1.4, one facing the floor about 0.4."""
     env = _studio_cache()
     return Environment(env.radiance, intensity, "studio") if intensity != 1.0 else env
 
@@ -347,21 +349,25 @@ class LightRig:
 
 
 def default_light_rig(environment=DEFAULT_ENVIRONMENT, environment_intensity: float = 1.0) -> LightRig:
-    """Three-point studio rig for a y-up scene viewed from +z (the front), plus indirect light:
+    """The engines' default lighting for a y-up scene viewed from +z (the front).
+
+    environment: "studio" (default), an .exr / .hdr path or an Environment, times
+    `environment_intensity`: image-based lighting alone (the studio's softboxes sit where the
+    point rig's lights are); "none": the three-point rig plus a uniform ambient:
 
     key:  upper right front, warm, 1.0 intensity   direction towards light (0.5, 0.7, 0.5)
     fill: left, slightly low, cool, 0.35           (-0.7, 0.2, 0.45)
     rim:  behind and above, neutral, 0.6           (0.0, 0.55, -0.85)
-    environment: "studio" (default), "none", an .exr / .hdr path or an Environment, times
-    `environment_intensity`; with "none", a uniform ambient (0.18, 0.19, 0.21), a little blue
-    like a sky, stands in for it.
+    ambient: (0.18, 0.19, 0.21), a little blue like a sky
     The indirect term keeps surfaces facing away from every light from going black, so the image
     still depends on their texels (finite differences need that).
     """
     env = load_environment(environment, environment_intensity)
+    if env is not None:
+        return LightRig(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.float32), np.zeros(3, np.float32),
+                        environment=env)
     return LightRig(
         directions=np.stack([_unit((0.5, 0.7, 0.5)), _unit((-0.7, 0.2, 0.45)), _unit((0.0, 0.55, -0.85))]),
         colors=np.array([[1.0, 0.96, 0.9], [0.3, 0.35, 0.42], [0.6, 0.6, 0.6]], np.float32),
-        ambient=np.zeros(3, np.float32) if env is not None else np.array([0.18, 0.19, 0.21], np.float32),
-        environment=env,
+        ambient=np.array([0.18, 0.19, 0.21], np.float32),
     )
