@@ -253,3 +253,100 @@ def test_reference_sh_matches_host_basis(rng):
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     coeffs = rng.normal(size=(9, 3))
     np.testing.assert_allclose(ref.sh9_irradiance({"sh": coeffs}, n), np.maximum(sh9_basis(n) @ coeffs, 0), atol=1e-12)
+
+
+# --- a normal-mapped glTF through load -> render -> export -> load -----------------------------
+
+def write_normal_mapped_glb(path, tangent_angle_deg=30.0):
+    """A quad GLB with base colour, normal, occlusion and emissive maps and a TANGENT attribute
+    rotated in the quad's plane (so it differs from the tangents the UVs give)."""
+    import trimesh
+    from PIL import Image
+    from trimesh.visual import TextureVisuals
+    from trimesh.visual.material import PBRMaterial
+
+    from warptex.tangents import LOADED_NAME, restore_tangent_name
+
+    rng = np.random.default_rng(5)
+    tn = np.stack([rng.uniform(0.3, 0.7, (16, 16)), rng.uniform(0.3, 0.7, (16, 16)), np.full((16, 16), 0.9)], -1)
+    u8 = lambda a: Image.fromarray(np.rint(np.clip(a, 0, 1) * 255).astype(np.uint8))  # noqa: E731
+    emissive = np.zeros((8, 8, 3))
+    emissive[:2] = [0.8, 0.4, 0.1]
+    material = PBRMaterial(baseColorTexture=u8(np.full((8, 8, 3), 0.6)), normalTexture=u8(tn),
+                           occlusionTexture=u8(np.tile(np.linspace(0.3, 1, 8)[:, None, None], (1, 8, 3))),
+                           emissiveTexture=u8(emissive), emissiveFactor=[1.0, 1.0, 1.0],
+                           metallicFactor=0.0, roughnessFactor=0.6)
+    a = np.radians(tangent_angle_deg)
+    tangent = np.tile([np.cos(a), np.sin(a), 0.0, 1.0], (4, 1)).astype(np.float32)
+    mesh = trimesh.Trimesh(
+        vertices=[[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], faces=[[0, 1, 2], [0, 2, 3]],
+        vertex_normals=np.tile([0, 0, 1.0], (4, 1)), process=False,
+        visual=TextureVisuals(uv=[[0, 0], [1, 0], [1, 1], [0, 1]], material=material),
+        vertex_attributes={LOADED_NAME: tangent})
+    data = restore_tangent_name(trimesh.exchange.gltf.export_glb(trimesh.Scene(mesh), include_normals=True))
+    path.write_bytes(data)
+    return tangent
+
+
+def glb_attributes(path):
+    from warptex.tangents import _split_glb
+
+    header, _ = _split_glb(path.read_bytes())
+    return [set(p["attributes"]) for m in header["meshes"] for p in m["primitives"]], header
+
+
+def test_normal_mapped_gltf_round_trip(tmp_path, device):
+    from warptex.export import export_glb
+    from warptex.scene import load_scene
+
+    tangent = write_normal_mapped_glb(tmp_path / "in.glb")
+    attrs, _ = glb_attributes(tmp_path / "in.glb")
+    assert all("TANGENT" in a for a in attrs)
+    scene = load_scene(tmp_path / "in.glb")
+    np.testing.assert_allclose(scene.tangents.reshape(-1, 4), np.tile(tangent[0], (6, 1)), atol=1e-6)
+    mat = scene.materials[0]
+    assert mat.normal is not None and mat.occlusion is not None and mat.emissive is not None
+    cams = front_camera(size=32)
+    first = Renderer(scene, device=device).render_numpy(cams)
+    # the file's tangents matter: the UV-derived frame (T = +x) shades the same map differently
+    computed = load_scene(tmp_path / "in.glb")
+    computed.tangents = compute_tangents(computed.positions, computed.triangles, computed.uvs, computed.normals)
+    assert np.abs(Renderer(computed, device=device).render_numpy(cams) - first).max() > 1e-2
+
+    export_glb(scene, tmp_path / "out.glb")
+    attrs, header = glb_attributes(tmp_path / "out.glb")
+    assert all("TANGENT" in a and "_TANGENT" not in a for a in attrs)
+    accessor = header["accessors"][next(iter(header["meshes"]))["primitives"][0]["attributes"]["TANGENT"]]
+    assert accessor["type"] == "VEC4" and accessor["componentType"] == 5126
+    again = load_scene(tmp_path / "out.glb")
+    np.testing.assert_allclose(again.tangents, scene.tangents, atol=1e-6)
+    for name in ("normal", "occlusion", "emissive", "base_color"):
+        np.testing.assert_array_equal(getattr(again.materials[0], name), getattr(mat, name))
+    np.testing.assert_array_equal(again.materials[0].emissive_factor, mat.emissive_factor)
+    np.testing.assert_allclose(Renderer(again, device=device).render_numpy(cams), first, atol=1e-6)
+
+
+def test_emissive_is_optimizable_and_fixed_maps_are_not(device):
+    """maps=("emissive",) moves the emissive map towards the targets' emission; normal and
+    occlusion maps are not part of the optimizable textures."""
+    from warptex.config import preset
+    from warptex.optimize import optimize
+    from warptex.textures import MAP_NAMES
+
+    def quad(emissive_value):
+        return quad_scene(white_material(base_color=np.full((8, 8, 3), 0.2, np.float32),
+                                         emissive=np.full((8, 8, 3), emissive_value, np.float32),
+                                         emissive_factor=np.ones(3, np.float32),
+                                         normal=np.tile([0.5, 0.5, 1.0], (8, 8, 1)).astype(np.float32),
+                                         occlusion=np.ones((8, 8), np.float32)))
+
+    cams = front_camera(size=32)
+    target = Renderer(quad(0.6), shader="unlit", device=device).render_numpy(cams)
+    engine = Renderer(quad(0.2), shader="unlit", device=device)
+    assert "normal" not in MAP_NAMES and "occlusion" not in MAP_NAMES
+    assert set(engine.textures.names()) == {"base_color", "emissive"}
+    config = preset("plain", steps=30, maps=("emissive",), texture_lr=2e-2)
+    result = optimize(engine, cams, target[..., :3], target[..., 3], config=config)
+    np.testing.assert_array_equal(result.textures["base_color"], engine.textures["base_color"])
+    moved = result.textures["emissive"].mean()
+    assert 0.35 < moved < 0.8, moved

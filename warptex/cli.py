@@ -42,6 +42,24 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return value
+
+
+def _add_environment(p):
+    p.add_argument("--env", default="studio", metavar="FILE|studio|none",
+                   help="image-based lighting: an equirectangular .exr / .hdr, the bundled studio (default), "
+                        "or none (three point lights + ambient)")
+    p.add_argument("--env-intensity", type=_nonnegative_float, default=1.0,
+                   help="environment radiance scale (default 1)")
+
+
 def _add_render(sub):
     p = sub.add_parser("render", help="render an asset from cameras; writes transforms.json + images")
     p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
@@ -53,6 +71,7 @@ def _add_render(sub):
     p.add_argument("--supersample", type=_positive_int, default=2, help="anti-aliasing factor (default 2)")
     p.add_argument("--hdr", action="store_true", help="linear HDR frame (default: saturate to [0,1] like an 8-bit framebuffer)")
     p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
+    _add_environment(p)
     p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_cmd_render)
@@ -72,10 +91,13 @@ def _add_optimize(sub):
     p.add_argument("--grid-lr", type=_positive_float, default=None, help="grid learning rate, image fractions (1e-4)")
     p.add_argument("--uncertainty-lr", type=_positive_float, default=None,
                    help="log-variance learning rate (3e-3)")
-    p.add_argument("--maps", default=None, help="comma-separated maps to optimize (default all)")
+    p.add_argument("--maps", default=None,
+                   help="comma-separated maps to optimize: base_color, roughness, metallic, emissive "
+                        "(default: the first three; normal and occlusion maps stay fixed)")
     p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon")
     p.add_argument("--supersample", type=_positive_int, default=1, help="anti-aliasing factor (default 1)")
     p.add_argument("--hdr", action="store_true", help="linear HDR engine (default: saturate to [0,1], for 8-bit targets)")
+    _add_environment(p)
     p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
     p.add_argument("--init", default="asset", choices=INIT_METHODS,

@@ -10,6 +10,7 @@ import numpy as np
 from .errors import WarptexError
 from .imageio import atomic_write, linear_to_srgb
 from .scene import Scene, resize_map
+from .tangents import LOADED_NAME, restore_tangent_name
 from .textures import MAP_NAMES, Textures
 
 
@@ -92,10 +93,19 @@ def _pbr_material(mat, maps: dict, path):
         kw["occlusionTexture"] = mr_image if packed else src.occlusionTexture
     elif mat.occlusion is not None:
         kw["occlusionTexture"] = _pil(_to_uint8(mat.occlusion))
-    if src is not None and src.emissiveTexture is not None:
+    # emissive: the file's image and factor while the map is unchanged (the loader baked the
+    # factor into the map), else the new map with factor 1
+    emissive = maps.get("emissive")
+    unchanged = emissive is None or (mat.emissive is not None and np.array_equal(emissive, mat.emissive))
+    if src is not None and src.emissiveTexture is not None and unchanged:
         kw["emissiveTexture"] = src.emissiveTexture
-    elif mat.emissive is not None:
-        kw["emissiveTexture"] = _pil(_to_uint8(linear_to_srgb(mat.emissive)))
+        if src.emissiveFactor is not None:
+            kw["emissiveFactor"] = np.asarray(src.emissiveFactor, np.float64).reshape(3)
+    elif emissive is not None:
+        if "emissive" in mat.original_sizes:
+            emissive = resize_map(emissive, *mat.original_sizes["emissive"])
+        kw["emissiveTexture"] = _pil(_to_uint8(linear_to_srgb(emissive)))
+        kw["emissiveFactor"] = np.ones(3)
     return PBRMaterial(**kw)
 
 
@@ -114,6 +124,9 @@ def _from_source(scene: Scene, pbrs: list):
         kw = {}
         if "vertex_normals" in geom._cache.cache:
             kw["vertex_normals"] = geom._cache.cache["vertex_normals"]
+        tangents = getattr(geom, "vertex_attributes", {}).get(LOADED_NAME)
+        if tangents is not None:  # the file's TANGENT, written back under its glTF name below
+            kw["vertex_attributes"] = {LOADED_NAME: np.asarray(tangents, np.float32).copy()}
         uv = geom.visual.uv
         new = trimesh.Trimesh(
             vertices=geom.vertices.copy(),
@@ -164,9 +177,9 @@ def _from_arrays(scene: Scene, pbrs: list):
 def export_glb(scene: Scene, path: str | os.PathLike, textures: Textures | None = None) -> None:
     """Write `scene` as a binary glTF at `path`, atomically.
 
-    Geometry, UVs, node graph, materials and every map warptex does not optimize (normal,
-    occlusion, emissive, base color alpha) come from the loaded asset; base color (sRGB 8-bit PNG)
-    and metallic-roughness (G = roughness, B = metallic, R kept, e.g. packed occlusion) come from
+    Geometry, UVs, glTF tangents, node graph, materials and every map warptex does not optimize
+    (normal, occlusion, base color alpha; emissive unless optimized) come from the loaded asset;
+    base color and emissive (sRGB 8-bit PNG) and metallic-roughness (G = roughness, B = metallic, R kept, e.g. packed occlusion) come from
     `textures` where it has them, else from the scene's materials, at the file's original
     resolution. Procedural scenes (`scene.source is None`) are built from the scene's arrays.
     """
@@ -186,7 +199,7 @@ def export_glb(scene: Scene, path: str | os.PathLike, textures: Textures | None 
     else:
         tm_scene = _from_arrays(scene, pbrs)
         include_normals = True
-    data = trimesh.exchange.gltf.export_glb(tm_scene, include_normals=include_normals)
+    data = restore_tangent_name(trimesh.exchange.gltf.export_glb(tm_scene, include_normals=include_normals))
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as f:

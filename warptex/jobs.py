@@ -43,12 +43,21 @@ def resolve_device_arg(device: str | None) -> str:
         raise WarptexError(f"--device: {exc}") from None
 
 
-def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr: bool = True):
+def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr: bool = True,
+                  environment: str = "studio", environment_intensity: float = 1.0):
     """The CLI's engine. LDR by default: targets and renders travel as 8-bit PNGs, which cannot
-    hold highlights above 1, so the engine saturates like an 8-bit framebuffer (`--hdr`: off)."""
+    hold highlights above 1, so the engine saturates like an 8-bit framebuffer (`--hdr`: off).
+    environment: --env (studio, none or an equirectangular .exr / .hdr), times --env-intensity."""
     from .engine import Renderer
+    from .lights import default_light_rig
 
-    return Renderer(scene, shader=shader, supersample=supersample, device=resolve_device_arg(device), ldr=ldr)
+    lights = default_light_rig(environment, environment_intensity)
+    return Renderer(scene, shader=shader, supersample=supersample, device=resolve_device_arg(device), ldr=ldr,
+                    lights=lights)
+
+
+def _environment_args(args) -> dict:
+    return {"environment": getattr(args, "env", "studio"), "environment_intensity": getattr(args, "env_intensity", 1.0)}
 
 
 def check_out_dir(out: str, force: bool) -> Path:
@@ -105,7 +114,8 @@ def render_job(args) -> int:
         resolution = 512 if args.resolution is None else args.resolution
         center, radius = scene.bounding_sphere()
         cameras = fibonacci_cameras(center, radius, args.views, resolution, resolution)
-    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))
+    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False),
+                             **_environment_args(args))
     images = renderer.render_numpy(cameras)  # [V,H,W,4] linear rgb premultiplied by coverage
     out = prepare_out_dir(out, force=True)
     names = []
@@ -259,7 +269,8 @@ def optimize_job(args) -> int:
     scene = load_asset(args.asset)
     cameras, frames = load_cameras(args.cameras)
     targets, masks = read_targets(cameras, frames, args.cameras)
-    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False))
+    renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False),
+                             **_environment_args(args))
     have = [n for n in config.maps if renderer.textures.layouts[n].size > 0]
     if not have:
         raise WarptexError(f"the asset has none of the maps to optimize ({', '.join(config.maps)}): "

@@ -100,7 +100,7 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
     # Texture maps, before and after, per material.
     maps = []
     for name in textures.names():
-        srgb = name == "base_color"  # roughness and metallic are data, not colours
+        srgb = name in ("base_color", "emissive")  # roughness and metallic are data, not colours
         for m in range(len(scene.materials)):
             after = textures.image(name, m)
             if after is None:
