@@ -127,3 +127,13 @@ def test_stage_names_and_byte_model():
     assert set(model) == {"render", "loss", "scatter", "perturb", "adam"} and all(v > 0 for v in model.values())
     table = profiling.bandwidth_table({"render": 2.0, "loss": 1.0, "setup": 3.0}, 10, model, 1e12, None)
     assert "| render |" in table and "| setup |" in table and table.splitlines()[-1].startswith("| all | 0.600")
+
+
+def test_normal_maps_suite_judges_both_in_the_normal_mapped_engine(device):
+    rows, _ = bench.suite_normal_maps(TINY, device, with_flip=False)
+    assert [r["method"] for r in rows] == ["start (degraded)", "optimized with the normal map used, shown with it",
+                                           "optimized with the normal map ignored, shown with it"]
+    check_rows(rows, optimized=2)
+    n = bench.bumpy_normal_map(32) * 2 - 1
+    np.testing.assert_allclose(np.linalg.norm(n, axis=2), 1.0, atol=1e-6)
+    assert n[..., 2].min() < 0.9  # it has slopes to shade

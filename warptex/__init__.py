@@ -22,7 +22,7 @@ from .engine import Renderer, UVMap  # noqa: E402
 from .errors import WarptexError  # noqa: E402
 from .export import export_glb  # noqa: E402
 from .initialization import initial_textures  # noqa: E402
-from .lights import LightRig, default_light_rig  # noqa: E402
+from .lights import Environment, LightRig, default_light_rig, load_environment, studio_environment  # noqa: E402
 from .optimize import OptimizeResult, optimize  # noqa: E402
 from .procedural import default_scene  # noqa: E402
 from .scene import Material, Scene, load_scene  # noqa: E402
@@ -32,6 +32,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Cameras",
+    "Environment",
     "LightRig",
     "Material",
     "OptimizeConfig",
@@ -49,11 +50,13 @@ __all__ = [
     "fibonacci_cameras",
     "initial_textures",
     "load_cameras",
+    "load_environment",
     "load_scene",
     "optimize",
     "orbit_cameras",
     "preset",
     "random_cameras",
     "save_cameras",
+    "studio_environment",
     "to_opencv",
 ]

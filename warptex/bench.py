@@ -166,6 +166,52 @@ def suite_gap(size, device, asset=None, progress=False, with_flip=True):
     return [start, in_a, in_b], case.corruption
 
 
+def bumpy_normal_map(size: int, cells: int = 6, depth: float = 0.35) -> np.ndarray:
+    """A tangent-space normal map [size, size, 3] (0..1 as stored) of a grid of round bumps:
+    height h = depth * sin(pi x)^2 sin(pi y)^2 per cell, normal (-dh/dx, -dh/dy up the image, 1)."""
+    t = (np.arange(size) + 0.5) / size * cells
+    x, y = np.meshgrid(t, t)
+    dhdx = depth * np.pi * np.sin(2 * np.pi * x) * np.sin(np.pi * y) ** 2
+    dhdy = depth * np.pi * np.sin(np.pi * x) ** 2 * np.sin(2 * np.pi * y)
+    # image rows run down, tangent-space +y runs up the image
+    n = np.stack([-dhdx, dhdy, np.ones_like(x)], axis=2)
+    n /= np.linalg.norm(n, axis=2, keepdims=True)
+    return ((n + 1.0) / 2.0).astype(np.float32)
+
+
+def suite_normal_maps(size, device, asset=None, progress=False, with_flip=True):
+    """Targets rendered with a normal map and image-based lighting (standard shader, the studio
+    environment). Base colour optimized through the same engine (normal map used) and through one
+    whose asset has no normal map (what the shaders did before issue 12: the optimized colour
+    must bake the bump shading in), both judged in the engine with the normal map."""
+    from copy import deepcopy
+
+    from .jobs import load_asset
+    from .procedural import default_scene
+
+    scene = default_scene(texture_size=size.texture, stand=False) if asset in (None, "default") else load_asset(asset)
+    for mat in scene.materials:
+        if mat.base_color is not None and mat.normal is None:
+            mat.normal = bumpy_normal_map(mat.base_color.shape[0])
+    scene.tangents = None
+    flat = deepcopy(scene)
+    for mat in flat.materials:
+        mat.normal = None
+    flat.tangents = None
+    renderer = Renderer(scene, shader="standard", device=device)
+    ignored = Renderer(flat, shader="standard", device=device)
+    case = make_case(renderer, views=size.views, resolution=size.resolution, heldout=size.heldout,
+                     corruption=CorruptionConfig(seed=0, amplitude_px=size.elastic_px),
+                     degrade=DegradeConfig(maps=("base_color",)), seed=0)
+    rows = [{"method": "start (degraded)", **evaluate(case, case.start_textures, with_flip=with_flip)}]
+    for label, engine in (("normal map used", renderer), ("normal map ignored", ignored)):
+        row = run(case, "multiphase", size, device, engine=engine, evaluate_in=renderer, progress=progress,
+                  with_flip=with_flip)
+        row["method"] = f"optimized with the {label}, shown with it"
+        rows.append(row)
+    return rows, case.corruption
+
+
 INIT_PRESETS = ("single_phase", "multiphase")
 
 
@@ -333,7 +379,7 @@ def scaling_table(rows) -> str:
     return "\n".join(lines)
 
 
-SUITES = ("table1", "eps", "grid", "views", "gap", "init")
+SUITES = ("table1", "eps", "grid", "views", "gap", "init", "normal_maps")
 """What `--suite all` runs, in this order."""
 TIMING_SUITES = ("speed", "scaling")
 """Speed suites (issue 6), run on their own: `--suite speed`, `--suite scaling`."""
@@ -392,6 +438,8 @@ def bench_main(args) -> None:
                 rows, record = suite_gap(size, device, asset, progress=progress)
             elif suite == "init":
                 rows, record = suite_init(size, device, asset, progress=progress)
+            elif suite == "normal_maps":
+                rows, record = suite_normal_maps(size, device, asset, progress=progress)
             elif suite == "speed":
                 rows, record = suite_speed(size, device, asset, progress=progress)
             elif suite == "scaling":
@@ -431,5 +479,5 @@ def _jsonable(obj):
 
 
 __all__ = ["SIZES", "SUITES", "TIMING_SUITES", "SWEEPS", "BenchSize", "run", "make", "suite_table1", "suite_sweep",
-           "suite_gap", "suite_init", "suite_speed", "suite_scaling", "scaling_cases", "markdown_table",
+           "suite_gap", "suite_init", "suite_normal_maps", "suite_speed", "suite_scaling", "scaling_cases", "markdown_table",
            "stage_table", "scaling_table", "bench_main"]

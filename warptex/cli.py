@@ -123,7 +123,7 @@ def _add_bench(sub):
     p = sub.add_parser("bench", help="synthetic-corruption benchmark (the paper's Tables 1-3, the rendering gap)")
     p.add_argument("assets", nargs="*", help="assets (default: the bundled procedural asset)")
     p.add_argument("--suite", default="table1",
-                   choices=("table1", "eps", "grid", "views", "gap", "init", "all", "speed", "scaling"))
+                   choices=("table1", "eps", "grid", "views", "gap", "init", "normal_maps", "all", "speed", "scaling"))
     p.add_argument("--size", default="quick", choices=("quick", "paper"))
     p.add_argument("--device", default=None)
     p.add_argument("--steps", type=_positive_int, default=None, help="override the size's step count")
