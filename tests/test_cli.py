@@ -135,6 +135,25 @@ def test_render_errors_name_the_file_and_write_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_render_with_an_environment_file(tmp_path, capsys):
+    """--env FILE lights with the file's environment; --env-intensity scales it (HDR frame, the
+    procedural asset has no emission, so half the intensity is half the image)."""
+    from warptex.radiance_hdr import encode_hdr
+
+    env = np.zeros((16, 32, 3), np.float32)
+    env[:8] = [1.0, 0.8, 0.6]  # a warm sky over a black floor
+    (tmp_path / "sky.hdr").write_bytes(encode_hdr(env))
+    renders = []
+    for k in ("1", "0.5"):
+        out = tmp_path / f"out{k}"
+        code = main(["render", "default", "--views", "1", "--resolution", "24", "--exr", "--hdr", "--device", "cpu",
+                     "--env", str(tmp_path / "sky.hdr"), "--env-intensity", k, "--out", str(out)])
+        assert code == 0
+        renders.append(read_image(out / "view_000.exr"))
+    assert renders[0][..., :3].max() > 0.05
+    np.testing.assert_allclose(renders[1][..., :3], 0.5 * renders[0][..., :3], rtol=1e-4, atol=1e-6)
+
+
 # ----------------------------------------------------------------------------------------------
 # optimize
 
@@ -292,6 +311,8 @@ def test_camera_that_sees_nothing_names_the_cameras_file(data, tmp_path, capsys)
     (["--device", "nosuchdevice"], "--device"),
     (["--maps", "albedo"], "--maps"),
     (["--shader", "nosuchshader"], "nosuchshader"),
+    (["--env", "nosuch.hdr"], "nosuch.hdr"),
+    (["--env", "transforms.json"], "transforms.json"),
 ])
 def test_bad_options_fail_before_any_work(dataset, tmp_path, capsys, extra, problem):
     code = main(optimize_argv(dataset / "transforms.json", tmp_path / "out", *extra))
