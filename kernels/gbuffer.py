@@ -5,6 +5,8 @@ import warp as wp
 
 wp.set_module_options({"enable_backward": False})
 
+from .sampling import TextureSet, sample_trilinear  # noqa: E402
+
 
 @wp.kernel(enable_backward=False)
 def build_gbuffer(
@@ -126,3 +128,42 @@ def build_gbuffer(
     out_uv[p] = uv
     out_uv_dx[p] = uv_dx
     out_uv_dy[p] = uv_dy
+
+
+@wp.func
+def perturb_normal(n: wp.vec3, tangent: wp.vec4, texel: wp.vec3) -> wp.vec3:
+    """The normal-mapped normal: the tangent-space normal 2 * texel - 1 taken to world space by
+    the frame (T, B, N), B = cross(N, T) * w (glTF; the G-buffer's tangent is orthogonal to N and
+    already flipped with it on back faces). A tangent with w = 0 (no UVs there) leaves n as is."""
+    if tangent[3] == 0.0:
+        return n
+    t = wp.vec3(tangent[0], tangent[1], tangent[2])
+    b = wp.cross(n, t) * tangent[3]
+    m = t * (2.0 * texel[0] - 1.0) + b * (2.0 * texel[1] - 1.0) + n * (2.0 * texel[2] - 1.0)
+    length = wp.length(m)
+    if length > 1.0e-8:
+        return m / length
+    return n
+
+
+@wp.kernel(enable_backward=False)
+def apply_normal_map(
+    material: wp.array(dtype=wp.int32),  # [V*H*W] -1 background
+    tangent: wp.array(dtype=wp.vec4),  # [V*H*W] from build_gbuffer (w 0: no frame)
+    uv: wp.array(dtype=wp.vec2),
+    uv_dx: wp.array(dtype=wp.vec2),
+    uv_dy: wp.array(dtype=wp.vec2),
+    normal_map: TextureSet,  # channels 3, tangent-space normals stored 0..1
+    normal: wp.array(dtype=wp.vec3),  # [V*H*W] in: the interpolated normal; out: normal-mapped
+):
+    """The G-buffer's normal, normal-mapped where the material has a normal map: done once per
+    camera batch (the map is fixed), as a deferred engine writes mapped normals into its G-buffer,
+    so the shading kernel, run twice per optimizer step, does no tangent work at all."""
+    p = wp.tid()
+    m = material[p]
+    if m < 0:
+        return
+    if normal_map.levels[m] == 0:
+        return
+    texel = sample_trilinear(normal_map, m, uv[p], uv_dx[p], uv_dy[p])
+    normal[p] = perturb_normal(normal[p], tangent[p], texel)

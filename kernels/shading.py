@@ -12,8 +12,8 @@ from .sampling import TextureSet, sample_material_maps, sample_trilinear  # noqa
 
 @wp.struct
 class SurfaceSample:
-    """World-space shading point: position, unit normal facing the viewer (normal-mapped where the
-    material has a normal map), glTF uv."""
+    """World-space shading point: position, unit normal facing the viewer (normal-mapped in the
+    G-buffer where the material has a normal map), glTF uv."""
 
     position: wp.vec3
     normal: wp.vec3
@@ -44,22 +44,6 @@ class LightRig:
     count: int
     ambient: wp.vec3
     environment: Environment
-
-
-@wp.func
-def perturb_normal(n: wp.vec3, tangent: wp.vec4, texel: wp.vec3) -> wp.vec3:
-    """The normal-mapped normal: the tangent-space normal 2 * texel - 1 taken to world space by
-    the frame (T, B, N), B = cross(N, T) * w (glTF; the G-buffer's tangent is orthogonal to N and
-    already flipped with it on back faces). A tangent with w = 0 (no UVs there) leaves n as is."""
-    if tangent[3] == 0.0:
-        return n
-    t = wp.vec3(tangent[0], tangent[1], tangent[2])
-    b = wp.cross(n, t) * tangent[3]
-    m = t * (2.0 * texel[0] - 1.0) + b * (2.0 * texel[1] - 1.0) + n * (2.0 * texel[2] - 1.0)
-    length = wp.length(m)
-    if length > 1.0e-8:
-        return m / length
-    return n
 
 
 SHADER_NAMES = ("unlit", "lambert", "standard", "specular", "toon")
@@ -107,16 +91,15 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
 
         material: wp.array(int32)  [V*H*W]  material id, -1 = background (writes vec4(0))
         position: wp.array(vec3)   [V*H*W]  world
-        normal: wp.array(vec3)     [V*H*W]  world, facing the camera (renormalized here)
-        tangent: wp.array(vec4)    [V*H*W]  world tangent xyz (orthogonal to normal) and bitangent
-                                            sign w; read only where the material has a normal
-                                            map ([1] is enough when none has)
+        normal: wp.array(vec3)     [V*H*W]  world, facing the camera, normal-mapped by the
+                                            G-buffer pass (kernels.gbuffer.apply_normal_map);
+                                            renormalized here
         uv, uv_dx, uv_dy: wp.array(vec2) [V*H*W]  glTF uv and its d/d pixel x, y
         camera_centers: wp.array(vec3) [V]  world camera centres
         height: int, width: int             image size (p = (v*height + y)*width + x)
         base_color_map, roughness_map, metallic_map: TextureSet  (channels 3, 1, 1)
-        normal_map, occlusion_map, emissive_map: TextureSet  (channels 3, 1, 3; sampled only for
-                                            materials that have them: no map costs no texel work)
+        occlusion_map, emissive_map: TextureSet  (channels 1, 3; sampled only for materials
+                                            that have them: no map costs no texel work)
         base_color_factor: wp.array(vec4)  [M]  linear RGBA
         metallic_factor: wp.array(float)   [M]
         roughness_factor: wp.array(float)  [M]
@@ -132,7 +115,7 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         out: wp.array(vec4)        [V*H*W]  (linear rgb, 1.0) on the surface, vec4(0) on background
 
     Maps are sampled trilinearly (wrap); a material without a map uses 1.0 * factor (emissive:
-    the factor; occlusion: 1; normal: the G-buffer normal). The alpha
+    the factor; occlusion: 1). The alpha
     channel of base_color_factor reaches the shader as material.alpha but coverage stays 1.0.
     """
     key = (shader_func, launch_bounds, max_registers)
@@ -150,7 +133,6 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         material: wp.array(dtype=wp.int32),
         position: wp.array(dtype=wp.vec3),
         normal: wp.array(dtype=wp.vec3),
-        tangent: wp.array(dtype=wp.vec4),
         uv: wp.array(dtype=wp.vec2),
         uv_dx: wp.array(dtype=wp.vec2),
         uv_dy: wp.array(dtype=wp.vec2),
@@ -160,7 +142,6 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         base_color_map: TextureSet,
         roughness_map: TextureSet,
         metallic_map: TextureSet,
-        normal_map: TextureSet,
         occlusion_map: TextureSet,
         emissive_map: TextureSet,
         base_color_factor: wp.array(dtype=wp.vec4),
@@ -187,8 +168,6 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         surface = SurfaceSample()
         surface.position = position[p]
         surface.normal = wp.normalize(normal[p])
-        if normal_map.levels[m] > 0:
-            surface.normal = perturb_normal(surface.normal, tangent[p], sample_trilinear(normal_map, m, t, tdx, tdy))
         surface.uv = t
         view_dir = wp.normalize(camera_centers[v] - surface.position)
 

@@ -350,3 +350,16 @@ def test_emissive_is_optimizable_and_fixed_maps_are_not(device):
     np.testing.assert_array_equal(result.textures["base_color"], engine.textures["base_color"])
     moved = result.textures["emissive"].mean()
     assert 0.35 < moved < 0.8, moved
+
+
+def test_sphere_tangents_follow_u():
+    """On a UV sphere (u = longitude) the tangents are d P / d u, (cos phi, 0, -sin phi), w = +1,
+    away from the poles; corners shared by neighbouring triangles get one tangent."""
+    scene = sphere_scene(white_material(normal=np.full((4, 4, 3), 0.5, np.float32)), rings=48, segments=96)
+    t = compute_tangents(scene.positions, scene.triangles, scene.uvs, scene.normals)
+    phi = scene.uvs[..., 0] * 2 * np.pi
+    away = np.abs(scene.normals[..., 1]) < 0.8
+    expect = np.stack([np.cos(phi), np.zeros_like(phi), -np.sin(phi)], -1)
+    # within the facets: a corner averages chords half a segment (1.9 degrees) to either side
+    assert np.degrees(np.arccos(np.clip(np.sum(t[..., :3] * expect, -1), -1, 1)))[away].max() < 2.0
+    assert np.all(t[..., 3][away] == 1.0)

@@ -276,3 +276,40 @@ def test_backface_culling(device):
     n = gb.normal.numpy().reshape(48, 64, 3)
     mat = gb.material.numpy().reshape(48, 64)
     assert np.allclose(n[ids >= 0], [0, 0, 1]) and (mat[ids == 1] == 5).all() and (mat[ids < 0] == -1).all()
+
+
+def test_gbuffer_tangents_match_reference(device, rng):
+    """Tangent frames (only built when corner tangents are given): interpolated, orthogonal to the
+    shading normal, flipped with it on back faces; w = 0 where a triangle has no uv or no tangent."""
+    positions, triangles, w2c, intr = random_scene(rng)
+    num_triangles = len(triangles)
+    corner_uvs = rng.uniform(0.0, 1.0, (num_triangles, 3, 2)).astype(np.float32)
+    normals = rng.normal(size=(num_triangles, 3, 3))
+    normals = (normals / np.linalg.norm(normals, axis=-1, keepdims=True)).astype(np.float32)
+    tangents = rng.normal(size=(num_triangles, 3, 4))
+    tangents[..., 3] = np.where(rng.uniform(size=(num_triangles, 1)) < 0.5, -1.0, 1.0)
+    tangents[rng.uniform(size=num_triangles) < 0.15] = 0.0  # triangles without a normal map
+    tangents = tangents.astype(np.float32)
+    has_uv = rng.uniform(size=num_triangles) < 0.85
+    material_ids = np.zeros(num_triangles, np.int32)
+    centers = np.linalg.inv(w2c.astype(np.float64))[:, :3, 3].astype(np.float32)
+    got, vis, (pos, tri) = rasterize(device, positions, triangles, w2c, intr, 64, 48, 0.5)
+    arrays = [wp.array(corner_uvs.reshape(-1, 2), dtype=wp.vec2, device=device),
+              wp.array(normals.reshape(-1, 3), dtype=wp.vec3, device=device),
+              wp.array(material_ids, dtype=wp.int32, device=device),
+              wp.array(has_uv.astype(np.int32), dtype=wp.int32, device=device),
+              wp.array(centers, dtype=wp.vec3, device=device), w2c, intr]
+    plain = gbuffer(vis, pos, tri, *arrays)
+    assert plain.tangent is None
+    gb = gbuffer(vis, pos, tri, *arrays, corner_tangents=wp.array(tangents.reshape(-1, 4), dtype=wp.vec4, device=device))
+    want = ref.gbuffer(got["triangle"], got["barycentric"].astype(np.float64), got["depth"], positions, triangles,
+                       corner_uvs, normals, material_ids, has_uv, centers, w2c, intr, corner_tangents=tangents)
+    shape = got["triangle"].shape
+    tangent = gb.tangent.numpy().reshape(*shape, 4)
+    np.testing.assert_allclose(tangent, want["tangent"], atol=1e-4)
+    np.testing.assert_array_equal(gb.normal.numpy(), plain.normal.numpy())  # nothing else changes
+    framed = tangent[..., 3] != 0
+    assert framed.sum() > 100 and (tangent[..., 3] == 0).sum() > 10
+    n = gb.normal.numpy().reshape(*shape, 3)
+    np.testing.assert_allclose(np.sum(n[framed] * tangent[framed][:, :3], axis=1), 0.0, atol=1e-5)
+    assert set(np.unique(tangent[framed][:, 3])) == {-1.0, 1.0}

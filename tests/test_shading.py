@@ -48,8 +48,7 @@ V, H, W = 2, 4, 5
 def scene(device, rng):
     """A hand-built G-buffer with 2 materials: base color only on 0, roughness only on 1,
     metallic only on 0, occlusion on 0, normal and emissive maps on 1 (tangent w = 0 on some
-    pixels: no frame there); a quarter of the pixels are background. Lit by the default rig
-    (directional lights + the studio environment)."""
+    pixels: no frame there); a quarter of the pixels are background."""
     p = V * H * W
     material = rng.integers(0, 2, p).astype(np.int32)
     material[rng.random(p) < 0.25] = -1
@@ -98,9 +97,9 @@ def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0, cache_mode=0,
     cache = cache if cache is not None else wp.zeros(1, dtype=wp.vec2, device=device)
     wp.launch(make_shade_kernel(shader_func), dim=V * H * W, device=device, inputs=[
         arr(s["material"], wp.int32), arr(s["position"], wp.vec3), arr(s["normal"], wp.vec3),
-        arr(s["tangent"], wp.vec4), arr(s["uv"], wp.vec2), arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2),
+        arr(s["uv"], wp.vec2), arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2),
         arr(s["cams"], wp.vec3), H, W,
-        *[s["buffers"][n].struct for n in ("base_color", "roughness", "metallic", "normal", "occlusion", "emissive")],
+        *[s["buffers"][n].struct for n in ("base_color", "roughness", "metallic", "occlusion", "emissive")],
         arr(f["base_color_factor"], wp.vec4), arr(f["metallic_factor"], float),
         arr(f["roughness_factor"], float), arr(f["emissive_factor"], wp.vec3),
         s["lights"].to_warp(device), exposure, tonemap, cache, cache_mode, out])
@@ -109,9 +108,10 @@ def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0, cache_mode=0,
 
 def reference_shade(scene, shader, exposure=0.0, tonemap=0):
     s = scene
+    maps = {k: v for k, v in s["maps"].items() if k != "normal"}  # the G-buffer pass maps normals
     return ref.shade(s["material"], s["position"], s["normal"], s["uv"], s["uv_dx"], s["uv_dy"], s["cams"],
-                     H, W, s["maps"], lights=s["lights"], exposure=exposure, tonemap=tonemap, shader=shader,
-                     tangent=s["tangent"], **s["factors"])
+                     H, W, maps, lights=s["lights"], exposure=exposure, tonemap=tonemap, shader=shader,
+                     **{k: v for k, v in s["factors"].items()})
 
 
 @pytest.mark.parametrize("environment", ["studio", "none", "both"])
@@ -142,6 +142,29 @@ def test_custom_shader_and_aces_through_factory(scene, device):
     with pytest.raises(ValueError):
         shader_by_name("phong")
     assert shader_by_name(custom_shader) is custom_shader
+
+
+def test_apply_normal_map_matches_reference(scene, device):
+    """The G-buffer's normal mapping (once per camera batch): material 1's normal map through its
+    tangent frames; material 0 (no map), background and w = 0 pixels keep their normal."""
+    from warptex.kernels.gbuffer import apply_normal_map
+
+    s = scene
+    arr = lambda a, t: wp.array(a, dtype=t, device=device)  # noqa: E731
+    normal = arr(s["normal"], wp.vec3)
+    wp.launch(apply_normal_map, dim=V * H * W, device=device,
+              inputs=[arr(s["material"], wp.int32), arr(s["tangent"], wp.vec4), arr(s["uv"], wp.vec2),
+                      arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2), s["buffers"]["normal"].struct],
+              outputs=[normal])
+    got = normal.numpy()
+    want = ref.apply_normal_map(s["material"], s["tangent"], s["uv"], s["uv_dx"], s["uv_dy"], s["maps"]["normal"],
+                                s["normal"])
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    mapped = (s["material"] == 1) & (s["tangent"][:, 3] != 0)
+    kept = ~mapped
+    assert mapped.sum() > 5 and np.abs(got[mapped] - s["normal"][mapped]).max() > 0.05
+    np.testing.assert_array_equal(got[kept], s["normal"][kept])
+    np.testing.assert_allclose(np.linalg.norm(got[mapped], axis=1), 1.0, atol=1e-5)
 
 
 def test_color_funcs_match_reference(device, rng):

@@ -12,6 +12,7 @@ import warp as wp
 
 from .device import resolve_device
 from .kernels import elementwise
+from .kernels import gbuffer as gbuffer_kernels
 from .kernels import post as post_kernels
 from .kernels.shading import DEFAULT_LAUNCH_BOUNDS, make_shade_kernel, shader_by_name
 from .lights import LightRig, default_light_rig
@@ -103,7 +104,6 @@ class Renderer:
         self._tangents = None
         if tangents is not None and fixed.layouts["normal"].size > 0:
             self._tangents = wp.array(np.asarray(tangents, np.float32).reshape(3 * T, 4), dtype=wp.vec4, device=d)
-        self._no_tangent = wp.zeros(1, dtype=wp.vec4, device=d)
 
         self.textures = Textures.from_scene(scene)
         """The asset's own maps (the optimizer's starting point, part of the engine protocol)."""
@@ -166,6 +166,11 @@ class Renderer:
             centers = wp.array(cams.centers().astype(np.float32), dtype=wp.vec3, device=self.device)
             gb = gbuffer(vis, self._positions, self._triangles, self._uvs, self._normals, self._material_ids,
                          self._has_uv, centers, w2c, K, corner_tangents=self._tangents)
+            if gb.tangent is not None:
+                wp.launch(gbuffer_kernels.apply_normal_map, dim=gb.views * gb.height * gb.width, device=self.device,
+                          inputs=[gb.material, gb.tangent, gb.uv, gb.uv_dx, gb.uv_dy, self._fixed_maps["normal"].struct],
+                          outputs=[gb.normal])
+                gb.tangent = None  # only the mapping needs it (16 B per pixel: 600 MB at 36 x 1024^2)
             gb.camera_centers = centers
             if len(self._gbuffers) > 32:  # camera batches (train batches, held-out, preview) stay cached
                 self._gbuffers.pop(next(iter(self._gbuffers)))
@@ -199,11 +204,10 @@ class Renderer:
         mode = self._cache_mode(gb)
         shaded = wp.empty(n_samples, dtype=wp.vec4, device=self.device)
         wp.launch(self._shade, dim=n_samples, device=self.device, block_dim=self.shade_block_dim,
-                  inputs=[gb.material, gb.position, gb.normal,
-                          gb.tangent if gb.tangent is not None else self._no_tangent, gb.uv, gb.uv_dx, gb.uv_dy,
+                  inputs=[gb.material, gb.position, gb.normal, gb.uv, gb.uv_dx, gb.uv_dy,
                           gb.camera_centers, gb.height, gb.width, self._maps["base_color"].struct,
                           self._maps["roughness"].struct, self._maps["metallic"].struct,
-                          self._fixed_maps["normal"].struct, self._fixed_maps["occlusion"].struct,
+                          self._fixed_maps["occlusion"].struct,
                           self._maps["emissive"].struct, self._base_color_factor, self._metallic_factor,
                           self._roughness_factor, self._emissive_factor, self._lights, self.exposure,
                           self.tonemap, gb.sample_cache if mode else self._no_cache, mode, shaded])

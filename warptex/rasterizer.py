@@ -40,7 +40,8 @@ class GBuffer:
     views: int
     height: int
     width: int
-    tangent: wp.array | None = None  # vec4 world tangent + bitangent sign (w 0: none); None: no normal maps
+    tangent: wp.array | None = None  # vec4 world tangent + bitangent sign (w 0: none); None: no normal
+    # maps (the engine drops it once kernels.gbuffer.apply_normal_map has mapped `normal`)
     # Set by the engine that owns the G-buffer: its camera centres, and its cache of raw
     # roughness / metallic samples with the map versions it holds and the versions last rendered.
     camera_centers: wp.array | None = None

@@ -171,6 +171,18 @@ def perturb_normal(n, tangent, texel):
     return np.where(keep, n, m / np.where(length > 1e-8, length, 1.0))
 
 
+def apply_normal_map(material, tangent, uv, uv_dx, uv_dy, normal_map, normal):
+    """[P,3] reference of kernels.gbuffer.apply_normal_map; normal_map: (chain, MipLayout)."""
+    material = np.asarray(material)
+    out = np.asarray(normal, np.float64).copy()
+    chain, mip = normal_map
+    has = np.nonzero((material >= 0) & (mip.levels[np.maximum(material, 0)] > 0))[0]
+    if len(has):
+        texel = sample_trilinear(chain, mip, material[has], uv[has], uv_dx[has], uv_dy[has])
+        out[has] = perturb_normal(out[has], np.asarray(tangent, np.float64)[has], texel)
+    return out
+
+
 # --- shaders: n, v [N,3] unit; mat: dict of base_color [N,3], metallic, roughness [N],
 # emissive [N,3], occlusion [N]; dirs, colors [L,3]; ambient [3] ------------------------------
 
@@ -280,11 +292,11 @@ def downsample_box(img, k):
 
 def shade(material, position, normal, uv, uv_dx, uv_dy, camera_centers, height, width, maps,
           base_color_factor, metallic_factor, roughness_factor, emissive_factor, lights, exposure,
-          tonemap, shader, tangent=None):
+          tonemap, shader):
     """[P,4] reference of make_shade_kernel(shader): per-pixel arrays [P,...] as numpy;
     maps: dict name -> (chain, MipLayout) for base_color, roughness, metallic and optionally
-    normal, occlusion, emissive; lights: a warptex.lights.LightRig; shader: a function of
-    SHADERS' signature (custom ones may omit `env`); tangent: [P,4] where a normal map is given."""
+    occlusion, emissive; lights: a warptex.lights.LightRig; shader: a function of SHADERS'
+    signature (custom ones may omit `env`). `normal` is the G-buffer's, already normal-mapped."""
     material = np.asarray(material)
     out = np.zeros((len(material), 4))
     fg = np.nonzero(material >= 0)[0]
@@ -305,12 +317,6 @@ def shade(material, position, normal, uv, uv_dx, uv_dy, camera_centers, height, 
         chain, mip = maps[name]
         return sample_trilinear(chain, mip, *args)
 
-    if "normal" in maps:
-        chain, mip = maps["normal"]
-        has = mip.levels[m] > 0
-        if has.any():
-            t = np.asarray(tangent, np.float64)[fg][has]
-            n[has] = perturb_normal(n[has], t, tri("normal")[has])
     mat = {
         "base_color": tri("base_color") * base_color_factor[m, :3],
         "alpha": base_color_factor[m, 3],
