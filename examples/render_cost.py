@@ -15,6 +15,7 @@ import warp as wp
 
 from warptex.cameras import fibonacci_cameras
 from warptex.engine import Renderer
+from warptex.lights import default_light_rig
 from warptex.kernels.shading import (DEFAULT_LAUNCH_BOUNDS, LightRig, MaterialSample, SurfaceSample,
                                      make_shade_kernel, shader_by_name)
 from warptex.procedural import default_scene
@@ -85,6 +86,20 @@ def main():
         m.roughness = m.metallic = None
     ms = time_renders(Renderer(lean, device=device), cams, args.repeats, device)
     print(f"| standard, base color map only | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
+    # Lighting and maps of issue 12: the point rig instead of the studio environment, and the
+    # asset with a normal map (mapped once per camera batch in the G-buffer pass, so a render
+    # should cost what the plain one does).
+    ms = time_renders(Renderer(scene, lights=default_light_rig("none"), device=device), cams, args.repeats, device)
+    print(f"| standard, --env none (three point lights + ambient) | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
+    from warptex.bench import bumpy_normal_map
+
+    bumpy = copy.deepcopy(scene)
+    for m in bumpy.materials:
+        if m.base_color is not None:
+            m.normal = bumpy_normal_map(m.base_color.shape[0])
+    bumpy.tangents = None
+    ms = time_renders(Renderer(bumpy, device=device), cams, args.repeats, device)
+    print(f"| standard, with a normal map | {ms:.3f} | {pixels / ms / 1e6:.1f} |", flush=True)
     print(f"(the engine's default register budget: launch bounds {DEFAULT_LAUNCH_BOUNDS})")
 
 
