@@ -363,3 +363,45 @@ def test_sphere_tangents_follow_u():
     # within the facets: a corner averages chords half a segment (1.9 degrees) to either side
     assert np.degrees(np.arccos(np.clip(np.sum(t[..., :3] * expect, -1), -1, 1)))[away].max() < 2.0
     assert np.all(t[..., 3][away] == 1.0)
+
+
+def test_loader_bakes_the_emissive_factor_and_export_keeps_the_file(tmp_path, device):
+    """WaterBottle-style: a mostly black emissive map with a factor. Loading bakes the factor into
+    the map (so rendering shows map * factor, not the factor); exporting an unchanged map writes
+    the file's image and factor back; an optimized map is written with factor 1."""
+    import trimesh
+    from PIL import Image
+    from trimesh.visual import TextureVisuals
+    from trimesh.visual.material import PBRMaterial
+
+    from warptex.export import export_glb
+    from warptex.scene import load_scene
+    from warptex.textures import Textures
+
+    glow = np.zeros((8, 8, 3), np.uint8)
+    glow[:, :2] = 255
+    mesh = trimesh.Trimesh(vertices=[[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], faces=[[0, 1, 2], [0, 2, 3]],
+                           process=False, visual=TextureVisuals(uv=[[0, 0], [1, 0], [1, 1], [0, 1]], material=PBRMaterial(
+                               baseColorTexture=Image.fromarray(np.full((8, 8, 3), 40, np.uint8)),
+                               emissiveTexture=Image.fromarray(glow), emissiveFactor=[0.5, 0.5, 0.5])))
+    (tmp_path / "bottle.glb").write_bytes(trimesh.exchange.gltf.export_glb(trimesh.Scene(mesh)))
+    scene = load_scene(tmp_path / "bottle.glb")
+    mat = scene.materials[0]
+    np.testing.assert_array_equal(mat.emissive_factor, 1.0)
+    assert mat.emissive.max() == 0.5 and (mat.emissive == 0).mean() == 0.75
+    img = Renderer(scene, shader="unlit", device=device).render_numpy(front_camera(size=32))[0]
+    on = img[..., 3] == 1.0
+    assert np.median(img[on][:, 0]) < 0.05  # not the factor everywhere
+
+    export_glb(scene, tmp_path / "same.glb")
+    src = load_scene(tmp_path / "same.glb").materials[0].source_material
+    np.testing.assert_allclose(src.emissiveFactor, 0.5)
+    again = load_scene(tmp_path / "same.glb").materials[0]
+    np.testing.assert_array_equal(again.emissive, mat.emissive)
+
+    textures = Textures.from_scene(scene)
+    textures["emissive"][:] = 0.25
+    export_glb(scene, tmp_path / "new.glb", textures=textures)
+    new = load_scene(tmp_path / "new.glb").materials[0]
+    np.testing.assert_allclose(new.source_material.emissiveFactor, 1.0)
+    np.testing.assert_allclose(new.emissive, 0.25, atol=0.5 / 255 + 1e-3)
