@@ -405,3 +405,18 @@ def test_loader_bakes_the_emissive_factor_and_export_keeps_the_file(tmp_path, de
     new = load_scene(tmp_path / "new.glb").materials[0]
     np.testing.assert_allclose(new.source_material.emissiveFactor, 1.0)
     np.testing.assert_allclose(new.emissive, 0.25, atol=0.5 / 255 + 1e-3)
+
+
+def test_tangents_match_the_mikktspace_reference():
+    """Against tangents that Morten Mikkelsen's reference mikktspace.c (genTangSpaceDefault, uv
+    given with v up) computed for a bumpy 8 x 8 grid with noisy UVs whose left half is mirrored
+    (tests/data/mikktspace_reference.npz; generated once with that C file, not part of warptex)."""
+    from pathlib import Path
+
+    data = np.load(Path(__file__).parent / "data" / "mikktspace_reference.npz")
+    ours = compute_tangents(data["positions"], data["triangles"], data["uvs"], data["normals"])
+    want = data["tangents"]
+    np.testing.assert_array_equal(ours[..., 3], want[..., 3])
+    assert (want[..., 3] < 0).any() and (want[..., 3] > 0).any()
+    cos = np.sum(ours[..., :3] * want[..., :3], -1) / np.linalg.norm(want[..., :3], axis=-1)
+    assert np.degrees(np.arccos(np.clip(cos, -1, 1))).max() < 0.1

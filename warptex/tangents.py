@@ -7,6 +7,12 @@ build here), so this is a vectorized numpy port of its essentials: per-triangle 
 bitangent from the UV gradient with v up, projected into each corner's normal plane, summed with
 corner-angle weights over corners that share position, normal, uv and handedness, normalized;
 w = +1 where cross(N, T) points along the UV bitangent (glTF: B = cross(N, T) * w).
+
+Measured against the reference mikktspace.c (genTangSpaceDefault): within 0.03 degrees and the
+same signs on every corner of a UV sphere, the bundled rounded box and Suzanne; on Spot 10 of
+17568 corners differ by 10-90 degrees, all at vertices where mirrored and unmirrored UV fans
+meet, which MikkTSpace splits by edge connectivity and this port merges by value
+(tests/test_ibl.py holds it to a stored MikkTSpace result).
 """
 from __future__ import annotations
 
@@ -56,15 +62,17 @@ def compute_tangents(positions, triangles, uvs, normals, mask=None) -> np.ndarra
     face_t = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) / safe
     face_b = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) / safe
 
-    # corner angles (MikkTSpace's weights)
     corner_t = np.empty((len(idx), 3, 3))
     weight = np.empty((len(idx), 3))
     sign = np.empty((len(idx), 3))
     for k in range(3):
-        a = _unit_rows(p[:, (k + 1) % 3] - p[:, k])[0]
-        b = _unit_rows(p[:, (k + 2) % 3] - p[:, k])[0]
-        weight[:, k] = np.arccos(np.clip(np.sum(a * b, axis=1), -1.0, 1.0))
         nk = n[:, k]
+        # the corner's angle between its edges projected into the normal's plane, as MikkTSpace weighs
+        a = p[:, (k + 1) % 3] - p[:, k]
+        b = p[:, (k + 2) % 3] - p[:, k]
+        a = _unit_rows(a - nk * np.sum(nk * a, axis=1, keepdims=True))[0]
+        b = _unit_rows(b - nk * np.sum(nk * b, axis=1, keepdims=True))[0]
+        weight[:, k] = np.arccos(np.clip(np.sum(a * b, axis=1), -1.0, 1.0))
         t = face_t - nk * np.sum(nk * face_t, axis=1, keepdims=True)
         t, length = _unit_rows(t)
         fallback = ~good | (length < 1e-12)
