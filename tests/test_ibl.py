@@ -345,7 +345,8 @@ def test_emissive_is_optimizable_and_fixed_maps_are_not(device):
     engine = Renderer(quad(0.2), shader="unlit", device=device)
     assert "normal" not in MAP_NAMES and "occlusion" not in MAP_NAMES
     assert set(engine.textures.names()) == {"base_color", "emissive"}
-    config = preset("plain", steps=30, maps=("emissive",), texture_lr=2e-2)
+    # a constant rate (lr_decay 1): the default cosine decay would halve the 30 steps' travel
+    config = preset("plain", steps=30, maps=("emissive",), texture_lr=2e-2, lr_decay=1.0)
     result = optimize(engine, cams, target[..., :3], target[..., 3], config=config)
     np.testing.assert_array_equal(result.textures["base_color"], engine.textures["base_color"])
     moved = result.textures["emissive"].mean()

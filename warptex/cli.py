@@ -1,4 +1,4 @@
-"""The `warptex` command line: render, optimize, demo, bench.
+"""The `warptex` command line: render, optimize, demo, bench, batch.
 
 Every user error (bad file, wrong size, unknown option) ends in one line naming the problem, not a
 traceback: WarptexError is caught here.
@@ -10,7 +10,8 @@ import os
 import sys
 import warnings
 
-from .errors import WarptexError
+from .engine import DEFAULT_SUPERSAMPLE
+from .errors import WarptexError, printable
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 
@@ -53,11 +54,32 @@ def _nonnegative_float(text: str) -> float:
 
 
 def _add_environment(p):
-    p.add_argument("--env", default="studio", metavar="FILE|studio|none",
-                   help="image-based lighting: an equirectangular .exr / .hdr, the bundled studio (default), "
-                        "or none (three point lights + ambient)")
+    p.add_argument("--env", default=None, metavar="FILE|studio|none",
+                   help="image-based lighting: an equirectangular .exr / .hdr, the bundled studio, or none "
+                        "(three point lights + ambient) (default studio; none with --engine opengl, which has "
+                        "no image-based lighting yet)")
     p.add_argument("--env-intensity", type=_nonnegative_float, default=1.0,
                    help="environment radiance scale (default 1)")
+
+
+def _texture_size(text: str) -> int:
+    from .resample import MAX_TEXTURE_SIZE, MIN_TEXTURE_SIZE
+
+    value = _positive_int(text)
+    if not MIN_TEXTURE_SIZE <= value <= MAX_TEXTURE_SIZE:
+        raise argparse.ArgumentTypeError(f"must be in {MIN_TEXTURE_SIZE}..{MAX_TEXTURE_SIZE}, got {value}")
+    return value
+
+
+DEVICE_HELP = "Warp device: cpu, cuda:0, ... (default: CUDA if present, else cpu)"
+SUPERSAMPLE_HELP = (f"anti-aliasing: k x k shaded samples per pixel (default {DEFAULT_SUPERSAMPLE}, as in every "
+                    "warptex command; k = 2 smooths silhouettes and costs about 4x the shading)")
+
+
+def _add_engine(p) -> None:
+    p.add_argument("--engine", default="warp", choices=("warp", "opengl"),
+                   help="the engine rendered and optimized through: Warp kernels, or OpenGL (GLSL through "
+                        "headless EGL; shaders unlit, lambert, standard) (default warp)")
 
 
 def _add_render(sub):
@@ -67,13 +89,14 @@ def _add_render(sub):
     src.add_argument("--cameras", help="transforms.json with the cameras to render")
     src.add_argument("--views", type=_positive_int, help="generate this many cameras on a Fibonacci sphere")
     p.add_argument("--resolution", type=_resolution, default=None, help="image size for --views (default 512)")
-    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon")
-    p.add_argument("--supersample", type=_positive_int, default=2, help="anti-aliasing factor (default 2)")
+    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon (default standard)")
+    p.add_argument("--supersample", type=_positive_int, default=DEFAULT_SUPERSAMPLE, help=SUPERSAMPLE_HELP)
     p.add_argument("--hdr", action="store_true", help="linear HDR frame (default: saturate to [0,1] like an 8-bit framebuffer)")
     p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
     _add_environment(p)
-    p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
+    p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--out", required=True, help="output folder")
+    _add_engine(p)
     p.set_defaults(func=_cmd_render)
 
 
@@ -85,20 +108,28 @@ def _add_optimize(sub):
     p.add_argument("asset", help="GLB / glTF / OBJ file, or 'default' for the bundled procedural asset")
     p.add_argument("--cameras", required=True, help="transforms.json whose frames name the target images")
     p.add_argument("--out", required=True, help="output folder (must be empty unless --force)")
-    p.add_argument("--preset", default="multiphase", choices=PRESETS)
+    p.add_argument("--preset", default="multiphase", choices=PRESETS, metavar="PRESET",
+                   help="which of the paper's methods: plain (Deliot et al. 2024), uncertainty, deformation, "
+                        "single_phase or multiphase (default: uncertainty maps + deformation grids, "
+                        "warm-up / alignment / refinement)")
     p.add_argument("--steps", type=_positive_int, default=None, help="optimization steps (default 400)")
-    p.add_argument("--texture-lr", type=_positive_float, default=None, help="texture learning rate (default 1e-3)")
-    p.add_argument("--grid-lr", type=_positive_float, default=None, help="grid learning rate, image fractions (1e-4)")
+    p.add_argument("--texture-lr", type=_positive_float, default=None,
+                   help="Adam rate of the texture maps, texture units (0..1) per step (default 1e-3)")
+    p.add_argument("--grid-lr", type=_positive_float, default=None,
+                   help="Adam rate of the deformation grids, fractions of the image side per step (default 1e-4)")
     p.add_argument("--uncertainty-lr", type=_positive_float, default=None,
-                   help="log-variance learning rate (3e-3)")
+                   help="Adam rate of the per-pixel uncertainty s = log sigma^2 per step (default 3e-3)")
     p.add_argument("--maps", default=None,
                    help="comma-separated maps to optimize: base_color, roughness, metallic, emissive "
-                        "(default: the first three; normal and occlusion maps stay fixed)")
-    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon")
-    p.add_argument("--supersample", type=_positive_int, default=1, help="anti-aliasing factor (default 1)")
+                        "(default: those of the first three the asset has; normal and occlusion maps stay fixed)")
+    p.add_argument("--texture-size", type=_texture_size, default=None, metavar="N",
+                   help="optimize (and write) the maps at N texels on their longer side, resampling the asset's "
+                        "maps first (default: the asset's own sizes)")
+    p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon (default standard)")
+    p.add_argument("--supersample", type=_positive_int, default=DEFAULT_SUPERSAMPLE, help=SUPERSAMPLE_HELP)
     p.add_argument("--hdr", action="store_true", help="linear HDR engine (default: saturate to [0,1], for 8-bit targets)")
     _add_environment(p)
-    p.add_argument("--device", default=None, help="Warp device: cpu, cuda:0 (default: CUDA if present)")
+    p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
     p.add_argument("--init", default="asset", choices=INIT_METHODS,
                    help="starting textures: the asset's maps, a shading-aware back-projection of the targets "
@@ -107,29 +138,62 @@ def _add_optimize(sub):
                    help="fill texels no view sees smoothly from seen neighbours (default: keep their starting value)")
     p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine(p)
     p.set_defaults(func=_cmd_optimize)
 
 
 def _add_demo(sub):
-    p = sub.add_parser("demo", help="the default job: corrupted targets of the bundled asset, plain vs multiphase")
-    p.add_argument("--out", default="warptex-demo", help="output folder (default ./warptex-demo)")
-    p.add_argument("--device", default=None)
-    p.add_argument("--steps", type=_positive_int, default=None, help="steps per run (default: a CPU-sized run)")
-    p.add_argument("--quiet", action="store_true")
+    p = sub.add_parser("demo", help="the default job: corrupted targets of the bundled asset, plain vs multiphase; "
+                                    "writes a report")
+    p.add_argument("--out", default="warptex-demo", help="output folder, empty or an earlier demo's (default ./warptex-demo)")
+    p.add_argument("--device", default=None, help=DEVICE_HELP)
+    p.add_argument("--steps", type=_positive_int, default=None, help="steps per run (default 300: a CPU-sized run)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_engine(p)
     p.set_defaults(func=_cmd_demo)
 
 
 def _add_bench(sub):
     p = sub.add_parser("bench", help="synthetic-corruption benchmark (the paper's Tables 1-3, the rendering gap)")
     p.add_argument("assets", nargs="*", help="assets (default: the bundled procedural asset)")
-    p.add_argument("--suite", default="table1",
-                   choices=("table1", "eps", "grid", "views", "gap", "init", "normal_maps", "all", "speed", "scaling"))
-    p.add_argument("--size", default="quick", choices=("quick", "paper"))
-    p.add_argument("--device", default=None)
+    p.add_argument("--suite", default="table1", metavar="SUITE",
+                   help="table1 (the five presets, paper Table 1), eps / grid / views (sensitivity, Tables 2-3), "
+                        "gap (optimized in another engine), init (back-projection start), engines (the Warp and "
+                        "OpenGL engines, each as the other's deployment engine), normal_maps (normal map used or "
+                        "ignored, studio lighting; Warp engine), all (those eight), "
+                        "speed (timed paper workload), scaling (views, image and texture sizes); quality suites "
+                        "(defaults, every asset given): clean, rates, misalign, hallucinate, colour, lighting, "
+                        "starts, quality (those seven), several comma-separated (default table1)")
+    p.add_argument("--size", default="quick", choices=("quick", "medium", "paper"),
+                   help="quick: 12 views of 128^2 (minutes on a CPU); medium (quality suites): 24 views of 512^2, "
+                        "a 1024^2 map; paper: the paper's 36 views of 1024^2, a 2048^2 map, 400 steps (for a GPU) "
+                        "(default quick)")
+    p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--steps", type=_positive_int, default=None, help="override the size's step count")
-    p.add_argument("--out", default="results.json")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--out", default="results.json", help="results file (JSON; the tables are printed) (default results.json)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_engine(p)
     p.set_defaults(func=_cmd_bench)
+
+
+def _add_batch(sub):
+    p = sub.add_parser("batch", help="many assets: a manifest of optimize jobs, on this machine or a Ray cluster")
+    p.add_argument("manifest", help="JSON lines or CSV, one job per line (asset, cameras, optimize options), "
+                                    "or a folder of <name>/{asset.glb, views/transforms.json}")
+    p.add_argument("--out", required=True, help="batch folder: <name>/ per job, summary.csv/.json, index.html")
+    p.add_argument("--ray", default=None, metavar="auto|ADDRESS",
+                   help="run each job as a Ray task: 'auto' (this machine's cluster, else a local Ray) "
+                        "or a cluster address (needs pip install \"warptex[ray]\")")
+    p.add_argument("--gpus-per-job", type=float, default=None, metavar="F",
+                   help="GPUs per Ray task (default 1 on a cluster with GPUs, else 0; 0.5 packs two per GPU)")
+    p.add_argument("--max-retries", type=int, default=1, metavar="N",
+                   help="runs again a job that failed unexpectedly (not by its inputs) up to N times (default 1)")
+    p.add_argument("--resume", action="store_true", help="skip the jobs complete in --out, redo the others")
+    p.add_argument("--device", default=None,
+                   help="Warp device(s), comma-separated: one job per listed device at a time "
+                        "(default: every CUDA device, else cpu)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_batch)
 
 
 def _cmd_render(args) -> int:
@@ -148,7 +212,9 @@ def _cmd_demo(args) -> int:
     from .demo import run_demo
     from .jobs import resolve_device_arg
 
-    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet)
+    # run_demo stages and commits OUT like optimize's: a rerun replaces the previous demo, never a user's file
+    run_demo(out=args.out, device=resolve_device_arg(args.device), steps=args.steps, progress=not args.quiet,
+             engine=args.engine)
     return 0
 
 
@@ -156,15 +222,53 @@ def _cmd_bench(args) -> int:
     from .bench import bench_main
     from .jobs import resolve_device_arg
 
+    _check_results_file(args.out)  # before a run of minutes, not after it
     args.device = resolve_device_arg(args.device)
     bench_main(args)
     return 0
 
 
+def _check_results_file(out: str) -> None:
+    """`bench --out`: a file path whose folder exists and is writable, not a folder."""
+    from pathlib import Path
+
+    if not str(out).strip():
+        raise WarptexError("empty path; give the results file's path", "--out ''")
+    path = Path(out)
+    if path.is_dir():
+        raise WarptexError("is a folder; --out names the results JSON file", out)
+    folder = path.absolute().parent
+    if not folder.is_dir():
+        raise WarptexError(f"folder {folder} does not exist", out)
+    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise WarptexError("cannot be written (permissions)", out)
+
+
+def _cmd_batch(args) -> int:
+    """0 when every job is done, 1 when some failed (each one's error is in the summary)."""
+    from .batch import run
+
+    results = run(args.manifest, args.out, ray=args.ray, gpus_per_job=args.gpus_per_job,
+                  max_retries=args.max_retries, resume=args.resume, device=args.device, progress=not args.quiet)
+    failed = [r for r in results if r.status == "failed"]
+    for r in failed:
+        print(f"warptex: job {r.name} failed: {r.error}", file=sys.stderr)
+    done = sum(r.status in ("done", "skipped") for r in results)
+    print(f"batch: {done} of {len(results)} jobs done; summary in {args.out}/summary.csv, {args.out}/index.html")
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="warptex", description=__doc__.splitlines()[0])
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="warptex",
+        description="Optimize the textures of a 3D asset so that its renders match target images "
+                    "(AI-generated, misaligned, hallucinating), through a black-box engine on NVIDIA Warp.",
+        epilog="`warptex COMMAND --help` lists a command's options. Start with `warptex demo`.")
+    parser.add_argument("--version", action="version", version=f"warptex {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for add in (_add_render, _add_optimize, _add_demo, _add_bench):
+    for add in (_add_render, _add_optimize, _add_demo, _add_bench, _add_batch):
         add(sub)
     return parser
 
@@ -184,7 +288,7 @@ def _one_line_warnings(show):
 
     def showwarning(message, category, filename, lineno, file=None, line=None):
         if os.path.abspath(filename).startswith(_PACKAGE_DIR + os.sep):
-            print(f"warptex: warning: {message}", file=sys.stderr)
+            print(f"warptex: warning: {printable(message)}", file=sys.stderr)
         else:
             show(message, category, filename, lineno, file, line)
 
@@ -193,24 +297,30 @@ def _one_line_warnings(show):
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 ok, 2 user error, 130 interrupted)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help, or argparse's usage error (already printed)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    args.argv = argv  # the report says which command made it
     _quiet_warp()
     with warnings.catch_warnings():
         warnings.showwarning = _one_line_warnings(warnings.showwarning)
         try:
             code = args.func(args)
         except WarptexError as exc:
-            print(f"warptex: error: {exc}", file=sys.stderr)
+            print(f"warptex: error: {printable(exc)}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("warptex: interrupted", file=sys.stderr)
             return 130
+        except MemoryError:  # past the documented limits, the machine's memory is the last one
+            print("warptex: error: out of memory: use fewer views, smaller images or smaller textures",
+                  file=sys.stderr)
+            return 2
         except OSError as exc:  # disk full, permissions: the environment, not a bug
             where = f"{exc.filename}: " if exc.filename else ""
-            print(f"warptex: error: {where}{exc.strerror or exc}", file=sys.stderr)
+            print(f"warptex: error: {printable(where)}{printable(exc.strerror or exc)}", file=sys.stderr)
             return 2
     return code or 0
 

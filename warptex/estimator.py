@@ -20,6 +20,14 @@ def _threads_per_view(pixels: int) -> int:
     return max(1, min(4096, pixels // 256))
 
 
+def _as_float_pixels(array, device) -> wp.array:
+    """An engine's per-pixel float field as a flat wp.array on `device` (numpy is accepted)."""
+    if isinstance(array, wp.array) and array.device == wp.get_device(device):
+        return array.flatten() if array.ndim > 1 else array
+    return wp.array(np.ascontiguousarray(np.asarray(array.numpy() if isinstance(array, wp.array) else array,
+                                                    np.float32).reshape(-1)), dtype=float, device=device)
+
+
 class PixelLoss:
     """Per-pixel robust loss of one step: outputs `d` (the FD response times g) and `loss`."""
 
@@ -32,6 +40,16 @@ class PixelLoss:
         self.view_loss = wp.zeros(views, dtype=float, device=device)
         self.view_weight = wp.zeros(views, dtype=float, device=device)
         self.want_value = True  # False: skip the per-view reduction and its host read-back
+        # Per view, the log squared error an inlier may have (set_reference). Without it the
+        # texture sees the paper's weights 1 / sigma_p^2 with sigma_p following |e_p| down: the
+        # few pixels already fitted take all the weight (docs/method.md has the measured cost).
+        self.s_reference = wp.zeros(views, dtype=float, device=device)
+        self._histogram = None
+        # With `relative` the texture sees the uncertainty as weights sigma_ref^2 / sigma^2 <= 1
+        # on the L2 gradient (kernels/loss.pixel_loss_update), without the loss's overall 1 /
+        # sigma^2 scale: that scale moves as the sigmas adapt, and Adam's slow second moment turns
+        # a falling scale into stale steps (measured: the run diverged, docs/method.md).
+        self.relative = False
 
     def evaluate(self, image, image_plus, image_minus, target, weight, log_variance, color_weights, ycocg,
                  use_uncertainty, eps_stab, eps, central, update=None, lr: float = 0.0) -> float:
@@ -53,12 +71,27 @@ class PixelLoss:
         wp.launch(loss_kernels.pixel_loss_update, dim=self.loss.shape[0], device=self.device,
                   inputs=[image, image_plus, minus, target, weight, log_variance, *moments, color_weights, int(ycocg),
                           int(use_uncertainty), float(eps_stab), float(eps), int(bool(central)), int(step), *adam,
-                          int(self.want_value)],
+                          int(self.want_value), self.s_reference, self.H * self.W, int(self.relative)],
                   outputs=[self.loss, self.d])
         if not self.want_value:
             return None
         view_loss, view_weight = self.view_sums(weight)
         return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
+
+    def set_reference(self, image, target, weight, color_weights, ycocg, factor: float) -> None:
+        """s_reference[v] = log(factor * median over view v of ||Phi e||_w^2), from a histogram
+        (kernels/loss.view_error_histogram; median to within a factor 2^0.25): the inlier level
+        the texture weights are relative to. The median holds while up to half of a view's pixels
+        are outliers."""
+        bins = loss_kernels.HISTOGRAM_BINS
+        if self._histogram is None:
+            self._histogram = wp.zeros(self.V * bins, dtype=wp.int32, device=self.device)
+        self._histogram.zero_()
+        wp.launch(loss_kernels.view_error_histogram, dim=self.loss.shape[0], device=self.device,
+                  inputs=[image, target, weight, color_weights, int(ycocg), self.H * self.W],
+                  outputs=[self._histogram])
+        self.s_reference.assign(reference_from_histogram(self._histogram.numpy().reshape(self.V, bins), factor))
+        self.relative = True
 
     def view_sums(self, weight):
         """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""
@@ -77,6 +110,23 @@ class PixelLoss:
                   outputs=[self.loss, self.d, self.d])
         view_loss, view_weight = self.view_sums(weight)
         return view_loss / np.maximum(view_weight, 1e-12)
+
+
+def reference_from_histogram(histogram: np.ndarray, factor: float) -> np.ndarray:
+    """[V, bins] counts of log2 squared error (kernels/loss.view_error_histogram) -> [V] float32
+    log(factor * median); views with no pixel get 0."""
+    from .kernels.loss import HISTOGRAM_LOW
+
+    counts = np.asarray(histogram, np.float64)
+    out = np.zeros(len(counts), np.float32)
+    for v, c in enumerate(counts):
+        total = c.sum()
+        if total <= 0:
+            continue
+        b = int(np.searchsorted(np.cumsum(c), 0.5 * total))
+        log2_median = float(HISTOGRAM_LOW) + (b + 0.5) / 2.0  # bin centre
+        out[v] = log2_median * np.log(2.0) + np.log(factor)
+    return out
 
 
 class _MapTables(MipTables):
@@ -99,6 +149,7 @@ class _MapTables(MipTables):
         self.grad_weight = wp.zeros(max(layout.size // C, 1), dtype=float, device=device)
         self.perturbed = wp.zeros(max(layout.size, 1), dtype=float, device=device)
         self.weight_ready = False
+        self.lod = None  # the uv map's per-pixel level of detail of this map (FiniteDifferenceEstimator._lod)
 
 
 class FiniteDifferenceEstimator:
@@ -124,7 +175,22 @@ class FiniteDifferenceEstimator:
                   inputs=[texels, int(seed), int(step), int(map_id), float(eps), float(sign)], outputs=[out])
         return out
 
-    def _list_footprints(self, t) -> None:
+    def _lod(self, name, t) -> wp.array:
+        """The engine-reported level of detail of this map (`UVMap.lod`), looked up once; an
+        engine that reports none gets the isotropic trilinear formula from its uv footprint."""
+        if t.lod is None:
+            uvm = self.uv_map
+            reported = getattr(uvm, "lod", None) or {}
+            if name in reported:
+                t.lod = _as_float_pixels(reported[name], self.device)
+            else:
+                t.lod = wp.empty(uvm.material.shape[0], dtype=float, device=self.device)
+                wp.launch(footprint_kernels.footprint_lod, dim=uvm.material.shape[0], device=self.device,
+                          inputs=[uvm.material, uvm.uv_dx, uvm.uv_dy, t.level_width, t.level_height, t.levels],
+                          outputs=[t.lod])
+        return t.lod
+
+    def _list_footprints(self, t, lod) -> None:
         """The static per-pixel scatter targets of one map (kernels/footprint.py); one host sync
         for the list length."""
         uvm = self.uv_map
@@ -139,7 +205,7 @@ class FiniteDifferenceEstimator:
         t.footprint_targets = wp.empty(max(n, 1), dtype=wp.vec4i, device=self.device)[:n]
         if n:
             wp.launch(footprint_kernels.footprint_fill, dim=P, device=self.device,
-                      inputs=[uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, t.level_offset, t.level_width,
+                      inputs=[uvm.material, uvm.uv, lod, t.level_offset, t.level_width,
                               t.level_height, t.levels, t.channels, t.texel_response.shape[0], listed, position],
                       outputs=[t.footprint_pixel, t.footprint_targets])
 
@@ -155,19 +221,20 @@ class FiniteDifferenceEstimator:
         t.accumulator.zero_()
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
         first = not t.weight_ready
+        lod = self._lod(name, t)
         if first:
             t.texel_weight.zero_()
             wp.launch(scatter_kernels.scatter_response, dim=response.shape[0], device=self.device,
-                      inputs=[response, uvm.material, uvm.uv, uvm.uv_dx, uvm.uv_dy, weight, *tables, 0, 1],
+                      inputs=[response, uvm.material, uvm.uv, lod, weight, *tables, 0, 1],
                       outputs=[t.texel_response, t.texel_weight])
             t.weight_ready = True
         else:
             if t.footprint_pixel is None:
-                self._list_footprints(t)
+                self._list_footprints(t, lod)
             if t.footprint_pixel.shape[0] > 0:
                 wp.launch(footprint_kernels.scatter_footprints, dim=t.footprint_pixel.shape[0], device=self.device,
-                          inputs=[response, t.footprint_pixel, t.footprint_targets, uvm.material, uvm.uv, uvm.uv_dx,
-                                  uvm.uv_dy, *tables], outputs=[t.accumulator])
+                          inputs=[response, t.footprint_pixel, t.footprint_targets, uvm.material, uvm.uv, lod,
+                                  *tables], outputs=[t.accumulator])
         for lv in range(1, t.max_levels):
             wp.launch(scatter_kernels.perturbation_mip_level, dim=(t.rows, t.level_texels[lv]), device=self.device,
                       inputs=[int(seed), int(step), int(map_id), lv, *tables], outputs=[t.perturbation_mip])
