@@ -37,8 +37,9 @@ def main() -> None:
     cams = wt.fibonacci_cameras(center, radius, count=args.views, width=args.resolution, height=args.resolution)
     figures = {"asset": args.asset, "views": args.views, "resolution": args.resolution, "opengl": renderer_info()}
     frames, uvmaps = {}, {}
+    rig = wt.default_light_rig("none")  # the point rig for both: the OpenGL engine has no image-based lighting
     for name in ("warp", "opengl"):
-        engine = make_engine(name, scene, shader="standard", tonemap="aces", device=args.device)
+        engine = make_engine(name, scene, shader="standard", tonemap="aces", lights=rig, device=args.device)
         frames[name] = np.asarray(engine.render_numpy(cams))
         uvmaps[name] = engine.uv_map(cams)
         t0 = time.perf_counter()

@@ -5,13 +5,15 @@ import warp as wp
 
 wp.set_module_options({"enable_backward": False})
 
+from .environment import Environment  # noqa: E402
 from .post import post_process  # noqa: E402
 from .sampling import TextureSet, sample_material_maps, sample_trilinear  # noqa: E402
 
 
 @wp.struct
 class SurfaceSample:
-    """World-space shading point: position, unit normal facing the viewer, glTF uv."""
+    """World-space shading point: position, unit normal facing the viewer (normal-mapped in the
+    G-buffer where the material has a normal map), glTF uv."""
 
     position: wp.vec3
     normal: wp.vec3
@@ -26,19 +28,22 @@ class MaterialSample:
     alpha: float
     metallic: float
     roughness: float  # perceptual roughness (glTF); shaders clamp it away from 0
-    emissive: wp.vec3
-    occlusion: float  # 1.0: occlusion maps are not sampled (kept for export only)
+    emissive: wp.vec3  # emissive map * emissive factor (the factor alone without a map)
+    occlusion: float  # occlusion map (R), 1.0 without one; shaders multiply the ambient / indirect term by it
 
 
 @wp.struct
 class LightRig:
-    """Directional lights + uniform ambient. directions: [>= count] unit vec3 TOWARDS each light;
-    colors: [>= count] linear vec3 (intensity included); ambient: linear vec3."""
+    """Directional lights + uniform ambient + an optional environment (image-based lighting).
+    directions: [>= count] unit vec3 TOWARDS each light; colors: [>= count] linear vec3
+    (intensity included); ambient: linear vec3; environment: kernels.environment.Environment
+    (levels 0 = none)."""
 
     directions: wp.array(dtype=wp.vec3)
     colors: wp.array(dtype=wp.vec3)
     count: int
     ambient: wp.vec3
+    environment: Environment
 
 
 SHADER_NAMES = ("unlit", "lambert", "standard", "specular", "toon")
@@ -86,11 +91,15 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
 
         material: wp.array(int32)  [V*H*W]  material id, -1 = background (writes vec4(0))
         position: wp.array(vec3)   [V*H*W]  world
-        normal: wp.array(vec3)     [V*H*W]  world, facing the camera (renormalized here)
+        normal: wp.array(vec3)     [V*H*W]  world, facing the camera, normal-mapped by the
+                                            G-buffer pass (kernels.gbuffer.apply_normal_map);
+                                            renormalized here
         uv, uv_dx, uv_dy: wp.array(vec2) [V*H*W]  glTF uv and its d/d pixel x, y
         camera_centers: wp.array(vec3) [V]  world camera centres
         height: int, width: int             image size (p = (v*height + y)*width + x)
         base_color_map, roughness_map, metallic_map: TextureSet  (channels 3, 1, 1)
+        occlusion_map, emissive_map: TextureSet  (channels 1, 3; sampled only for materials
+                                            that have them: no map costs no texel work)
         base_color_factor: wp.array(vec4)  [M]  linear RGBA
         metallic_factor: wp.array(float)   [M]
         roughness_factor: wp.array(float)  [M]
@@ -105,7 +114,8 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
                                             engine's cache of maps unchanged since mode 1)
         out: wp.array(vec4)        [V*H*W]  (linear rgb, 1.0) on the surface, vec4(0) on background
 
-    Maps are sampled trilinearly (wrap); a material without a map uses 1.0 * factor. The alpha
+    Maps are sampled trilinearly (wrap); a material without a map uses 1.0 * factor (emissive:
+    the factor; occlusion: 1). The alpha
     channel of base_color_factor reaches the shader as material.alpha but coverage stays 1.0.
     """
     key = (shader_func, launch_bounds, max_registers)
@@ -132,6 +142,8 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         base_color_map: TextureSet,
         roughness_map: TextureSet,
         metallic_map: TextureSet,
+        occlusion_map: TextureSet,
+        emissive_map: TextureSet,
         base_color_factor: wp.array(dtype=wp.vec4),
         metallic_factor: wp.array(dtype=float),
         roughness_factor: wp.array(dtype=float),
@@ -178,7 +190,11 @@ def make_shade_kernel(shader_func, launch_bounds=None, max_registers=None):
         mat.roughness = rough * roughness_factor[m]
         mat.metallic = metal * metallic_factor[m]
         mat.emissive = emissive_factor[m]
+        if emissive_map.levels[m] > 0:
+            mat.emissive = wp.cw_mul(sample_trilinear(emissive_map, m, t, tdx, tdy), mat.emissive)
         mat.occlusion = 1.0
+        if occlusion_map.levels[m] > 0:
+            mat.occlusion = sample_trilinear(occlusion_map, m, t, tdx, tdy)[0]
 
         rgb = post_process(shader_func(surface, view_dir, lights, mat), exposure, tonemap)
         out[p] = wp.vec4(rgb[0], rgb[1], rgb[2], 1.0)

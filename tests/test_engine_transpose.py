@@ -10,10 +10,12 @@ import warp as wp
 import warptex as wt
 from warptex.engines import make_engine
 from warptex.estimator import FiniteDifferenceEstimator
+from warptex.lights import default_light_rig
 from warptex.reference.gradient import rademacher
 
 TEXTURE, TILING, RES, VIEWS = 8, 16.0, 48, 2
 SEED, MAP_ID = 7, 0
+POINT_RIG = default_light_rig("none")  # both engines the same rig (the OpenGL engine has no image-based lighting)
 
 
 def tiled_scene(shape=(TEXTURE, TEXTURE)):
@@ -58,7 +60,7 @@ def _cosine(a, b):
 @pytest.mark.parametrize("engine_name", ["warp", "opengl"])
 def test_scatter_is_the_transpose_of_the_engine(engine_name, setup, device):
     scene, cameras = setup
-    engine = make_engine(engine_name, scene, shader="unlit", device=device)
+    engine = make_engine(engine_name, scene, shader="unlit", lights=POINT_RIG, device=device)
     layout = engine.textures.layouts["base_color"]
     texels = engine.textures["base_color"].copy()
     n = texels.size // 3
@@ -125,7 +127,7 @@ def test_odd_sized_maps_are_transposed_too(setup, device):
     from warptex.texture_set import TextureSetBuffer
 
     _, cameras = setup
-    engine = make_engine("opengl", tiled_scene((7, 9)), shader="unlit", device=device)
+    engine = make_engine("opengl", tiled_scene((7, 9)), shader="unlit", lights=POINT_RIG, device=device)
     layout = engine.textures.layouts["base_color"]
     texels = engine.textures["base_color"].copy()
     # The chain is the Warp engine's, level for level.

@@ -8,7 +8,12 @@ import pytest
 import warptex as wt
 from warptex.engines import ENGINE_NAMES, Engine, make_engine
 from warptex.errors import WarptexError
+from warptex.lights import default_light_rig
 from warptex.metrics import psnr
+
+POINT_RIG = default_light_rig("none")
+"""The rig both engines light with where their frames are compared: the OpenGL engine has no
+image-based lighting, and the Warp engine's default is the studio environment."""
 
 
 @pytest.fixture(scope="module")
@@ -37,8 +42,8 @@ def test_both_engines_follow_the_protocol(scene, device):
 def test_opengl_frames_match_the_warp_engine(scene, cameras, device, shader, tonemap, min_psnr):
     """Same Scene, rig and cameras: coverage identical, colours equal up to the hardware's own
     level of detail (llvmpipe's LOD approximation) and float rounding."""
-    warp = make_engine("warp", scene, shader=shader, tonemap=tonemap, device=device)
-    gl = make_engine("opengl", scene, shader=shader, tonemap=tonemap, device=device)
+    warp = make_engine("warp", scene, shader=shader, tonemap=tonemap, lights=POINT_RIG, device=device)
+    gl = make_engine("opengl", scene, shader=shader, tonemap=tonemap, lights=POINT_RIG, device=device)
     a = np.asarray(warp.render_numpy(cameras))
     b = np.asarray(gl.render(cameras))
     assert b.shape == a.shape == (3, 64, 64, 4) and b.dtype == np.float32
@@ -52,8 +57,8 @@ def test_opengl_frames_match_the_warp_engine(scene, cameras, device, shader, ton
 
 
 def test_opengl_uv_map_is_the_engines(scene, cameras, device):
-    warp = make_engine("warp", scene, shader="unlit", device=device).uv_map(cameras)
-    gl = make_engine("opengl", scene, shader="unlit", device=device).uv_map(cameras)
+    warp = make_engine("warp", scene, shader="unlit", lights=POINT_RIG, device=device).uv_map(cameras)
+    gl = make_engine("opengl", scene, shader="unlit", lights=POINT_RIG, device=device).uv_map(cameras)
     ma, mb = warp.material.numpy(), gl.material.numpy()
     assert (ma == mb).mean() > 0.998 and (mb == 0).any() and (mb == -1).any()
     both = (ma == 0) & (mb == 0)
@@ -127,9 +132,11 @@ def test_cli_engine_flag(tmp_path, capsys):
     from warptex.cli import main
     from warptex.imageio import read_image
 
-    for engine in ("warp", "opengl"):
+    # --engine opengl lights with the point rig by default (no image-based lighting): the Warp
+    # render gets the same rig with --env none
+    for engine, env in (("warp", ["--env", "none"]), ("opengl", [])):
         assert main(["render", "default", "--views", "2", "--resolution", "32", "--device", "cpu", "--engine", engine,
-                     "--out", str(tmp_path / engine)]) == 0
+                     *env, "--out", str(tmp_path / engine)]) == 0
     a = read_image(tmp_path / "warp" / "view_000.png")
     b = read_image(tmp_path / "opengl" / "view_000.png")
     assert psnr(b[..., :3], a[..., :3]) > 30.0
@@ -142,6 +149,17 @@ def test_cli_engine_flag(tmp_path, capsys):
                  "--out", str(tmp_path / "toon")])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("warptex: error: ") and err.count("\n") == 1 and "toon" in err
+    # An environment is refused with one line, not rendered with other lighting; nothing written.
+    for env in ("studio", str(tmp_path / "sky.hdr")):
+        if env != "studio":
+            from warptex.radiance_hdr import encode_hdr
+
+            (tmp_path / "sky.hdr").write_bytes(encode_hdr(np.ones((8, 16, 3), np.float32)))
+        code = main(["render", "default", "--views", "2", "--resolution", "32", "--engine", "opengl", "--env", env,
+                     "--out", str(tmp_path / "lit")])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and "no image-based lighting" in err and "--env none" in err
+        assert not (tmp_path / "lit").exists()
 
 
 def test_cli_without_gl_says_what_to_install(tmp_path, capsys, monkeypatch):
@@ -204,8 +222,8 @@ def test_warp_engine_reports_its_samplers_lod(scene, cameras, device):
 
 def test_opengl_culls_the_same_back_faces(scene, cameras, device):
     """glTF's counter-clockwise front faces survive the y flip: both engines drop the same faces."""
-    warp = make_engine("warp", scene, shader="unlit", cull_backfaces=True, device=device).render_numpy(cameras)
-    gl = make_engine("opengl", scene, shader="unlit", cull_backfaces=True, device=device).render(cameras)
+    warp = make_engine("warp", scene, shader="unlit", cull_backfaces=True, lights=POINT_RIG, device=device).render_numpy(cameras)
+    gl = make_engine("opengl", scene, shader="unlit", cull_backfaces=True, lights=POINT_RIG, device=device).render(cameras)
     assert (warp[..., 3] != gl[..., 3]).mean() < 0.002
     assert gl[..., 3].mean() > 0.1
     # Reversed winding: the faces towards the cameras are the back faces now, and the insides
@@ -213,8 +231,10 @@ def test_opengl_culls_the_same_back_faces(scene, cameras, device):
     inside = dataclasses.replace(scene, triangles=np.ascontiguousarray(scene.triangles[:, ::-1]),
                                  uvs=np.ascontiguousarray(scene.uvs[:, ::-1]),
                                  normals=np.ascontiguousarray(scene.normals[:, ::-1]))
-    warp_in = make_engine("warp", inside, shader="unlit", cull_backfaces=True, device=device).render_numpy(cameras)
-    gl_in = make_engine("opengl", inside, shader="unlit", cull_backfaces=True, device=device).render(cameras)
+    warp_in = make_engine("warp", inside, shader="unlit", cull_backfaces=True, lights=POINT_RIG,
+                          device=device).render_numpy(cameras)
+    gl_in = make_engine("opengl", inside, shader="unlit", cull_backfaces=True, lights=POINT_RIG,
+                        device=device).render(cameras)
     assert (warp_in[..., 3] != gl_in[..., 3]).mean() < 0.002
     assert np.abs(gl_in - gl).max() > 0.1
 
@@ -232,3 +252,17 @@ def test_bench_engines_suite_optimizes_in_one_and_shows_in_the_other(device):
         assert np.isfinite(row["train_psnr_masked"])
     # The judge is the named engine: the starts are scored against each engine's own renders.
     assert rows[0]["train_psnr_masked"] != rows[3]["train_psnr_masked"]
+
+
+def test_opengl_refuses_what_it_cannot_render(scene, device):
+    """No image-based lighting and no normal / occlusion / emissive maps yet: a clear error, not a
+    frame lit or shaded differently from the Warp engine's."""
+    with pytest.raises(WarptexError, match="no image-based lighting yet; use --env none"):
+        make_engine("opengl", scene, shader="standard", lights=default_light_rig("studio"), device=device)
+    assert make_engine("opengl", scene, shader="standard", device=device).lights.environment is None
+    for name, channels in (("normal", 3), ("occlusion", 1), ("emissive", 3)):
+        mats = [dataclasses.replace(m) for m in scene.materials]
+        shape = (8, 8, channels) if channels > 1 else (8, 8)
+        mats[0] = dataclasses.replace(mats[0], **{name: np.full(shape, 0.5, np.float32)})
+        with pytest.raises(WarptexError, match=f"no {name} maps yet"):
+            make_engine("opengl", dataclasses.replace(scene, materials=mats), shader="standard", device=device)

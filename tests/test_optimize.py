@@ -7,6 +7,7 @@ from warptex.config import PRESETS, OptimizeConfig, preset
 from warptex.corrupt import CorruptionConfig
 from warptex.engine import Renderer
 from warptex.errors import WarptexError
+from warptex.lights import default_light_rig
 from warptex.metrics import psnr
 from warptex.optimize import optimize
 from warptex.procedural import default_scene
@@ -19,7 +20,9 @@ RES = 128
 @pytest.fixture(scope="module")
 def renderer():
     # Lambert: no view-dependent term, so held-out views measure the texture, not the BRDF fit.
-    return Renderer(default_scene(texture_size=64, stand=False), shader="lambert", device="cpu")
+    # The point rig (--env none) the expectations below were measured with.
+    return Renderer(default_scene(texture_size=64, stand=False), shader="lambert", device="cpu",
+                    lights=default_light_rig("none"))
 
 
 def heldout_psnr(renderer, case, textures):

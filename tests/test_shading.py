@@ -4,29 +4,30 @@ import numpy as np
 import pytest
 import warp as wp
 
+from warptex.kernels.shading import LightRig as KernelLightRig
 from warptex.kernels.post import aces_filmic, downsample_box, srgb_decode, srgb_encode
 from warptex.kernels.shading import (
     SHADER_NAMES,
-    LightRig,
     MaterialSample,
     SurfaceSample,
     make_shade_kernel,
     shader_by_name,
 )
-from warptex.lights import default_light_rig
+from warptex.lights import LightRig, default_light_rig
 from warptex.reference import shading as ref
 from warptex.texture_set import TextureSetBuffer
 from warptex.textures import make_layout
 
 
 @wp.func
-def custom_shader(surface: SurfaceSample, view_dir: wp.vec3, lights: LightRig, material: MaterialSample) -> wp.vec3:
+def custom_shader(surface: SurfaceSample, view_dir: wp.vec3, lights: KernelLightRig,
+                  material: MaterialSample) -> wp.vec3:
     """Half-Lambert on the first light, tinted by roughness and metallic."""
     w = 0.5 * wp.dot(surface.normal, lights.directions[0]) + 0.5
     return material.base_color * (w * w) + wp.vec3(material.roughness, material.metallic, 0.0) * 0.25
 
 
-def custom_reference(n, v, dirs, colors, ambient, mat):
+def custom_reference(n, v, dirs, colors, ambient, mat, env=None):
     w = 0.5 * (n @ dirs[0]) + 0.5
     extra = np.stack([mat["roughness"], mat["metallic"], np.zeros_like(w)], 1) * 0.25
     return mat["base_color"] * (w * w)[:, None] + extra
@@ -46,7 +47,8 @@ V, H, W = 2, 4, 5
 @pytest.fixture
 def scene(device, rng):
     """A hand-built G-buffer with 2 materials: base color only on 0, roughness only on 1,
-    metallic only on 0; a quarter of the pixels are background."""
+    metallic only on 0, occlusion on 0, normal and emissive maps on 1 (tangent w = 0 on some
+    pixels: no frame there); a quarter of the pixels are background."""
     p = V * H * W
     material = rng.integers(0, 2, p).astype(np.int32)
     material[rng.random(p) < 0.25] = -1
@@ -60,13 +62,21 @@ def scene(device, rng):
     uv = rng.uniform(-1, 2, (p, 2)).astype(np.float32)
     uv_dx = (rng.normal(size=(p, 2)) * 0.1).astype(np.float32)
     uv_dy = (rng.normal(size=(p, 2)) * 0.1).astype(np.float32)
-    shapes = {"base_color": [(6, 5), None], "roughness": [None, (4, 4)], "metallic": [(3, 3), None]}
+    tangent = np.cross(normal, rng.normal(size=(p, 3)))
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    tangent = np.concatenate([tangent, rng.choice([-1.0, 0.0, 1.0], (p, 1), p=[0.45, 0.1, 0.45])], 1).astype(np.float32)
+    shapes = {"base_color": [(6, 5), None], "roughness": [None, (4, 4)], "metallic": [(3, 3), None],
+              "normal": [None, (4, 6)], "occlusion": [(3, 4), None], "emissive": [None, (2, 3)]}
     maps, buffers = {}, {}
     for name, sh in shapes.items():
         layout = make_layout(name, sh)
         flat = rng.random(layout.size).astype(np.float32)
         if name == "roughness":
             flat = 0.3 + 0.7 * flat  # keep GGX peaks well conditioned in float32
+        if name == "normal":  # tangent-space normals within 45 degrees of +z, as baked maps are
+            flat = flat.reshape(-1, 3)
+            flat[:, 2] = 0.85 + 0.15 * flat[:, 2]
+            flat = flat.reshape(-1)
         buffers[name] = TextureSetBuffer(layout, device)
         buffers[name].upload(flat)
         maps[name] = ref.build_mips(flat, layout)
@@ -76,8 +86,8 @@ def scene(device, rng):
         roughness_factor=np.array([0.6, 1.0], np.float32),
         emissive_factor=np.array([[0.0, 0.0, 0.0], [0.05, 0.02, 0.0]], np.float32),
     )
-    return dict(material=material, position=position, normal=normal, uv=uv, uv_dx=uv_dx, uv_dy=uv_dy,
-                cams=cams, maps=maps, buffers=buffers, factors=factors, lights=default_light_rig())
+    return dict(material=material, position=position, normal=normal, tangent=tangent, uv=uv, uv_dx=uv_dx,
+                uv_dy=uv_dy, cams=cams, maps=maps, buffers=buffers, factors=factors, lights=default_light_rig())
 
 
 def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0, cache_mode=0, cache=None):
@@ -89,7 +99,7 @@ def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0, cache_mode=0,
         arr(s["material"], wp.int32), arr(s["position"], wp.vec3), arr(s["normal"], wp.vec3),
         arr(s["uv"], wp.vec2), arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2),
         arr(s["cams"], wp.vec3), H, W,
-        s["buffers"]["base_color"].struct, s["buffers"]["roughness"].struct, s["buffers"]["metallic"].struct,
+        *[s["buffers"][n].struct for n in ("base_color", "roughness", "metallic", "occlusion", "emissive")],
         arr(f["base_color_factor"], wp.vec4), arr(f["metallic_factor"], float),
         arr(f["roughness_factor"], float), arr(f["emissive_factor"], wp.vec3),
         s["lights"].to_warp(device), exposure, tonemap, cache, cache_mode, out])
@@ -98,13 +108,23 @@ def run_shade(scene, shader_func, device, exposure=0.0, tonemap=0, cache_mode=0,
 
 def reference_shade(scene, shader, exposure=0.0, tonemap=0):
     s = scene
+    maps = {k: v for k, v in s["maps"].items() if k != "normal"}  # the G-buffer pass maps normals
     return ref.shade(s["material"], s["position"], s["normal"], s["uv"], s["uv_dx"], s["uv_dy"], s["cams"],
-                     H, W, s["maps"], lights=s["lights"], exposure=exposure, tonemap=tonemap, shader=shader,
-                     **s["factors"])
+                     H, W, maps, lights=s["lights"], exposure=exposure, tonemap=tonemap, shader=shader,
+                     **{k: v for k, v in s["factors"].items()})
 
 
+@pytest.mark.parametrize("environment", ["studio", "none", "both"])
 @pytest.mark.parametrize("name", SHADER_NAMES)
-def test_builtin_shader_matches_reference(name, scene, device):
+def test_builtin_shader_matches_reference(name, environment, scene, device):
+    """studio: image-based lighting alone (the default rig); none: the point rig + ambient;
+    both: point lights, ambient and the environment together."""
+    if environment == "both":
+        point = default_light_rig(environment="none")
+        scene["lights"] = LightRig(point.directions, point.colors, point.ambient,
+                                   environment=default_light_rig().environment)
+    else:
+        scene["lights"] = default_light_rig(environment=environment)
     got = run_shade(scene, shader_by_name(name), device, exposure=0.5)
     expected = reference_shade(scene, ref.SHADERS[name], exposure=0.5)
     np.testing.assert_allclose(got, expected, rtol=1e-4, atol=1e-4)
@@ -115,12 +135,36 @@ def test_builtin_shader_matches_reference(name, scene, device):
 
 def test_custom_shader_and_aces_through_factory(scene, device):
     assert make_shade_kernel(custom_shader) is make_shade_kernel(custom_shader)  # cached
+    scene["lights"] = default_light_rig(environment="none")  # the custom shader reads light 0
     got = run_shade(scene, custom_shader, device, exposure=1.0, tonemap=1)
     expected = reference_shade(scene, custom_reference, exposure=1.0, tonemap=1)
     np.testing.assert_allclose(got, expected, rtol=1e-4, atol=1e-4)
     with pytest.raises(ValueError):
         shader_by_name("phong")
     assert shader_by_name(custom_shader) is custom_shader
+
+
+def test_apply_normal_map_matches_reference(scene, device):
+    """The G-buffer's normal mapping (once per camera batch): material 1's normal map through its
+    tangent frames; material 0 (no map), background and w = 0 pixels keep their normal."""
+    from warptex.kernels.gbuffer import apply_normal_map
+
+    s = scene
+    arr = lambda a, t: wp.array(a, dtype=t, device=device)  # noqa: E731
+    normal = arr(s["normal"], wp.vec3)
+    wp.launch(apply_normal_map, dim=V * H * W, device=device,
+              inputs=[arr(s["material"], wp.int32), arr(s["tangent"], wp.vec4), arr(s["uv"], wp.vec2),
+                      arr(s["uv_dx"], wp.vec2), arr(s["uv_dy"], wp.vec2), s["buffers"]["normal"].struct],
+              outputs=[normal])
+    got = normal.numpy()
+    want = ref.apply_normal_map(s["material"], s["tangent"], s["uv"], s["uv_dx"], s["uv_dy"], s["maps"]["normal"],
+                                s["normal"])
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    mapped = (s["material"] == 1) & (s["tangent"][:, 3] != 0)
+    kept = ~mapped
+    assert mapped.sum() > 5 and np.abs(got[mapped] - s["normal"][mapped]).max() > 0.05
+    np.testing.assert_array_equal(got[kept], s["normal"][kept])
+    np.testing.assert_allclose(np.linalg.norm(got[mapped], axis=1), 1.0, atol=1e-5)
 
 
 def test_color_funcs_match_reference(device, rng):

@@ -90,12 +90,14 @@ def run(case, name: str, size: BenchSize, device: str, engine=None, evaluate_in=
     return row
 
 
-def make(size: BenchSize, device: str, shader="standard", tonemap="none", seed=0, asset=None, engine="warp"):
+def make(size: BenchSize, device: str, shader="standard", tonemap="none", seed=0, asset=None, engine="warp",
+         lights=None):
+    """The engine (lights: its default rig when None) and a corrupted case of the bench's asset."""
     from .jobs import load_asset
     from .procedural import default_scene
 
     scene = default_scene(texture_size=size.texture, stand=False) if asset in (None, "default") else load_asset(asset)
-    renderer = make_engine(engine, scene, shader=shader, tonemap=tonemap, device=device)
+    renderer = make_engine(engine, scene, shader=shader, tonemap=tonemap, device=device, lights=lights)
     case = make_case(renderer, views=size.views, resolution=size.resolution, heldout=size.heldout,
                      corruption=CorruptionConfig(seed=seed, amplitude_px=size.elastic_px),
                      degrade=DegradeConfig(maps=("base_color",)), seed=seed)
@@ -168,15 +170,69 @@ def suite_gap(size, device, asset=None, progress=False, with_flip=True, engine="
     return [start, in_a, in_b], case.corruption
 
 
+def bumpy_normal_map(size: int, cells: int = 6, depth: float = 0.35) -> np.ndarray:
+    """A tangent-space normal map [size, size, 3] (0..1 as stored) of a grid of round bumps:
+    height h = depth * sin(pi x)^2 sin(pi y)^2 per cell, normal (-dh/dx, -dh/dy up the image, 1)."""
+    t = (np.arange(size) + 0.5) / size * cells
+    x, y = np.meshgrid(t, t)
+    dhdx = depth * np.pi * np.sin(2 * np.pi * x) * np.sin(np.pi * y) ** 2
+    dhdy = depth * np.pi * np.sin(np.pi * x) ** 2 * np.sin(2 * np.pi * y)
+    # image rows run down, tangent-space +y runs up the image
+    n = np.stack([-dhdx, dhdy, np.ones_like(x)], axis=2)
+    n /= np.linalg.norm(n, axis=2, keepdims=True)
+    return ((n + 1.0) / 2.0).astype(np.float32)
+
+
+def suite_normal_maps(size, device, asset=None, progress=False, with_flip=True):
+    """Targets rendered with a normal map and image-based lighting (standard shader, the studio
+    environment). Base colour optimized through the same engine (normal map used) and through one
+    whose asset has no normal map (what the shaders did before issue 12: the optimized colour
+    must bake the bump shading in), both judged in the engine with the normal map."""
+    from copy import deepcopy
+
+    from .jobs import load_asset
+    from .procedural import default_scene
+
+    scene = default_scene(texture_size=size.texture, stand=False) if asset in (None, "default") else load_asset(asset)
+    for mat in scene.materials:
+        if mat.base_color is not None and mat.normal is None:
+            mat.normal = bumpy_normal_map(mat.base_color.shape[0])
+    scene.tangents = None
+    flat = deepcopy(scene)
+    for mat in flat.materials:
+        mat.normal = None
+    flat.tangents = None
+    # the Warp engine: the only one with normal maps and image-based lighting (its default, the studio)
+    renderer = make_engine("warp", scene, shader="standard", device=device)
+    ignored = make_engine("warp", flat, shader="standard", device=device)
+    case = make_case(renderer, views=size.views, resolution=size.resolution, heldout=size.heldout,
+                     corruption=CorruptionConfig(seed=0, amplitude_px=size.elastic_px),
+                     degrade=DegradeConfig(maps=("base_color",)), seed=0)
+    rows = [{"method": "start (degraded)", **evaluate(case, case.start_textures, with_flip=with_flip)}]
+    for label, engine in (("normal map used", renderer), ("normal map ignored", ignored)):
+        row = run(case, "multiphase", size, device, engine=engine, evaluate_in=renderer, progress=progress,
+                  with_flip=with_flip)
+        row["method"] = f"optimized with the {label}, shown with it"
+        rows.append(row)
+    return rows, case.corruption
+
+
 def suite_engines(size, device, asset=None, progress=False, with_flip=True, engine="warp"):
     """The rendering gap between two real engines: the Warp engine and the OpenGL engine
     (warptex.engines), both `standard` + ACES. For each engine as the deployment engine B (its
     renders are the targets and the judge), the textures are optimized through the other engine
-    and through B itself (multiphase, the Table 1 corruption). `engine` is ignored: both run."""
+    and through B itself (multiphase, the Table 1 corruption). `engine` is ignored: both run.
+    Both light with the point rig (`--env none`): the OpenGL engine has no image-based lighting,
+    and the gap measured is the engines', not two lightings'."""
+    from .lights import default_light_rig
+
     rows, record = [], None
     for target_engine, other in (("opengl", "warp"), ("warp", "opengl")):
-        renderer_b, case = make(size, device, shader="standard", tonemap="aces", asset=asset, engine=target_engine)
-        renderer_a = make_engine(other, renderer_b.scene, shader="standard", tonemap="aces", device=device)
+        rig = default_light_rig("none")
+        renderer_b, case = make(size, device, shader="standard", tonemap="aces", asset=asset, engine=target_engine,
+                                lights=rig)
+        renderer_a = make_engine(other, renderer_b.scene, shader="standard", tonemap="aces", device=device,
+                                 lights=rig)
         record = case.corruption
         rows.append({"method": f"start (degraded), shown in {target_engine}",
                      **evaluate(case, case.start_textures, renderer=renderer_b, with_flip=with_flip)})
@@ -356,7 +412,7 @@ def scaling_table(rows) -> str:
     return "\n".join(lines)
 
 
-SUITES = ("table1", "eps", "grid", "views", "gap", "init", "engines")
+SUITES = ("table1", "eps", "grid", "views", "gap", "init", "engines", "normal_maps")
 """What `--suite all` runs, in this order."""
 TIMING_SUITES = ("speed", "scaling")
 """Speed suites (issue 6), run on their own: `--suite speed`, `--suite scaling`."""
@@ -391,6 +447,12 @@ def stage_table(rows) -> str:
     return "\n".join(lines)
 
 
+def _suite_engine(suite: str, engine: str) -> str:
+    """The engine(s) a suite ran on: `engines` runs both, `normal_maps` the Warp engine (the only
+    one with normal maps and image-based lighting), the others `--engine`."""
+    return {"engines": "warp and opengl", "normal_maps": "warp"}.get(suite, engine)
+
+
 def bench_main(args) -> None:
     from .device import resolve_device
     from .jobs import write_json
@@ -416,6 +478,9 @@ def bench_main(args) -> None:
     assets = getattr(args, "assets", None) or [None]
     progress = not getattr(args, "quiet", False)
     engine = getattr(args, "engine", None) or "warp"
+    if args.suite == "normal_maps" and engine != "warp":
+        # not silently on the Warp engine: the OpenGL engine has no normal maps or image-based lighting
+        raise WarptexError(f"--engine {engine}: the normal_maps suite runs on the Warp engine only")
     out = {"device": _device_name(device), "engine": engine, "size": args.size, "workload": asdict(size),
            "suites": {}}
     if engine == "opengl" or "engines" in suites:
@@ -431,6 +496,8 @@ def bench_main(args) -> None:
                 rows, record = suite_gap(size, device, asset, progress=progress, engine=engine)
             elif suite == "init":
                 rows, record = suite_init(size, device, asset, progress=progress, engine=engine)
+            elif suite == "normal_maps":
+                rows, record = suite_normal_maps(size, device, asset, progress=progress)
             elif suite == "speed":
                 rows, record = suite_speed(size, device, asset, progress=progress, engine=engine)
             elif suite == "scaling":
@@ -442,7 +509,7 @@ def bench_main(args) -> None:
             name = f"{suite}:{asset or 'default'}"
             out["suites"][name] = {"rows": rows, "corruption": record, "seconds": time.perf_counter() - t0}
             print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size} — {out['device']}"
-                  f" — engine {'warp and opengl' if suite == 'engines' else engine}"
+                  f" — engine {_suite_engine(suite, engine)}"
                   f"{' (OpenGL: ' + out['opengl'] + ')' if 'opengl' in out else ''}\n")
             if suite == "scaling":
                 print(scaling_table(rows))
@@ -474,5 +541,6 @@ def _jsonable(obj):
 
 
 __all__ = ["SIZES", "SUITES", "TIMING_SUITES", "SWEEPS", "BenchSize", "run", "make", "suite_table1", "suite_sweep",
-           "suite_gap", "suite_engines", "suite_init", "suite_speed", "suite_scaling", "scaling_cases", "markdown_table",
+           "suite_gap", "suite_engines", "suite_init", "suite_normal_maps", "suite_speed", "suite_scaling",
+           "scaling_cases", "markdown_table", "bumpy_normal_map",
            "stage_table", "scaling_table", "bench_main"]

@@ -43,6 +43,25 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return value
+
+
+def _add_environment(p):
+    p.add_argument("--env", default=None, metavar="FILE|studio|none",
+                   help="image-based lighting: an equirectangular .exr / .hdr, the bundled studio, or none "
+                        "(three point lights + ambient) (default studio; none with --engine opengl, which has "
+                        "no image-based lighting yet)")
+    p.add_argument("--env-intensity", type=_nonnegative_float, default=1.0,
+                   help="environment radiance scale (default 1)")
+
+
 def _texture_size(text: str) -> int:
     from .resample import MAX_TEXTURE_SIZE, MIN_TEXTURE_SIZE
 
@@ -74,6 +93,7 @@ def _add_render(sub):
     p.add_argument("--supersample", type=_positive_int, default=DEFAULT_SUPERSAMPLE, help=SUPERSAMPLE_HELP)
     p.add_argument("--hdr", action="store_true", help="linear HDR frame (default: saturate to [0,1] like an 8-bit framebuffer)")
     p.add_argument("--exr", action="store_true", help="also write linear float EXR images")
+    _add_environment(p)
     p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--out", required=True, help="output folder")
     _add_engine(p)
@@ -100,13 +120,15 @@ def _add_optimize(sub):
     p.add_argument("--uncertainty-lr", type=_positive_float, default=None,
                    help="Adam rate of the per-pixel uncertainty s = log sigma^2 per step (default 3e-3)")
     p.add_argument("--maps", default=None,
-                   help="comma-separated maps to optimize: base_color, roughness, metallic (default all the asset has)")
+                   help="comma-separated maps to optimize: base_color, roughness, metallic, emissive "
+                        "(default: those of the first three the asset has; normal and occlusion maps stay fixed)")
     p.add_argument("--texture-size", type=_texture_size, default=None, metavar="N",
                    help="optimize (and write) the maps at N texels on their longer side, resampling the asset's "
                         "maps first (default: the asset's own sizes)")
     p.add_argument("--shader", default="standard", help="unlit, lambert, standard, specular, toon (default standard)")
     p.add_argument("--supersample", type=_positive_int, default=DEFAULT_SUPERSAMPLE, help=SUPERSAMPLE_HELP)
     p.add_argument("--hdr", action="store_true", help="linear HDR engine (default: saturate to [0,1], for 8-bit targets)")
+    _add_environment(p)
     p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
     p.add_argument("--init", default="asset", choices=INIT_METHODS,
@@ -137,7 +159,8 @@ def _add_bench(sub):
     p.add_argument("--suite", default="table1", metavar="SUITE",
                    help="table1 (the five presets, paper Table 1), eps / grid / views (sensitivity, Tables 2-3), "
                         "gap (optimized in another engine), init (back-projection start), engines (the Warp and "
-                        "OpenGL engines, each as the other's deployment engine), all (those seven), "
+                        "OpenGL engines, each as the other's deployment engine), normal_maps (normal map used or "
+                        "ignored, studio lighting; Warp engine), all (those eight), "
                         "speed (timed paper workload), scaling (views, image and texture sizes); quality suites "
                         "(defaults, every asset given): clean, rates, misalign, hallucinate, colour, lighting, "
                         "starts, quality (those seven), several comma-separated (default table1)")

@@ -44,14 +44,33 @@ def resolve_device_arg(device: str | None) -> str:
         raise WarptexError(f"--device: {exc}") from None
 
 
-def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr: bool = True, engine: str = "warp"):
+def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr: bool = True, engine: str = "warp",
+                  environment: str | None = None, environment_intensity: float = 1.0):
     """The CLI's engine (`--engine`: warptex.engines). LDR by default: targets and renders travel
     as 8-bit PNGs, which cannot hold highlights above 1, so the engine saturates like an 8-bit
-    framebuffer (`--hdr`: off)."""
+    framebuffer (`--hdr`: off). environment: --env (studio, none or an equirectangular .exr /
+    .hdr), times --env-intensity; None: the engine's default, the studio for Warp and none for
+    OpenGL (which has no image-based lighting: it raises for any other)."""
     from .engines import make_engine
+    from .lights import default_light_rig
 
+    if environment is None:
+        environment = default_environment(engine)
+    lights = default_light_rig(environment, environment_intensity)
     return make_engine(engine, scene, shader=shader, supersample=supersample, device=resolve_device_arg(device),
-                       ldr=ldr)
+                       ldr=ldr, lights=lights)
+
+
+def default_environment(engine: str) -> str:
+    """--env when not given: the studio, except for the OpenGL engine (no image-based lighting yet)."""
+    from .lights import DEFAULT_ENVIRONMENT
+
+    return "none" if engine == "opengl" else DEFAULT_ENVIRONMENT
+
+
+def _engine_args(args) -> dict:
+    return {"engine": getattr(args, "engine", "warp"), "environment": getattr(args, "env", None),
+            "environment_intensity": getattr(args, "env_intensity", 1.0)}
 
 
 def check_out_dir(out: str, force: bool) -> Path:
@@ -108,7 +127,7 @@ def render_job(args) -> int:
         center, radius = scene.bounding_sphere()
         cameras = fibonacci_cameras(center, radius, args.views, resolution, resolution)
     renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False),
-                             engine=getattr(args, "engine", "warp"))
+                             **_engine_args(args))
     images = renderer.render_numpy(cameras)  # [V,H,W,4] linear rgb premultiplied by coverage
     empty = [v for v in range(len(images)) if not (images[v, ..., 3] > 0).any()]
     if len(empty) == len(images):
@@ -320,7 +339,7 @@ def optimize_job(args) -> int:
         scene = resample_scene_maps(scene, args.texture_size)
     targets, masks = read_targets(cameras, frames, args.cameras)
     renderer = make_renderer(scene, args.shader, args.supersample, device, ldr=not getattr(args, "hdr", False),
-                             engine=getattr(args, "engine", "warp"))
+                             **_engine_args(args))
     have = [n for n in config.maps if renderer.textures.layouts[n].size > 0]
     if not have:
         raise WarptexError(f"the asset has none of the maps to optimize ({', '.join(config.maps)}): "

@@ -16,7 +16,7 @@ from ...device import resolve_device
 from ...engine import TONEMAPS, UVMap
 from ...errors import WarptexError
 from ...lights import LightRig, default_light_rig
-from ...textures import MAP_NAMES, Textures
+from ...textures import Textures
 from .context import gl_context
 
 SHADERS = {"unlit": 0, "lambert": 1, "standard": 2}
@@ -24,6 +24,9 @@ MAX_LIGHTS = 8  # the GLSL uniform arrays' size
 MAX_TARGET_SIZE = 8192  # the side of the tiled framebuffer one pass renders into
 MAX_VIEWS = 64  # views per pass: the size of the shaders' per-view uniform arrays (scene.vert)
 GL_CLIP_DISTANCE0 = 0x3000
+MAP_NAMES = ("base_color", "roughness", "metallic")
+"""The maps the GLSL shaders sample (the Warp engine's emissive, normal and occlusion maps not yet)."""
+UNSUPPORTED_MAPS = ("normal", "occlusion", "emissive")
 
 
 def _source(name: str) -> str:
@@ -73,7 +76,9 @@ class OpenGLEngine:
 
     scene, shader ("unlit" | "lambert" | "standard"), lights, supersample, exposure, tonemap,
     cull_backfaces, ldr: as `warptex.Renderer` (the same light rig, camera conventions and
-    linear-in, linear-out colour handling).
+    linear-in, linear-out colour handling), except that lights default to the point rig
+    (`default_light_rig("none")`) and a rig with an environment, or an asset with normal,
+    occlusion or emissive maps, raises a WarptexError: this engine has none of them yet.
     msaa:        hardware multisampling, samples per pixel (0 = off); resolved by the driver.
     anisotropy:  the sampler's maximum anisotropy (1 = isotropic trilinear, what the scatter
                  transposes exactly; docs/engines.md).
@@ -103,7 +108,17 @@ class OpenGLEngine:
         self.ldr = bool(ldr)
         self.msaa = int(msaa)
         self.anisotropy = float(anisotropy)
-        self.lights = lights or default_light_rig()
+        # No image-based lighting here yet: the default is the point rig (`--env none`), and an
+        # environment is refused rather than dropped, so a Warp / OpenGL comparison never
+        # compares two different lightings without a word.
+        self.lights = lights if lights is not None else default_light_rig("none")
+        if self.lights.environment is not None:
+            raise WarptexError("the OpenGL engine has no image-based lighting yet; use --env none")
+        for mat in scene.materials:
+            have = [n for n in UNSUPPORTED_MAPS if getattr(mat, n, None) is not None]
+            if have:
+                raise WarptexError(f"the OpenGL engine has no {' / '.join(have)} maps yet (material {mat.name!r}); "
+                                   f"use --engine warp")
         if len(self.lights) > MAX_LIGHTS:
             raise WarptexError(f"the OpenGL engine takes at most {MAX_LIGHTS} lights, got {len(self.lights)}")
         self.textures = Textures.from_scene(scene)
