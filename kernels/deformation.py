@@ -114,6 +114,17 @@ def sample_target_mask(target_mask: wp.array(dtype=float), view: int, height: in
 
 
 @wp.func
+def fd_sample_confidence(target_mask: wp.array(dtype=float), view: int, height: int, width: int, sx: float, sy: float,
+                         delta: float) -> float:
+    """The smallest target mask of the four finite-difference samples at +-delta around (sx, sy):
+    the confidence weight of both grid kernels (see grid_pixel_gradient for why a minimum)."""
+    return wp.min(
+        wp.min(sample_target_mask(target_mask, view, height, width, sx + delta, sy), sample_target_mask(target_mask, view, height, width, sx - delta, sy)),
+        wp.min(sample_target_mask(target_mask, view, height, width, sx, sy + delta), sample_target_mask(target_mask, view, height, width, sx, sy - delta)),
+    )
+
+
+@wp.func
 def warped_position(grids: wp.array(dtype=wp.vec2), p: int, g: int, height: int, width: int) -> wp.vec2:
     """Where pixel p samples its target: its centre plus the upsampled grid offset (target px)."""
     x = p % width
@@ -197,10 +208,7 @@ def grid_pixel_gradient(
     q = warped_position(grids, p, g, height, width)
     sx = q[0]
     sy = q[1]
-    m = wp.min(
-        wp.min(sample_target_mask(target_mask, view, height, width, sx + delta, sy), sample_target_mask(target_mask, view, height, width, sx - delta, sy)),
-        wp.min(sample_target_mask(target_mask, view, height, width, sx, sy + delta), sample_target_mask(target_mask, view, height, width, sx, sy - delta)),
-    )
+    m = fd_sample_confidence(target_mask, view, height, width, sx, sy, delta)
     weight = coverage * m
     if weight <= 0.0:
         pixel_gradient[p] = wp.vec2(0.0, 0.0)
@@ -375,10 +383,7 @@ def grid_pixel_normal_equations(
     q = warped_position(grids, p, g, height, width)
     sx = q[0]
     sy = q[1]
-    m = wp.min(
-        wp.min(sample_target_mask(target_mask, view, height, width, sx + delta, sy), sample_target_mask(target_mask, view, height, width, sx - delta, sy)),
-        wp.min(sample_target_mask(target_mask, view, height, width, sx, sy + delta), sample_target_mask(target_mask, view, height, width, sx, sy - delta)),
-    )
+    m = fd_sample_confidence(target_mask, view, height, width, sx, sy, delta)
     weight = coverage * m
     if weight <= 0.0:
         pixel_gradient[p] = zero

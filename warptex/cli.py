@@ -110,15 +110,17 @@ def _add_optimize(sub):
     p.add_argument("--out", required=True, help="output folder (must be empty unless --force)")
     p.add_argument("--preset", default="multiphase", choices=PRESETS, metavar="PRESET",
                    help="which of the paper's methods: plain (Deliot et al. 2024), uncertainty, deformation, "
-                        "single_phase or multiphase (default: uncertainty maps + deformation grids, "
-                        "warm-up / alignment / refinement)")
+                        "single_phase, multiphase (default: uncertainty maps + deformation grids, "
+                        "warm-up / alignment / refinement), or paper (multiphase with the paper's exact settings)")
     p.add_argument("--steps", type=_positive_int, default=None, help="optimization steps (default 400)")
     p.add_argument("--texture-lr", type=_positive_float, default=None,
-                   help="Adam rate of the texture maps, texture units (0..1) per step (default 1e-3)")
+                   help="Adam rate of the texture maps at the start, texture units (0..1) per step, decayed (cosine) to "
+                        "2e-4 of it (default 0.1; --preset paper: 1e-3, constant)")
     p.add_argument("--grid-lr", type=_positive_float, default=None,
-                   help="Adam rate of the deformation grids, fractions of the image side per step (default 1e-4)")
+                   help="Adam rate of the deformation grids, fractions of the image side per step; used by --preset paper "
+                        "only (the default grids take Gauss-Newton steps, which have no rate) (1e-4)")
     p.add_argument("--uncertainty-lr", type=_positive_float, default=None,
-                   help="Adam rate of the per-pixel uncertainty s = log sigma^2 per step (default 3e-3)")
+                   help="Adam rate of the per-pixel uncertainty s = log sigma^2 per step (default 3e-2; --preset paper: 3e-3)")
     p.add_argument("--maps", default=None,
                    help="comma-separated maps to optimize: base_color, roughness, metallic, emissive "
                         "(default: those of the first three the asset has; normal and occlusion maps stay fixed)")

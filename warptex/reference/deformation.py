@@ -146,3 +146,66 @@ def smoothness_gradient(grids, lam):
     """d smoothness_loss / d grids = 2 lam L^T L G, [V,g,g,2]; L is symmetric under the replicate
     boundary, so L^T = L."""
     return 2 * lam * laplacian(laplacian(grids))
+
+
+def _phi_matrix(weights, ycocg):
+    """M0 = Phi^T diag(w) Phi (3 x 3): ||Phi(e)||_w^2 = e^T M0 e."""
+    from .robust import YCOCG
+
+    phi = np.asarray(YCOCG, np.float64) if ycocg else np.eye(3)
+    return phi.T @ np.diag(np.asarray(weights, np.float64)) @ phi
+
+
+def grid_pixel_normal_equations(image, target_rgb, target_mask, log_variance, grids, weights, ycocg,
+                                use_uncertainty, eps_stab, delta, colour=None):
+    """Reference of kernels/deformation.grid_pixel_normal_equations: -> (b [V,H,W,2], (Hxx, Hyy)
+    [V,H,W,2], (Hxy, e^T M e) [V,H,W,2]); colour: [V,3,4] per-view maps of the target or None."""
+    image = np.asarray(image, np.float64)
+    V, H, W, _ = image.shape
+    offsets = upsample_grid_dense(grids, H, W)
+    ones = np.ones((V, H, W))
+
+    def target_at(shift):
+        rgb, _ = sample_target(target_rgb, ones, offsets + shift)
+        if colour is not None:
+            c = np.asarray(colour, np.float64)
+            rgb = np.einsum("vrc,vhwc->vhwr", c[:, :, :3], rgb) + c[:, None, None, :, 3]
+        return rgb
+
+    e = image[..., :3] - target_at(np.zeros(2))
+    jx = (target_at(np.array([delta, 0.0])) - target_at(np.array([-delta, 0.0]))) / (2 * delta)
+    jy = (target_at(np.array([0.0, delta])) - target_at(np.array([0.0, -delta]))) / (2 * delta)
+    masks = [sample_target(target_rgb, target_mask, offsets + s)[1]
+             for s in (np.array([delta, 0.0]), np.array([-delta, 0.0]), np.array([0.0, delta]), np.array([0.0, -delta]))]
+    weight = image[..., 3] * np.minimum.reduce(masks)
+    weight = np.where((image[..., 3] > 0) & (weight > 0), weight, 0.0)
+    if use_uncertainty:
+        weight = weight / (2.0 * np.exp(np.asarray(log_variance, np.float64)) + eps_stab)
+    m0 = _phi_matrix(weights, ycocg)
+    dot = lambda a, b: np.einsum("...i,ij,...j->...", a, m0, b)  # noqa: E731
+    b = np.stack([dot(jx, e), dot(jy, e)], -1) * weight[..., None]
+    h = np.stack([dot(jx, jx), dot(jy, jy)], -1) * weight[..., None]
+    c = np.stack([dot(jx, jy), dot(e, e)], -1) * weight[..., None]
+    return b, h, c
+
+
+def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_explained, max_step):
+    """Reference of kernels/deformation.grid_gauss_newton_step on node arrays [V,g,g,2]."""
+    grids = np.asarray(grids, np.float64).copy()
+    b, h, c = (np.asarray(a, np.float64) for a in (b, h, c))
+    hxx, hyy, hxy, energy = h[..., 0], h[..., 1], c[..., 0], c[..., 1]
+    trace = hxx + hyy
+    det_h = hxx * hyy - hxy * hxy
+    ok = (energy > 0) & (trace > 0) & (det_h > 1e-12 * trace * trace)
+    safe = lambda a: np.where(ok, a, 1.0)  # noqa: E731
+    rho = (hyy * b[..., 0] ** 2 - 2 * hxy * b[..., 0] * b[..., 1] + hxx * b[..., 1] ** 2) / safe(det_h) / safe(energy)
+    gate = np.clip((rho - min_explained) / (1 - min_explained), 0, 1)
+    d = damping * 0.5 * trace
+    axx, ayy = hxx + d, hyy + d
+    det = safe(axx * ayy - hxy * hxy)
+    r = b * gate[..., None]
+    u = np.stack([(ayy * r[..., 0] - hxy * r[..., 1]) / det, (axx * r[..., 1] - hxy * r[..., 0]) / det], -1)
+    length = np.linalg.norm(u, axis=-1, keepdims=True)
+    u = np.where(length > max_step, u * max_step / np.maximum(length, 1e-30), u)
+    u = np.where(ok[..., None], u, 0.0)
+    return grids + u - np.asarray(curvature, np.float64) * (smoothing / 64.0)

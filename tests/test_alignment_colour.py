@@ -1,0 +1,117 @@
+"""The Gauss-Newton grid kernels and the per-view colour kernels held to their numpy references
+(warptex/reference/deformation.py, warptex/reference/colour.py) on the CPU backend, and the
+behaviour they exist for: a shift recovered, aligned targets left alone, a colour cast undone."""
+import numpy as np
+import pytest
+import warp as wp
+from scipy import ndimage
+
+from warptex.colour import median_gauge, solve_transforms
+from warptex.corrupt import apply_displacement
+from warptex.deformation import DeformationGrids
+from warptex.kernels import colour as CK
+from warptex.kernels import deformation as DK
+from warptex.reference import colour as RC
+from warptex.reference import deformation as RD
+
+V, H, W, G = 2, 24, 20, 5
+
+
+def _scene(rng):
+    image = np.concatenate([ndimage.gaussian_filter(rng.uniform(0, 1, (V, H, W, 3)), (0, 1.5, 1.5, 0)),
+                            (rng.uniform(0, 1, (V, H, W, 1)) > 0.1).astype(np.float64)], -1).astype(np.float32)
+    target = ndimage.gaussian_filter(rng.uniform(0, 1, (V, H, W, 3)), (0, 1.5, 1.5, 0)).astype(np.float32)
+    mask = (rng.uniform(0, 1, (V, H, W)) > 0.05).astype(np.float32)
+    grids = rng.normal(0, 0.7, (V, G, G, 2)).astype(np.float32)
+    s = rng.normal(-3, 0.5, (V, H, W)).astype(np.float32)
+    colour = np.repeat(np.eye(3, 4)[None], V, 0) + rng.normal(0, 0.05, (V, 3, 4))
+    return image, target, mask, grids, s, colour.astype(np.float32)
+
+
+@pytest.mark.parametrize("ycocg,use_uncertainty,use_colour", [(0, 0, 0), (1, 1, 0), (0, 1, 1)])
+def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, device, rng):
+    image, target, mask, grids, s, colour = _scene(rng)
+    P = V * H * W
+    arr = lambda a, dt: wp.array(np.ascontiguousarray(a).reshape(-1, *( (4,) if dt is wp.vec4 else (3,) if dt is wp.vec3 else (2,) if dt is wp.vec2 else ())), dtype=dt, device=device)  # noqa: E731
+    out = [wp.zeros(P, dtype=wp.vec2, device=device) for _ in range(3)]
+    weights = (0.3, 1.0, 0.7)
+    wp.launch(DK.grid_pixel_normal_equations, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(mask, float), arr(s, float), arr(grids, wp.vec2),
+                      G, H, W, wp.vec3(*weights), ycocg, use_uncertainty, 1e-6, 0.7,
+                      wp.array(colour.reshape(-1), dtype=float, device=device), use_colour],
+              outputs=out)
+    ref = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, ycocg, use_uncertainty, 1e-6, 0.7,
+                                         colour if use_colour else None)
+    for got, exp in zip(out, ref):
+        exp = exp.reshape(-1, 2)
+        np.testing.assert_allclose(got.numpy(), exp, rtol=2e-4, atol=2e-5 * np.abs(exp).max())
+
+
+def test_gauss_newton_step_matches_reference(device, rng):
+    n = V * G * G
+    b = rng.normal(0, 1, (n, 2)).astype(np.float32)
+    h = np.abs(rng.normal(1, 0.5, (n, 2))).astype(np.float32)
+    c = np.stack([rng.normal(0, 0.2, n), np.abs(rng.normal(3, 1, n))], -1).astype(np.float32)
+    c[:3, 1] = 0.0  # no residual energy: no move
+    curv = rng.normal(0, 0.1, (n, 2)).astype(np.float32)
+    grids = rng.normal(0, 1, (n, 2)).astype(np.float32)
+    g = wp.array(grids, dtype=wp.vec2, device=device)
+    vec = lambda a: wp.array(a, dtype=wp.vec2, device=device)  # noqa: E731
+    wp.launch(DK.grid_gauss_newton_step, dim=n, device=device,
+              inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8], outputs=[g])
+    exp = RD.grid_gauss_newton_step(grids, b, h, c, curv, 0.5, 0.1, 0.2, 0.8)
+    np.testing.assert_allclose(g.numpy(), exp, rtol=1e-4, atol=1e-5)
+
+
+def _textured(rng, size=48):
+    return ndimage.gaussian_filter(rng.uniform(0, 1, (size, size, 3)), (2, 2, 0)).astype(np.float32)
+
+
+def test_gauss_newton_recovers_a_shift_and_leaves_aligned_targets_alone(device, rng):
+    img = _textured(rng)
+    image = wp.array(np.concatenate([img, np.ones(img.shape[:2] + (1,), np.float32)], -1).reshape(-1, 4),
+                     dtype=wp.vec4, device=device)
+    s = wp.zeros(img.shape[0] * img.shape[1], dtype=float, device=device)
+    shift = np.array([1.2, -0.8], np.float32)
+    for target, expected in ((apply_displacement(img, np.broadcast_to(shift, img.shape[:2] + (2,))), shift),
+                             (img, np.zeros(2, np.float32))):
+        grids = DeformationGrids(target[None], None, 4, device)
+        for _ in range(6):
+            grids.gauss_newton_step(image, s, wp.vec3(1.0, 1.0, 1.0), 0, 0, 1e-6, 1.0, 0.5, 0.1, 0.2, 2.0)
+        inner = grids.offsets_numpy()[0, 1:3, 1:3].reshape(-1, 2)
+        np.testing.assert_allclose(inner, np.broadcast_to(expected, inner.shape), atol=0.1)
+
+
+def test_colour_kernels_match_reference(device, rng):
+    P = V * H * W
+    target = rng.uniform(0, 1, (P, 3)).astype(np.float32)
+    image = rng.uniform(0, 1, (P, 4)).astype(np.float32)
+    weight = rng.uniform(0, 1, P).astype(np.float32)
+    weight[rng.random(P) < 0.2] = 0
+    s = rng.normal(-2, 0.5, P).astype(np.float32)
+    moments = wp.zeros(V * CK.MOMENTS, dtype=float, device=device)
+    wp.launch(CK.colour_moments, dim=V * 3, device=device,
+              inputs=[wp.array(target, dtype=wp.vec3, device=device), wp.array(image, dtype=wp.vec4, device=device),
+                      wp.array(weight, dtype=float, device=device), wp.array(s, dtype=float, device=device), 1, H * W, 3],
+              outputs=[moments])
+    np.testing.assert_allclose(moments.numpy().reshape(V, -1), RC.colour_moments(target, image, weight, s, 1, V),
+                               rtol=2e-4)
+    maps = np.repeat(np.eye(3, 4)[None], V, 0) + rng.normal(0, 0.1, (V, 3, 4))
+    t = wp.array(target, dtype=wp.vec3, device=device)
+    wp.launch(CK.apply_colour_transform, dim=P, device=device,
+              inputs=[t, wp.array(maps.reshape(-1).astype(np.float32), dtype=float, device=device), H * W])
+    np.testing.assert_allclose(t.numpy(), RC.apply_colour_transform(target, maps, V), rtol=1e-5, atol=1e-6)
+
+
+def test_colour_fit_corrects_the_odd_view_and_keeps_the_majority():
+    """Three views agree, one is 1.5x brighter: the fitted maps (with the median gauge) undo the
+    odd view's cast and leave the others at the identity."""
+    rng = np.random.default_rng(3)
+    render = rng.uniform(0.05, 0.6, (4, 500, 3))
+    targets = render.copy()
+    targets[2] *= 1.5
+    moments = RC.colour_moments(targets.reshape(-1, 3), np.concatenate([render, np.ones((4, 500, 1))], -1).reshape(-1, 4),
+                                np.ones(2000), np.zeros(2000), 0, 4)
+    maps = median_gauge(solve_transforms(moments, 1e-4))
+    np.testing.assert_allclose(maps[[0, 1, 3]], np.repeat(np.eye(3, 4)[None], 3, 0), atol=1e-3)
+    np.testing.assert_allclose(maps[2][:, :3], np.eye(3) / 1.5, atol=1e-3)
