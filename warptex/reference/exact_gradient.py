@@ -65,7 +65,7 @@ class LinearSampler:
     def _mips(self, image):
         chain = [image]
         for dy, dx in self.down:
-            chain.append(np.einsum("ij,jkc,lk->ilc", dy, chain[-1], dx))
+            chain.append(np.einsum("ij,jkc,lk->ilc", dy, chain[-1], dx, optimize=True))
         return chain
 
     def sample(self, image):
@@ -88,7 +88,7 @@ class LinearSampler:
         for level in range(len(self.sizes) - 2, -1, -1):
             dy, dx = self.down[level]
             w, h = self.sizes[level]
-            grid = np.einsum("ij,ikc,kl->jlc", dy, grid, dx) + acc[level].reshape(h, w, channels)
+            grid = np.einsum("ij,ikc,kl->jlc", dy, grid, dx, optimize=True) + acc[level].reshape(h, w, channels)
         return grid
 
 
