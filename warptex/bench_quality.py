@@ -41,14 +41,11 @@ METRICS = ("train_psnr_masked", "heldout_psnr_masked", "train_ssim_masked", "hel
 
 
 def point_light_rig():
-    """The quality suites' light rig, stated here so that their figures do not move with the
-    engine's default lighting: three directional lights and an ambient term."""
-    from .lights import LightRig
+    """The quality suites' light rig, named here so that their figures do not move with the
+    engines' default lighting: the three-point rig plus ambient (`--env none`)."""
+    from .lights import default_light_rig
 
-    unit = lambda v: np.asarray(v, np.float32) / np.linalg.norm(v)  # noqa: E731
-    return LightRig(directions=np.stack([unit((0.5, 0.7, 0.5)), unit((-0.7, 0.2, 0.45)), unit((0.0, 0.55, -0.85))]),
-                    colors=np.array([[1.0, 0.96, 0.9], [0.3, 0.35, 0.42], [0.6, 0.6, 0.6]], np.float32),
-                    ambient=np.array([0.18, 0.19, 0.21], np.float32))
+    return default_light_rig("none")
 
 
 def quality_case(asset, size: QualitySize, device, shader="lambert", seed=0, lights=None,
@@ -86,9 +83,8 @@ def _grid_stats(result, displacement, masks) -> dict:
     from .reference.deformation import upsample_grid_dense
 
     grids = result.grids
-    V = grids.shape[0]
     H, W = masks.shape[1:]
-    field = np.stack([upsample_grid_dense(grids[v:v + 1], H, W)[0] for v in range(V)])
+    field = upsample_grid_dense(grids, H, W)
     on = masks > 0.5
     out = {"grid_rms_px": float(np.sqrt((field[on] ** 2).sum(-1).mean()))}
     if displacement is not None:
@@ -237,7 +233,6 @@ def suite_colour(case, **_):
             row = {"asset": case.corruption["asset"], "method": f"{label}, {kind}", **_metrics(case, result.textures),
                    "tint": texture_tint(case, result.textures), "kind": kind}
             rows.append(row)
-    base["tint"] = None
     return rows
 
 

@@ -10,13 +10,10 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from .estimator import threads_per_view
 from .kernels import colour as kernels
 
 _IDENTITY = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], np.float64)
-
-
-def _threads_per_view(pixels: int) -> int:
-    return max(1, min(1024, pixels // 256))
 
 
 def solve_transforms(moments: np.ndarray, shrinkage: float) -> np.ndarray:
@@ -80,7 +77,7 @@ class ViewColourTransforms:
         """Fit a correction of the currently transformed targets onto `image` and compose it with
         the current maps (so no untransformed copy of the targets is kept)."""
         self._moments.zero_()
-        threads = _threads_per_view(self.pixels_per_view)
+        threads = threads_per_view(self.pixels_per_view)
         wp.launch(kernels.colour_moments, dim=self.V * threads, device=self.device,
                   inputs=[warped, image, weight, log_variance, int(bool(use_uncertainty)), self.pixels_per_view,
                           threads], outputs=[self._moments])

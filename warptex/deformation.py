@@ -53,6 +53,10 @@ class DeformationGrids:
         self.gradient_flat = self._gradient.view(float).reshape((2 * n,))
         self._node_weight = wp.zeros(n, dtype=float, device=device)
         self._pixel_gradient = None  # [P] vec2, only while the grids are optimized (release_scratch)
+        # Gauss-Newton buffers, made at the first step: per pixel (H_xx, H_yy) and (H_xy, e^T M e),
+        # per node the same two and the smoothness curvature.
+        self._pixel_hessian = self._pixel_cross = None
+        self._node_hessian = self._node_cross = self._smooth_gradient = None
         self.smoothness_loss = wp.zeros(V, dtype=float, device=device)  # the kernel fills it only with want_loss = 1
         self.warped = wp.zeros(P, dtype=wp.vec3, device=device)
         self.weight = wp.zeros(P, dtype=float, device=device)  # the warped mask, then times coverage
@@ -101,11 +105,11 @@ class DeformationGrids:
         P = self.V * self.H * self.W
         if self._pixel_gradient is None:
             self._pixel_gradient = wp.zeros(P, dtype=wp.vec2, device=self.device)
-        if getattr(self, "_pixel_hessian", None) is None:
+        if self._pixel_hessian is None:
             self._pixel_hessian = wp.zeros(P, dtype=wp.vec2, device=self.device)
             self._pixel_cross = wp.zeros(P, dtype=wp.vec2, device=self.device)
         n = self.V * self.g * self.g
-        if getattr(self, "_node_hessian", None) is None or self._node_hessian.shape[0] != n:
+        if self._node_hessian is None:  # per grid size (resample drops them)
             self._node_hessian = wp.zeros(n, dtype=wp.vec2, device=self.device)
             self._node_cross = wp.zeros(n, dtype=wp.vec2, device=self.device)
             self._smooth_gradient = wp.zeros(n, dtype=wp.vec2, device=self.device)

@@ -13,7 +13,7 @@ from .texture_set import MipTables
 from .textures import MapLayout
 
 
-def _threads_per_view(pixels: int) -> int:
+def threads_per_view(pixels: int) -> int:
     """About 256 pixels per thread, at most 4096 threads per view: enough threads to keep a GPU's
     memory busy (256 per view left the reduction at 1.8 ms for 36 x 1024^2 on an H200), few
     enough that the per-thread atomics on the V outputs stay cheap."""
@@ -97,7 +97,7 @@ class PixelLoss:
         """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""
         self.view_loss.zero_()
         self.view_weight.zero_()
-        threads = _threads_per_view(self.H * self.W)
+        threads = threads_per_view(self.H * self.W)
         wp.launch(loss_kernels.view_sums, dim=self.V * threads, device=self.device,
                   inputs=[self.loss, weight, self.H * self.W, threads],
                   outputs=[self.view_loss, self.view_weight])
