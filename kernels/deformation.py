@@ -420,11 +420,14 @@ def grid_gauss_newton_step(
     damping: float,  # Levenberg-Marquardt: H + damping * trace(H) / 2 on the diagonal
     min_explained: float,  # below this fraction of the residual energy explained by the shift: no move
     max_step: float,  # largest data move of a node per step, target pixels
+    decay: float,  # fraction of the offset given back toward 0 per step (where no evidence holds it)
     grids: wp.array(dtype=wp.vec2),  # [V*g*g] in/out offsets
 ):
     """dim = V*g*g. One damped Gauss-Newton step per node, u = (H + mu)^-1 b, plus a relaxation
     step of the Laplacian smoothness, G -= smoothing / 64 * L^T L G (64 bounds the row sums of
-    |L^T L|, so the relaxation is stable; constant and linear fields are untouched).
+    |L^T L|, so the relaxation is stable; constant and linear fields are untouched), after a
+    decay G *= 1 - decay: an offset that no evidence holds (one the texture has absorbed, or one
+    taken early against a texture still wrong) goes back to 0 instead of staying.
 
     The data step is scaled by how much of the residual the shift explains, rho = b^T H^-1 b /
     e^T M e (1 for a pure misalignment, 0 where the residual has nothing to do with a shift, as with
@@ -454,4 +457,4 @@ def grid_gauss_newton_step(
         length = wp.length(u)
         if length > max_step:
             u = u * (max_step / length)
-    grids[n] = grids[n] + u - curvature[n] * (smoothing / 64.0)
+    grids[n] = grids[n] * (1.0 - decay) + u - curvature[n] * (smoothing / 64.0)

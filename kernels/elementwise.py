@@ -75,3 +75,17 @@ def split_rgba(rgba: wp.array(dtype=wp.vec4), rgb: wp.array(dtype=wp.vec3), alph
     c = rgba[p]
     rgb[p] = wp.vec3(c[0], c[1], c[2])
     alpha[p] = c[3]
+
+
+@wp.kernel(enable_backward=False)
+def channel_leak(image: wp.array(dtype=wp.vec4), image_plus: wp.array(dtype=wp.vec4), weight: wp.array(dtype=float),
+                 out: wp.array(dtype=float)):
+    """out[0] = max |dI_r|, out[1] = max(|dI_g|, |dI_b|) over pixels of nonzero weight, between a
+    render and one with channel 0 of a map raised (warptex.optimize._probe_channels). out is
+    accumulated with atomic max: zero it first. dim = P."""
+    p = wp.tid()
+    if weight[p] == 0.0:
+        return
+    d = image_plus[p] - image[p]
+    wp.atomic_max(out, 0, wp.abs(d[0]))
+    wp.atomic_max(out, 1, wp.max(wp.abs(d[1]), wp.abs(d[2])))

@@ -25,17 +25,22 @@ def pixel_error(image: wp.array(dtype=wp.vec4), target: wp.array(dtype=wp.vec3),
 
 
 @wp.func
-def fd_response(image_plus: wp.array(dtype=wp.vec4), image_minus: wp.array(dtype=wp.vec4), p: int, rgb: wp.vec3,
-                g: wp.vec3, eps: float, central: int) -> float:
-    """g . dI_p: the loss gradient along the engine's finite-difference response at pixel p
-    (image_minus is read only for the central difference)."""
+def fd_difference(image_plus: wp.array(dtype=wp.vec4), image_minus: wp.array(dtype=wp.vec4), p: int, rgb: wp.vec3,
+                  eps: float, central: int) -> wp.vec3:
+    """dI_p: the engine's finite-difference response at pixel p (image_minus is read only for
+    the central difference)."""
     ip = image_plus[p]
     if central != 0:
         im = image_minus[p]
-        di = (wp.vec3(ip[0], ip[1], ip[2]) - wp.vec3(im[0], im[1], im[2])) / (2.0 * eps)
-    else:
-        di = (wp.vec3(ip[0], ip[1], ip[2]) - rgb) / eps
-    return wp.dot(g, di)
+        return (wp.vec3(ip[0], ip[1], ip[2]) - wp.vec3(im[0], im[1], im[2])) / (2.0 * eps)
+    return (wp.vec3(ip[0], ip[1], ip[2]) - rgb) / eps
+
+
+@wp.func
+def fd_response(image_plus: wp.array(dtype=wp.vec4), image_minus: wp.array(dtype=wp.vec4), p: int, rgb: wp.vec3,
+                g: wp.vec3, eps: float, central: int) -> float:
+    """g . dI_p: the loss gradient along the engine's finite-difference response at pixel p."""
+    return wp.dot(g, fd_difference(image_plus, image_minus, p, rgb, eps, central))
 
 
 @wp.kernel(enable_backward=False)
@@ -103,8 +108,10 @@ def pixel_loss_update(
     s_reference: wp.array(dtype=float),  # [V] per view: log of the squared error an inlier may have
     pixels_per_view: int,  # H*W
     relative: int,  # 1 (with uncertainty): texture weights min(1, exp(s_reference[v] - s)) on the L2 gradient
+    channel_response: int,  # 0: d_p into `response`; 1: w g_c dI_c per channel, 2: d_p in all three, into `response3`
     loss: wp.array(dtype=float),  # [P] out: w * L_p (when want_loss = 1)
-    response: wp.array(dtype=float),  # [P] out: d_p
+    response: wp.array(dtype=float),  # [P] out: d_p (channel_response = 0)
+    response3: wp.array(dtype=wp.vec3),  # [P] out: r_p for the sampled estimator (kernels/sampled.py)
 ):
     """pixel_loss fused with the uncertainty's Adam step (kernels/adam.adam_step on s with the
     gradient pixel_loss writes to grad_log_variance), one pass over the pixels instead of three.
@@ -116,7 +123,10 @@ def pixel_loss_update(
     if w == 0.0:
         if want_loss != 0:
             loss[p] = 0.0
-        response[p] = 0.0
+        if channel_response == 0:
+            response[p] = 0.0
+        else:
+            response3[p] = wp.vec3(0.0)
         return
     rgb, e, s = pixel_error(image, target, log_variance, p, use_uncertainty)
     g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
@@ -128,7 +138,15 @@ def pixel_loss_update(
         g = weighted_sq_norm_grad(e, colour_weights, ycocg) * wp.min(1.0, wp.exp(s_reference[p // pixels_per_view] - s))
     if want_loss != 0:
         loss[p] = w * robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
-    response[p] = w * fd_response(image_plus, image_minus, p, rgb, g, eps, central)
+    if channel_response == 0:
+        response[p] = w * fd_response(image_plus, image_minus, p, rgb, g, eps, central)
+    else:
+        di = fd_difference(image_plus, image_minus, p, rgb, eps, central)
+        if channel_response == 1:
+            response3[p] = w * wp.cw_mul(g, di)
+        else:
+            d = w * wp.dot(g, di)
+            response3[p] = wp.vec3(d, d, d)
     if update != 0 and use_uncertainty != 0:
         gs = w * robust_loss_grad_s(e, s, colour_weights, ycocg, eps_stab)
         mi = beta1 * s_m[p] + (1.0 - beta1) * gs
@@ -180,16 +198,42 @@ def view_error_histogram(
     colour_weights: wp.vec3,
     ycocg: int,
     pixels_per_view: int,
+    log_variance: wp.array(dtype=float),  # [P] s (read only when of_variance = 1)
+    of_variance: int,  # 1: bin sigma^2 = exp(s) instead of the squared error
     histogram: wp.array(dtype=wp.int32),  # [V*HISTOGRAM_BINS] out, accumulated: zero it first
 ):
-    """dim = P. Per view, a histogram of log2 ||Phi e||_w^2 over the pixels of nonzero weight, in
-    HISTOGRAM_BINS bins of 0.5 from HISTOGRAM_LOW (clamped at both ends): the view's median
-    squared error comes from it (a robust scale: up to half the pixels can be outliers)."""
+    """dim = P. Per view, a histogram of log2 ||Phi e||_w^2 (or of log2 sigma^2) over the pixels
+    of nonzero weight, in HISTOGRAM_BINS bins of 0.5 from HISTOGRAM_LOW (clamped at both ends):
+    the view's median comes from it (a robust scale: up to half the pixels can be outliers)."""
     p = wp.tid()
     if target_weight[p] <= 0.0:
         return
+    l2 = float(0.0)
+    if of_variance != 0:
+        l2 = log_variance[p] * 1.4426950408889634  # log2 e
+    else:
+        i = image[p]
+        e = wp.vec3(i[0], i[1], i[2]) - target[p]
+        l2 = wp.log2(wp.max(weighted_sq_norm(e, colour_weights, ycocg), 1e-30))
+    b = wp.clamp(int(wp.floor((l2 - HISTOGRAM_LOW) * 2.0)), 0, HISTOGRAM_BINS - 1)
+    wp.atomic_add(histogram, (p // pixels_per_view) * HISTOGRAM_BINS + b, 1)
+
+
+@wp.kernel(enable_backward=False)
+def pixel_log_variance(
+    image: wp.array(dtype=wp.vec4),  # [P] the first render
+    target: wp.array(dtype=wp.vec3),  # [P] warped target
+    colour_weights: wp.vec3,
+    ycocg: int,
+    view_floor: wp.array(dtype=float),  # [V] the view's median ||Phi e||_w^2
+    pixels_per_view: int,
+    log_variance: wp.array(dtype=float),  # [P] out: s = log(||Phi e_p||_w^2 + floor_v)
+):
+    """The uncertainty's start per pixel: sigma_p^2 = the pixel's own squared error plus its
+    view's median, so a pixel that already disagrees with the start by far more than its view
+    does (a hallucinated box over a good start) has lost its weight from the first step, while
+    pixels near the median start alike. dim = P."""
+    p = wp.tid()
     i = image[p]
     e = wp.vec3(i[0], i[1], i[2]) - target[p]
-    n = wp.max(weighted_sq_norm(e, colour_weights, ycocg), 1e-30)
-    b = wp.clamp(int(wp.floor((wp.log2(n) - HISTOGRAM_LOW) * 2.0)), 0, HISTOGRAM_BINS - 1)
-    wp.atomic_add(histogram, (p // pixels_per_view) * HISTOGRAM_BINS + b, 1)
+    log_variance[p] = wp.log(weighted_sq_norm(e, colour_weights, ycocg) + view_floor[p // pixels_per_view] + 1.0e-12)

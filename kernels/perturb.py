@@ -61,3 +61,21 @@ def perturb(
     """
     i = wp.tid()
     out[i] = texels[i] + sign * eps * rademacher(seed, step, map_id, i)
+
+
+@wp.kernel(enable_backward=False)
+def perturb_channels(
+    texels: wp.array(dtype=float),  # [n] one packed map (MapLayout), level 0
+    seed: int,
+    step: int,
+    map_id: int,
+    eps: float,
+    sign: float,
+    channels: int,
+    out: wp.array(dtype=float),  # [n]
+):
+    """out[i] = texels[i] + sign * eps * zeta_c, zeta_c = rademacher(seed, step, map_id, c) with
+    c = i % channels: one sign per channel, shared by every texel (the sampled estimator,
+    kernels/sampled.py). Launch dim = n. Not clamped, as `perturb`."""
+    i = wp.tid()
+    out[i] = texels[i] + sign * eps * rademacher(seed, step, map_id, i % channels)

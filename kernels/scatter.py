@@ -274,6 +274,26 @@ def perturbation_mip_level(
         perturbation_mip[dst + c] = 0.25 * s
 
 
+@wp.func
+def ancestor_step(level_offset: wp.array2d(dtype=wp.int32), level_width: wp.array2d(dtype=wp.int32),
+                  level_height: wp.array2d(dtype=wp.int32), m: int, lv: int, x: int, y: int, box: float,
+                  channels: int):
+    """One step of a level-0 texel's walk up the mip chain: its level-lv ancestor (x, y), the
+    box-filter weight D^lv[anc, t] so far, and the ancestor's pyramid index (-1: none, the last
+    row or column of an odd size rounds down, so no coarser level sees it)."""
+    if level_width[m, lv - 1] > 1:
+        x = x // 2
+        box = box * 0.5
+    if level_height[m, lv - 1] > 1:
+        y = y // 2
+        box = box * 0.5
+    w = level_width[m, lv]
+    k = int(-1)
+    if x < w and y < level_height[m, lv]:
+        k = level_offset[m, lv] // channels + y * w + x
+    return x, y, box, k
+
+
 @wp.kernel(enable_backward=False)
 def gather_gradient(
     texel_response: wp.array(dtype=float),  # [mip.size // C] from scatter_response(_parents)
@@ -316,27 +336,16 @@ def gather_gradient(
     y = i // w0
     box = float(1.0)  # D^l[anc_l(t), t], the box-filter weight of t in its level-l ancestor
     for lv in range(1, n_levels):
-        pw = level_width[m, lv - 1]
-        ph = level_height[m, lv - 1]
-        w = level_width[m, lv]
-        h = level_height[m, lv]
-        if pw > 1:
-            x = x // 2
-            box = box * 0.5
-        if ph > 1:
-            y = y // 2
-            box = box * 0.5
-        # Odd sizes round down: their last row/column has no parent, so no coarser level sees it.
-        if x >= w or y >= h:
+        x, y, box, k = ancestor_step(level_offset, level_width, level_height, m, lv, x, y, box, channels)
+        if k < 0:
             break
-        k = level_offset[m, lv] // channels + y * w + x
         # Pixels of level lv - 1 that went through their parent taps: times Zbar^(lv-1).
         acc = acc + z * parent_response[k]
         r = texel_response[k]
         wsum += texel_weight[k] * box
         if footprint_weighted != 0:
             r = r * box
-        zo = level_offset[m, lv] + (y * w + x) * channels
+        zo = k * channels  # level offsets are whole texels
         for c in range(channels):
             z[c] = perturbation_mip[zo + c]
         acc = acc + z * r

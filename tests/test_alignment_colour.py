@@ -57,10 +57,14 @@ def test_gauss_newton_step_matches_reference(device, rng):
     grids = rng.normal(0, 1, (n, 2)).astype(np.float32)
     g = wp.array(grids, dtype=wp.vec2, device=device)
     vec = lambda a: wp.array(a, dtype=wp.vec2, device=device)  # noqa: E731
-    wp.launch(DK.grid_gauss_newton_step, dim=n, device=device,
-              inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8], outputs=[g])
-    exp = RD.grid_gauss_newton_step(grids, b, h, c, curv, 0.5, 0.1, 0.2, 0.8)
-    np.testing.assert_allclose(g.numpy(), exp, rtol=1e-4, atol=1e-5)
+    for decay in (0.0, 0.05):
+        g = wp.array(grids, dtype=wp.vec2, device=device)
+        wp.launch(DK.grid_gauss_newton_step, dim=n, device=device,
+                  inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8, decay], outputs=[g])
+        exp = RD.grid_gauss_newton_step(grids, b, h, c, curv, 0.5, 0.1, 0.2, 0.8, decay)
+        np.testing.assert_allclose(g.numpy(), exp, rtol=1e-4, atol=1e-5)
+    # The decay is what moves the no-evidence nodes (energy 0): back toward 0.
+    np.testing.assert_allclose(g.numpy()[:3], grids[:3] * 0.95 - curv[:3] * (0.5 / 64), rtol=1e-5, atol=1e-6)
 
 
 def _textured(rng, size=48):

@@ -84,7 +84,7 @@ def test_scatter_is_the_transpose_of_the_engine(engine_name, setup, device):
     # 1. The scatter's footprint weights are the engine's: S^T w = J^T w for signed random pixel
     # weights w (the weight accumulation is linear in w), which sees every pixel's own footprint.
     def transposed(uv_map, w):
-        probe = FiniteDifferenceEstimator(uv_map, {"base_color": layout}, P, device)
+        probe = FiniteDifferenceEstimator(uv_map, {"base_color": layout}, P, device, estimator="texel")
         zero = wp.zeros(P, dtype=float, device=device)
         probe.texture_gradient("base_color", zero, wp.array(w, dtype=float, device=device), SEED, 0, MAP_ID)
         return probe.maps["base_color"].grad_weight.numpy()[:n].astype(np.float64)
@@ -94,7 +94,7 @@ def test_scatter_is_the_transpose_of_the_engine(engine_name, setup, device):
     cos_w = _cosine(transposed(uvm, signed), jac.T @ signed)
 
     # 2. Averaged over draws the estimate is the dense gradient / W_t (the fast path after step 0).
-    estimator = FiniteDifferenceEstimator(uvm, {"base_color": layout}, P, device)
+    estimator = FiniteDifferenceEstimator(uvm, {"base_color": layout}, P, device, estimator="texel")
     g = (still - 0.3 + 0.2 * rng.normal(size=still.shape)) * weight[:, None]  # a loss gradient dL/dI
     dense = (jac.T @ g).reshape(-1)  # [n*3] d L / d texel, channel-interleaved
 
@@ -112,6 +112,21 @@ def test_scatter_is_the_transpose_of_the_engine(engine_name, setup, device):
     print(f"{engine_name}: S^T w vs J^T w cosine {cos_w:.6f}; estimator ({draws} draws) vs dense cosine {cos:.4f}")
     assert cos_w > 0.999
     assert cos >= 0.98
+
+    # 2b. The sampled estimator (the default): ONE real perturbed render, every texel moved by the
+    # same eps * zeta_c, gives the dense gradient / W_t, with this engine's own sampler.
+    sampled = FiniteDifferenceEstimator(uvm, {"base_color": layout}, P, device)
+    zeta = rademacher(SEED, 0, MAP_ID, np.arange(3)).astype(np.float64)
+    up = np.asarray(engine.render(cameras, {"base_color": (texels.reshape(n, 3) + eps * zeta).reshape(-1)
+                                            .astype(np.float32)}), np.float64).reshape(-1, 4)[:, :3]
+    r = (g * (up - still) / eps * weight[:, None]).astype(np.float32)
+    one = sampled.texture_gradient("base_color", wp.array(r, dtype=wp.vec3, device=device), w_arr, SEED, 0,
+                                   MAP_ID).numpy().astype(np.float64)
+    w_sampled = np.repeat(sampled.maps["base_color"].grad_weight.numpy()[:n].astype(np.float64), 3)
+    np.testing.assert_allclose(w_sampled, w_texel, rtol=1e-5, atol=1e-6)
+    cos_one = _cosine(one, expected)
+    print(f"{engine_name}: sampled estimator, one draw, vs dense cosine {cos_one:.6f}")
+    assert cos_one > 0.999
 
     # 3. The test can fail: a uv map whose lod is one level coarser than the sampler's.
     shifted = dataclasses.replace(uvm, lod={"base_color": wp.array(lod + 1.0, dtype=float, device=device)})
@@ -139,7 +154,7 @@ def test_odd_sized_maps_are_transposed_too(setup, device):
     jac = dense_jacobian(engine, cameras, texels)
     P, n = jac.shape
     signed = (np.random.default_rng(1).normal(size=P) * (uvm.material.numpy() >= 0)).astype(np.float32)
-    probe = FiniteDifferenceEstimator(uvm, {"base_color": layout}, P, device)
+    probe = FiniteDifferenceEstimator(uvm, {"base_color": layout}, P, device, estimator="texel")
     probe.texture_gradient("base_color", wp.zeros(P, dtype=float, device=device),
                            wp.array(signed, dtype=float, device=device), SEED, 0, MAP_ID)
     weights = probe.maps["base_color"].grad_weight.numpy()[:n].astype(np.float64)

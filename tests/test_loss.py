@@ -70,7 +70,7 @@ def test_pixel_loss_update_is_loss_then_adam(update, central, device, rng):
               inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
                       arr(weight, float), s_arr, m_arr, v_arr, wp.vec3(*colour_w), 1, 1, eps_stab, eps, central,
                       update, lr, b1, b2, adam_eps, 1 - b1**t, 1 - b2**t, 1, arr(np.zeros(V, np.float32), float),
-                      H * W, 0], outputs=[loss, response])
+                      H * W, 0, 0], outputs=[loss, response, wp.zeros(1, dtype=wp.vec3, device=device)])
     exp_loss, exp_d, exp_ds = R.pixel_loss(image, image_plus, image_minus, target, weight, s, colour_w, 1, 1,
                                            eps_stab, eps, central)
     np.testing.assert_allclose(loss.numpy(), exp_loss, rtol=1e-5, atol=1e-5 * np.abs(exp_loss).max())
@@ -84,6 +84,29 @@ def test_pixel_loss_update_is_loss_then_adam(update, central, device, rng):
     np.testing.assert_allclose(s_arr.numpy(), exp_s, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(m_arr.numpy(), exp_m, rtol=1e-4, atol=1e-7)
     np.testing.assert_allclose(v_arr.numpy(), exp_v, rtol=1e-4, atol=1e-9)
+
+
+@pytest.mark.parametrize("channel_response", [1, 2])
+def test_channel_responses(channel_response, device, rng):
+    """The sampled estimator's responses (kernels/sampled.py): per channel w g_c dI_c, or the
+    summed d_p in all three channels; zero where the weight is."""
+    image, image_plus, image_minus, target, weight, s = _inputs(rng)
+    arr = lambda a, dt: wp.array(a, dtype=dt, device=device)  # noqa: E731
+    zeros = lambda: arr(np.zeros(P, np.float32), float)  # noqa: E731
+    response3 = wp.zeros(P, dtype=wp.vec3, device=device)
+    colour_w = (0.1, 1.0, 1.0)
+    wp.launch(K.pixel_loss_update, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
+                      arr(weight, float), arr(s, float), zeros(), zeros(), wp.vec3(*colour_w), 1, 0, 1e-6, 1e-3, 0,
+                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, zeros(), H * W, 0, channel_response],
+              outputs=[zeros(), zeros(), response3])
+    _, per_channel, _ = R.pixel_loss(image, image_plus, image_minus, target, weight, s, colour_w, 1, 0, 1e-6, 1e-3, 0,
+                                     per_channel=True)
+    expect = per_channel if channel_response == 1 else np.repeat(per_channel.sum(-1, keepdims=True), 3, 1)
+    got = response3.numpy()
+    np.testing.assert_allclose(got, expect, rtol=1e-5, atol=1e-5 * np.abs(expect).max())
+    assert not got[weight == 0].any()
+    assert channel_response == 2 or np.abs(got - got.sum(-1, keepdims=True) / 3).max() > 1e-3  # channels differ
 
 
 def test_relative_weights_and_median_reference(device, rng):
@@ -100,18 +123,61 @@ def test_relative_weights_and_median_reference(device, rng):
     wp.launch(K.pixel_loss_update, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
                       arr(weight, float), arr(s, float), zeros(), zeros(), wp.vec3(1.0, 1.0, 1.0), 0, 1, 1e-6, 1e-3, 0,
-                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, arr(ref, float), H * W, 1], outputs=[zeros(), response])
+                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, arr(ref, float), H * W, 1, 0],
+              outputs=[zeros(), response, wp.zeros(1, dtype=wp.vec3, device=device)])
     _, plain, _ = R.pixel_loss(image, image_plus, image_minus, target, weight, s, (1, 1, 1), 0, 0, 1e-6, 1e-3, 0)
     scale = np.minimum(1.0, np.exp(np.repeat(ref, H * W) - s))
     np.testing.assert_allclose(response.numpy(), plain * scale, rtol=1e-4, atol=1e-6 * np.abs(plain).max())
 
     hist = wp.zeros(V * K.HISTOGRAM_BINS, dtype=wp.int32, device=device)
     wp.launch(K.view_error_histogram, dim=P, device=device,
-              inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(weight, float), wp.vec3(1.0, 1.0, 1.0), 0, H * W],
-              outputs=[hist])
+              inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(weight, float), wp.vec3(1.0, 1.0, 1.0), 0, H * W,
+                      arr(s, float), 0], outputs=[hist])
     n = RR.weighted_sq_norm(image[:, :3].astype(np.float64) - target, (1, 1, 1), 0).reshape(V, -1)
     on = (weight > 0).reshape(V, -1)
     got = reference_from_histogram(hist.numpy().reshape(V, -1), 20.0)
     for v in range(V):
         expected = np.log(20.0 * np.median(n[v][on[v]]))
         assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)
+    # Of the sigmas instead: the median of sigma^2 = exp(s).
+    hist.zero_()
+    wp.launch(K.view_error_histogram, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(weight, float), wp.vec3(1.0, 1.0, 1.0), 0, H * W,
+                      arr(s, float), 1], outputs=[hist])
+    got = reference_from_histogram(hist.numpy().reshape(V, -1), 20.0)
+    for v in range(V):
+        expected = np.log(20.0) + np.median(s.reshape(V, -1)[v][on[v]])
+        assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)
+
+
+def test_pixel_log_variance_start(device, rng):
+    """s_p = log(||Phi e_p||_w^2 + the view's floor): the uncertainty's per-pixel start."""
+    from warptex.reference import robust as RR
+
+    image, _, _, target, _, _ = _inputs(rng)
+    floor = rng.uniform(1e-4, 1e-2, V).astype(np.float32)
+    arr = lambda a, dt: wp.array(a, dtype=dt, device=device)  # noqa: E731
+    s = wp.zeros(P, dtype=float, device=device)
+    wp.launch(K.pixel_log_variance, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(target, wp.vec3), wp.vec3(0.1, 1.0, 1.0), 1, arr(floor, float), H * W],
+              outputs=[s])
+    n = RR.weighted_sq_norm(image[:, :3].astype(np.float64) - target, (0.1, 1.0, 1.0), 1)
+    np.testing.assert_allclose(s.numpy(), np.log(n + np.repeat(floor, H * W)), rtol=1e-5, atol=1e-5)
+
+
+def test_channel_leak(device, rng):
+    """The optimizer's channel probe: the largest own and cross-channel responses over weighted pixels."""
+    from warptex.kernels.elementwise import channel_leak
+
+    image = rng.uniform(0, 1, (P, 4)).astype(np.float32)
+    plus = image.copy()
+    plus[:, 0] += rng.uniform(0, 0.05, P)
+    plus[:, 2] += rng.uniform(0, 1e-4, P)
+    weight = (rng.random(P) < 0.7).astype(np.float32)
+    plus[weight == 0, 1] += 1.0  # unweighted pixels do not count
+    out = wp.zeros(2, dtype=float, device=device)
+    arr = lambda a, dt: wp.array(a, dtype=dt, device=device)  # noqa: E731
+    wp.launch(channel_leak, dim=P, device=device, inputs=[arr(image, wp.vec4), arr(plus, wp.vec4), arr(weight, float)],
+              outputs=[out])
+    d = np.abs(plus - image)[weight > 0]
+    np.testing.assert_allclose(out.numpy(), [d[:, 0].max(), d[:, 1:3].max()], rtol=1e-5)

@@ -44,8 +44,10 @@ def test_presets_and_phases():
     # `paper` keeps every setting of the paper's Sec. 4.1 (the reproduction stays one flag away).
     c = preset("paper")
     assert (c.steps, c.eps, c.texture_lr, c.lr_decay, c.grid_lr, c.uncertainty_lr, c.grid_size, c.smoothness,
-            c.grid_solver, c.color_weights, c.ycocg, c.colour_correction) == \
-        (400, 1e-3, 1e-3, 1.0, 1e-4, 3e-3, 64, 5.0, "adam", (0.1, 1.0, 1.0), True, False)
+            c.grid_solver, c.color_weights, c.ycocg, c.colour_correction, c.estimator, c.align_texture,
+            c.uncertainty_start) == \
+        (400, 1e-3, 1e-3, 1.0, 1e-4, 3e-3, 64, 5.0, "adam", (0.1, 1.0, 1.0), True, False, "texel", False, "view")
+    assert not c.phases()[1].texture  # the paper's alignment phase fixes the texture
     # The default grid keeps the paper's node spacing (16 px) rather than its node count.
     d = OptimizeConfig()
     assert (d.grid_nodes(1024, 1024), d.grid_nodes(512, 512), d.grid_nodes(128, 128), d.grid_nodes(32, 32)) == \
@@ -53,7 +55,7 @@ def test_presets_and_phases():
     phases = preset("multiphase").phases()
     assert [p.name for p in phases] == ["warm-up", "alignment", "refinement"]
     assert phases[0].start == 0 and phases[-1].stop == 400
-    assert not phases[1].texture and phases[1].grid and not phases[0].grid
+    assert phases[1].texture and not phases[1].uncertainty and phases[1].grid and not phases[0].grid
     assert len(preset("single_phase").phases()) == 1
     with pytest.raises(ValueError):
         preset("nope")
@@ -179,3 +181,71 @@ def test_views_per_step_batches(renderer):
     again = optimize(renderer, case.train, case.clean_train[..., :3], case.masks,
                      fast("plain", steps=60, views_per_step=2), textures=case.start_textures)
     np.testing.assert_array_equal(again.textures["base_color"], res.textures["base_color"])  # seeded
+
+
+@pytest.mark.parametrize("estimator", ["sampled", "texel"])
+def test_unseen_texels_keep_their_start_exactly(estimator):
+    """Issue 10 (5): texels that no pixel of any view samples (summed footprint weight W_t = 0)
+    end bit for bit where they started, under the robust default preset with corrupted targets;
+    the seen ones moved."""
+    import warp as wp
+
+    from warptex.estimator import FiniteDifferenceEstimator
+
+    # A coarse map seen magnified from two sides: the far side and the gaps between UV islands
+    # are in no pixel's footprint (minified pixels reach every texel through the coarse levels).
+    renderer = Renderer(default_scene(texture_size=48, stand=False), shader="lambert", device="cpu",
+                        lights=default_light_rig("none"))
+    case = make_case(renderer, views=2, resolution=192, heldout=1,
+                     corruption=CorruptionConfig(box_count_range=(1, 2), elastic_amplitude=1.0),
+                     degrade=DegradeConfig(flat=True))
+    res = optimize(renderer, case.train, case.targets, case.masks,
+                   preset("multiphase", steps=40, maps=("base_color",), estimator=estimator),
+                   textures=case.start_textures)
+    layout = case.start_textures.layouts["base_color"]
+    uvm = renderer.uv_map(case.train)
+    probe = FiniteDifferenceEstimator(uvm, {"base_color": layout}, uvm.material.shape[0], "cpu", estimator="texel")
+    weight = wp.array((uvm.material.numpy() >= 0).astype(np.float32), dtype=float, device="cpu")
+    probe.texture_gradient("base_color", weight, weight, 0, 0, 0)  # W_t: every pixel on the asset
+    seen = np.repeat(probe.maps["base_color"].grad_weight.numpy() > 0, 3)
+    start, end = case.start_textures["base_color"], res.textures["base_color"]
+    assert 0.5 < seen.mean() < 0.99, seen.mean()  # both kinds exist (3.7% unseen here)
+    np.testing.assert_array_equal(end[~seen], start[~seen])
+    assert (end[seen] != start[seen]).mean() > 0.9
+
+
+def test_channel_probe_and_mixing_engine(renderer, monkeypatch):
+    """The sampled estimator asks the black box whether a map's channels mix: the Warp engine's
+    base colour does not (per-channel responses); an engine behind a colour matrix does (summed
+    responses, still unbiased), and the optimizer converges through it."""
+    import importlib
+
+    O = importlib.import_module("warptex.optimize")  # the package's `optimize` is the function
+    seen = []
+    probe = O._probe_channels
+    monkeypatch.setattr(O, "_probe_channels", lambda *a: seen.append(probe(*a)) or seen[-1])
+
+    class MixingEngine:
+        mix = np.array([[0.8, 0.15, 0.05], [0.1, 0.8, 0.1], [0.05, 0.15, 0.8]], np.float32)
+
+        def __init__(self, inner):
+            self.inner, self.textures = inner, inner.textures
+
+        def render(self, cameras, textures=None):
+            img = self.inner.render_numpy(cameras, textures)
+            img[..., :3] = img[..., :3] @ self.mix.T
+            return img
+
+        def uv_map(self, cameras):
+            return self.inner.uv_map(cameras)
+
+    case = make_case(renderer, views=6, resolution=64, heldout=1,
+                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0),
+                     degrade=DegradeConfig(flat=True))
+    config = preset("plain", steps=120, maps=("base_color",))
+    optimize(renderer, case.train, case.clean_train[..., :3], case.masks, config, textures=case.start_textures)
+    engine = MixingEngine(renderer)
+    targets = engine.render(case.train, case.true_textures)[..., :3]
+    res = optimize(engine, case.train, targets, case.masks, config, textures=case.start_textures)
+    assert seen == [{"base_color": True}, {"base_color": False}]
+    assert res.history["loss"][-1] < 0.01 * res.history["loss"][0]

@@ -291,28 +291,45 @@ def test_reference_sampling_matches_engine(device, rng):
     np.testing.assert_allclose(got, expect, rtol=1e-5, atol=1e-6)
 
 
-def _estimator_vs_dense(device, rng, central, footprint_weighted, steps):
-    """Mean over `steps` Z draws of the normalized estimate, and the dense gradient / W."""
-    shapes = [(8, 8)]
-    layout = make_layout("base_color", shapes)
+def _gamma_problem(device, rng):
+    """400 pixels on one 8 x 8 map, magnified and minified, seen through the test's black-box
+    engine (trilinear sampler, then a gamma curve per channel): (layout, n, geo, weight, texels,
+    target, render)."""
+    layout = make_layout("base_color", [(8, 8)])
     n = 400
-    response, material, uv, uv_dx, uv_dy, weight = random_pixels(rng, n, shapes, 0.4, 3.0)
+    _, material, uv, uv_dx, uv_dy, weight = random_pixels(rng, n, [(8, 8)], 0.4, 3.0)
     material[:] = 0
-    gamma, eps = 1.0 / 2.2, 1e-3
-    colour_w, eps_stab = (0.1, 1.0, 1.0), 1e-4
     texels = rng.uniform(0.2, 0.8, layout.size).astype(np.float32)
     target = rng.uniform(0.0, 1.0, (n, 3)).astype(np.float32)
-    s = rng.normal(-2.0, 0.5, n).astype(np.float32)
     geo = [_v(material, wp.int32, device), _v(uv, wp.vec2, device), _v(uv_dx, wp.vec2, device),
            _v(uv_dy, wp.vec2, device)]
-    w_arr, tgt_arr, s_arr = _v(weight, float, device), _v(target, wp.vec3, device), _v(s, float, device)
     buf = TextureSetBuffer(layout, device)
 
     def render(flat):
         buf.upload(flat)
         out = wp.zeros(n, dtype=wp.vec4, device=device)
-        wp.launch(_render_kernel, dim=n, device=device, inputs=[buf.struct, *geo, gamma], outputs=[out])
+        wp.launch(_render_kernel, dim=n, device=device, inputs=[buf.struct, *geo, 1.0 / 2.2], outputs=[out])
         return out
+
+    return layout, n, geo, weight, texels, target, render
+
+
+def _dense_gradient(total_loss, texels, h=1e-2):
+    """Central differences of total_loss, one texel channel at a time."""
+    dense = np.zeros(texels.size)
+    for i in range(texels.size):
+        e = np.zeros(texels.size)
+        e[i] = h
+        dense[i] = (total_loss(texels + e) - total_loss(texels - e)) / (2 * h)
+    return dense
+
+
+def _estimator_vs_dense(device, rng, central, footprint_weighted, steps):
+    """Mean over `steps` Z draws of the normalized estimate, and the dense gradient / W."""
+    layout, n, geo, weight, texels, target, render = _gamma_problem(device, rng)
+    eps, colour_w, eps_stab = 1e-3, (0.1, 1.0, 1.0), 1e-4
+    s = rng.normal(-2.0, 0.5, n).astype(np.float32)
+    w_arr, tgt_arr, s_arr = _v(weight, float, device), _v(target, wp.vec3, device), _v(s, float, device)
 
     def total_loss(flat):
         img = render(flat.astype(np.float32)).numpy().astype(np.float64)
@@ -340,12 +357,7 @@ def _estimator_vs_dense(device, rng, central, footprint_weighted, steps):
                           eps_stab, eps, int(central)], outputs=out)
         grad, gw = scatter(out[1], *geo, w_arr, step, footprint_weighted, accumulate_weight=int(step == 0))
         acc += grad
-    h = 1e-2
-    dense = np.zeros(layout.size)
-    for i in range(layout.size):
-        e = np.zeros(layout.size)
-        e[i] = h
-        dense[i] = (total_loss(texels + e) - total_loss(texels - e)) / (2 * h)
+    dense = _dense_gradient(total_loss, texels)
     w_texel = np.repeat(gw, layout.channels)
     expected = np.where(w_texel > 0, dense / np.maximum(w_texel, 1e-30), 0.0)
     return acc / steps, expected
@@ -371,3 +383,117 @@ def test_footprint_weighted_estimator_is_close(device, rng):
     cos = _cosine(est, expected)
     print(f"footprint-weighted estimator: cosine {cos:.4f}")
     assert cos > 0.8
+
+
+# -- the sampled estimator (kernels/sampled.py) ---------------------------------------------------
+
+from warptex.kernels import sampled as SP  # noqa: E402
+
+
+def _sampled(layout, device, response3, material, uv, lod, weight_sum, step, min_weight):
+    """scatter_sampled + gather_sampled as the optimizer launches them."""
+    buf = TextureSetBuffer(layout, device)
+    tables = [buf.level_offset, buf.level_width, buf.level_height, buf.levels]
+    acc = wp.zeros(buf.mip.size // layout.channels, dtype=wp.vec3, device=device)
+    grad = wp.zeros(layout.size, dtype=float, device=device)
+    wp.launch(SP.scatter_sampled, dim=material.shape[0], device=device,
+              inputs=[response3, material, uv, lod, *tables, layout.channels], outputs=[acc])
+    wp.launch(SP.gather_sampled, dim=(buf.levels.shape[0], buf._level_texels[0]), device=device,
+              inputs=[acc, weight_sum, SEED, step, MAP_ID, *tables, layout.channels, min_weight], outputs=[grad])
+    return grad.numpy()
+
+
+@pytest.mark.parametrize("name", ["base_color", "roughness"])
+def test_sampled_scatter_matches_reference(name, device, rng):
+    """S^T r per channel, times zeta_c, over W_t: on square, odd, non-square and absent maps, uvs
+    across the seam, magnified and minified pixels, and a reported lod that is not the
+    footprint's (a biased, jittered driver LOD)."""
+    layout = make_layout(name, SHAPES)
+    pix = list(random_pixels(rng, 300, SHAPES, minified_fraction=0.6, max_lambda=3.5))
+    response3 = rng.normal(0, 1, (300, 3)).astype(np.float32)
+    response3[pix[5] == 0] = 0.0  # the loss kernel's rule
+    scatter = Scatter(layout, device)
+    arrs = [_v(pix[0], float, device), _v(pix[1], wp.int32, device), _v(pix[2], wp.vec2, device),
+            _v(pix[3], wp.vec2, device), _v(pix[4], wp.vec2, device), _v(pix[5], float, device)]
+    derived = scatter.lod(arrs[1], arrs[3], arrs[4]).numpy()
+    for step, reported in ((3, derived), (4, (derived + 0.7 + rng.uniform(-0.3, 0.3, 300)).astype(np.float32))):
+        lod = _v(reported, float, device)
+        _, gw = (a.copy() for a in scatter(*arrs, step=step, min_weight=0.05, lod=lod))
+        grad = _sampled(layout, device, _v(response3, wp.vec3, device), arrs[1], arrs[2], lod,
+                        _v(gw, float, device), step, 0.05)
+        expect = R.sampled_gradient(response3, pix[1], pix[2], pix[3], pix[4], pix[5], layout, SEED, step, MAP_ID,
+                                    min_weight=0.05, lod=reported)
+        np.testing.assert_allclose(grad, expect, rtol=1e-5, atol=1e-5 * np.abs(expect).max())
+        assert np.abs(expect).max() > 0.1
+
+
+def test_perturb_channels_matches_reference(device, rng):
+    texels = rng.random(3 * 40).astype(np.float32)
+    out = wp.zeros(120, dtype=float, device=device)
+    for sign in (1.0, -1.0):
+        wp.launch(P.perturb_channels, dim=120, device=device,
+                  inputs=[_v(texels, float, device), SEED, 5, MAP_ID, 1e-3, sign, 3], outputs=[out])
+        np.testing.assert_array_equal(out.numpy(), R.perturb_channels(texels, SEED, 5, MAP_ID, 1e-3, sign, 3))
+    shift = (out.numpy() - texels).reshape(40, 3)
+    assert np.allclose(shift, shift[:1], atol=1e-7)  # one sign per channel, shared by every texel
+
+
+def _sampled_vs_dense(device, rng, channel_response, steps, central):
+    """Mean over `steps` draws of the sampled estimate through a black-box engine (trilinear
+    sampler, then a gamma curve per channel), and the dense gradient / W_t."""
+    layout, n, geo, weight, texels, target, render = _gamma_problem(device, rng)
+    eps, colour_w = 1e-3, (0.1, 1.0, 1.0)
+    w_arr, tgt_arr = _v(weight, float, device), _v(target, wp.vec3, device)
+
+    def total_loss(flat):
+        img = render(flat.astype(np.float32)).numpy().astype(np.float64)
+        return float((weight * RR.weighted_sq_norm(img[:, :3] - target, colour_w, 1)).sum())
+
+    base = wp.array(texels, dtype=float, device=device)
+    image = render(base)
+    scatter = Scatter(layout, device)
+    lod = scatter.lod(geo[0], geo[2], geo[3])
+    _, gw = (a.copy() for a in scatter(_v(np.zeros(n), float, device), *geo, w_arr, 0, lod=lod))
+    plus, minus = wp.zeros_like(base), wp.zeros_like(base)
+    response3 = wp.zeros(n, dtype=wp.vec3, device=device)
+    zeros = wp.zeros(n, dtype=float, device=device)
+    acc = np.zeros(layout.size)
+    for step in range(steps):
+        wp.launch(P.perturb_channels, dim=layout.size, device=device, inputs=[base, SEED, step, MAP_ID, eps, 1.0, 3],
+                  outputs=[plus])
+        image_plus = render(plus)
+        image_minus = image_plus
+        if central:
+            wp.launch(P.perturb_channels, dim=layout.size, device=device,
+                      inputs=[base, SEED, step, MAP_ID, eps, -1.0, 3], outputs=[minus])
+            image_minus = render(minus)
+        wp.launch(L.pixel_loss_update, dim=n, device=device,
+                  inputs=[image, image_plus, image_minus, tgt_arr, w_arr, zeros, zeros, zeros, wp.vec3(*colour_w), 1,
+                          0, 1e-6, eps, int(central), 0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, zeros, n, 0,
+                          channel_response], outputs=[zeros, zeros, response3])
+        acc += _sampled(layout, device, response3, geo[0], geo[1], lod, _v(gw, float, device), step, 0.0)
+    dense = _dense_gradient(total_loss, texels)
+    w_texel = np.repeat(gw, layout.channels)
+    return acc / steps, np.where(w_texel > 0, dense / np.maximum(w_texel, 1e-30), 0.0)
+
+
+@pytest.mark.parametrize("central", [False, True])
+def test_sampled_estimator_is_the_gradient_in_one_draw(central, device, rng):
+    """THE property of the sampled estimator: through an engine that shades each pixel from its
+    own sampled texture value, channel by channel, ONE draw gives the dense gradient / W_t, up to
+    the finite difference (YCoCg weights mix the loss's channels; the engine does not). The
+    texel estimator needs hundreds of draws for a cosine of 0.95 (test_estimator_matches_dense_gradient)."""
+    est, expected = _sampled_vs_dense(device, rng, 1, 1, central)
+    rel = np.linalg.norm(est - expected) / np.linalg.norm(expected)
+    print(f"central={central} sampled estimator, one draw: relative error {rel:.2e}")
+    assert rel < (2e-3 if central else 2e-2)
+
+
+def test_summed_channel_responses_are_unbiased(device, rng):
+    """Summed responses (for maps whose channels mix in the engine) leave the other channels in
+    each draw, with the per-channel signs taking them out on average."""
+    one, expected = _sampled_vs_dense(device, np.random.default_rng(7), 2, 1, True)
+    many, same = _sampled_vs_dense(device, np.random.default_rng(7), 2, 64, True)
+    np.testing.assert_array_equal(same, expected)  # the same problem
+    assert _cosine(one, expected) < 0.95
+    assert _cosine(many, expected) > 0.99

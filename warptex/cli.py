@@ -121,6 +121,11 @@ def _add_optimize(sub):
                         "only (the default grids take Gauss-Newton steps, which have no rate) (1e-4)")
     p.add_argument("--uncertainty-lr", type=_positive_float, default=None,
                    help="Adam rate of the per-pixel uncertainty s = log sigma^2 per step (default 3e-2; --preset paper: 3e-3)")
+    p.add_argument("--estimator", default=None, choices=("sampled", "texel"),
+                   help="finite-difference estimator: sampled (one random sign per channel for the whole map, the "
+                        "responses handed to the texels with the sampler's weights; exact for engines that shade "
+                        "each pixel from the texture values it samples) or texel (the paper's independent sign per "
+                        "texel, for engines that do not) (default sampled; --preset paper: texel)")
     p.add_argument("--maps", default=None,
                    help="comma-separated maps to optimize: base_color, roughness, metallic, emissive "
                         "(default: those of the first three the asset has; normal and occlusion maps stay fixed)")

@@ -16,7 +16,7 @@ from dataclasses import dataclass, fields, replace
 from .errors import WarptexError
 
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
-PAPER = dict(grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False,
+PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False,
              inlier_threshold=0.0,
              color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False)
 """The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
@@ -33,6 +33,16 @@ class OptimizeConfig:
     """Finite-difference perturbation magnitude, in texture units."""
     central: bool = False
     """Central difference (renders T + eps Z and T - eps Z) instead of forward."""
+    estimator: str = "sampled"
+    """How the perturbation is drawn and its response scattered (warptex/estimator.py):
+    "sampled": one random sign per channel shared by every texel of the map, so each pixel's
+    response is the derivative with respect to its own sampled texture value, handed to the
+    texels with the sampler's weights (kernels/sampled.py); exact for an engine that shades each
+    pixel from the texture values it samples there, which is how real-time engines texture.
+    "texel": the paper's independent sign per texel, scattered unweighted into the sampler's
+    support; unbiased for any engine whose pixels read only that support, but the other taps of
+    a pixel stay in its estimate as noise: on the bundled asset's clean targets it ended 35 dB
+    below the exact gradient, the sampled estimator within 0.1 dB of it (docs/method.md)."""
     texture_lr: float = 0.1
     """Adam rate of the texture maps at the start (texture units per step, so it does not depend
     on the map's resolution), decayed to texture_lr * lr_decay. The paper's constant 1e-3 barely
@@ -41,10 +51,10 @@ class OptimizeConfig:
     uncertainty_lr: float = 3e-2
     """Adam rate of the per-pixel log-variance s (log units per step). The paper's 3e-3 moves s by
     at most 1.2 in 400 steps, too little for an outlier to lose its weight."""
-    inlier_threshold: float = 20.0
+    inlier_threshold: float = 3.0
     """How the texture sees the uncertainty: a pixel's weight is min(1, t * m_v / sigma_p^2), with
-    m_v its view's median squared error (refreshed every `colour_every` steps) and t this
-    threshold, so pixels up to about 4.5 x the median error weigh alike and outliers lose weight
+    m_v its view's median sigma^2 (refreshed every `colour_every` steps) and t this threshold, so
+    pixels whose sigma^2 is up to t x the view's typical one weigh alike and outliers lose weight
     as in the paper. 0 = the paper's weights 1 / (2 sigma_p^2), which let the pixels already
     fitted take all the weight (measured in docs/method.md)."""
     grid_lr: float = 1e-4
@@ -66,6 +76,11 @@ class OptimizeConfig:
     paper fixes them there so that texture and grids do not fight; with the evidence-gated
     Gauss-Newton step they do not, and the grids keep improving as the texture sharpens (measured
     in docs/method.md). Off = the paper's schedule."""
+    align_texture: bool = True
+    """Keep updating the texture during the alignment phase (the uncertainty stays fixed). The
+    paper fixes it there; with the evidence-gated grids the two do not fight (misalignment of 2-8
+    px: within 0.15 dB either way on the bundled asset), and the texture does not lose a tenth of
+    its steps (clean targets: +2.6 dB train, +1.7 dB held-out; docs/method.md)."""
     grid_uncertainty: bool = False
     """Weight the Gauss-Newton grid fit by the uncertainty maps. Off by default: during warm-up the
     uncertainty learns to forgive exactly the misaligned edges the grids need to see (measured in
@@ -75,6 +90,14 @@ class OptimizeConfig:
     grid_min_explained: float = 0.2
     """A node moves only where its best shift explains more than this fraction of the residual
     energy; its step is scaled linearly from 0 at this fraction to 1 where the shift explains all."""
+    grid_decay: float = 0.0
+    """Fraction of each grid offset given back toward 0 per Gauss-Newton step: offsets that no
+    evidence holds (taken early against a texture still wrong, then absorbed by it) fade instead
+    of staying. Off by default: measured at 0.01 (quick size, CPU, multiphase, train / held-out
+    PSNR), clean targets gain (Spot 64.41 / 59.27 -> 66.32 / 60.04, bundled 78.50 / 69.36 ->
+    79.75 / 69.47, Suzanne 72.32 / 73.06 -> 74.79 / 74.97), but real misalignment loses more
+    (Spot elastic 4 px 28.91 -> 28.10, rigid 2 px 33.93 -> 32.08; bundled 24.07 -> 23.37 and
+    23.49 -> 21.71)."""
     grid_max_step: float = 1.0
     """Largest move of a node per step at the finest level, target pixels (doubles per coarser level)."""
     grid_size: int | None = None
@@ -114,11 +137,31 @@ class OptimizeConfig:
     colour_every: int = 10
     """Refit the colour maps every this many steps."""
     colour_shrinkage: float = 0.05
-    """Pull of each refit toward the identity map (per unit of pixel weight)."""
+    """Pull of each refit toward the identity map (per unit of pixel weight). Each refit is an
+    increment on the previous map, and this pull stops the increments short of a cast, but it
+    also holds the maps against misaligned targets, whose least-squares fit flattens contrast
+    (the misregistered pixels dilute the regression). Measured on the bundled asset (multiphase,
+    quick size, CPU, train PSNR) at 0.05 / 1e-3: a third of the views cast, exposure 41.13 /
+    58.29, hue 39.73 / 50.59, white balance 50.43 / 66.05; unshifted 78.50 / 78.28; but rigid
+    shifts of 4 px 17.08 / 14.12 and 8 px 15.07 / 10.58, elastic 8 px 18.67 / 17.48. The casts
+    are corrected to 40 dB and more either way; the misalignment losses are visible."""
     eps_stab: float = 1e-6
     """Stabilizer of 1 / (2 sigma^2 + eps_stab)."""
     uncertainty_init: float | None = None
-    """Initial log-variance; None = log of each view's initial mean squared error."""
+    """Initial log-variance; None = from the first render (`uncertainty_start`)."""
+    uncertainty_floor: float = 1.0
+    """With uncertainty_start "pixel": the share of the view's median squared error every pixel's
+    starting sigma^2 gets on top of its own: pixels up to about 3 + 2 x this floor times the
+    median error start at full weight. Measured on the bundled asset (multiphase, standard
+    corruption, train PSNR, flat start / true-texture start / 10% boxes): floor 1: 28.36 / 30.76
+    / 26.04; 4: 28.14 / 30.48 / 25.83; 16: 27.52 / 30.43 / 25.03; the view's mean instead
+    ("view"): 28.92 / 27.12 / 26.33."""
+    uncertainty_start: str = "pixel"
+    """"pixel": sigma_p^2 = the pixel's own first squared error plus `uncertainty_floor` x its
+    view's median, so
+    targets that disagree with a good start by far more than the rest of their view (hallucinated
+    regions) carry little weight from the first step instead of after the ~100 steps the
+    uncertainty needs to learn it; "view": the view's mean squared error for every pixel."""
     views_per_step: int | None = None
     """Views rendered per step (a random subset); None = all views every step, as the paper."""
     lr_decay: float = 0.002
@@ -140,6 +183,10 @@ class OptimizeConfig:
             raise WarptexError(f"eps must be > 0, got {self.eps}")
         if self.grid_size is not None and self.grid_size < 2:
             raise WarptexError(f"grid_size must be >= 2, got {self.grid_size}")
+        if self.estimator not in ("sampled", "texel"):
+            raise WarptexError(f"estimator must be 'sampled' or 'texel', got {self.estimator!r}")
+        if self.uncertainty_start not in ("pixel", "view"):
+            raise WarptexError(f"uncertainty_start must be 'pixel' or 'view', got {self.uncertainty_start!r}")
         if self.grid_solver not in ("gauss_newton", "adam"):
             raise WarptexError(f"grid_solver must be 'gauss_newton' or 'adam', got {self.grid_solver!r}")
         if self.grid_levels < 1:
@@ -163,7 +210,7 @@ class OptimizeConfig:
         align = round(self.steps * self.phase_split[1] / total)
         bounds = [0, warm, min(warm + align, self.steps), self.steps]
         spec = [("warm-up", True, self.use_uncertainty, False),
-                ("alignment", False, False, True),
+                ("alignment", self.align_texture, False, True),
                 ("refinement", True, self.use_uncertainty, self.refine_grids and self.grid_solver == "gauss_newton")]
         return [Phase(n, a, b, t, u, g) for (n, t, u, g), a, b in zip(spec, bounds[:-1], bounds[1:]) if b > a]
 

@@ -8,6 +8,7 @@ import warp as wp
 from .kernels import footprint as footprint_kernels
 from .kernels import loss as loss_kernels
 from .kernels import perturb as perturb_kernels
+from .kernels import sampled as sampled_kernels
 from .kernels import scatter as scatter_kernels
 from .texture_set import MipTables
 from .textures import MapLayout
@@ -39,6 +40,7 @@ class PixelLoss:
         self.d = wp.zeros(P, dtype=float, device=device)
         self.view_loss = wp.zeros(views, dtype=float, device=device)
         self.view_weight = wp.zeros(views, dtype=float, device=device)
+        self.d3 = None  # [P] vec3 responses of the sampled estimator, allocated at first use
         self.want_value = True  # False: skip the per-view reduction and its host read-back
         # Per view, the log squared error an inlier may have (set_reference). Without it the
         # texture sees the paper's weights 1 / sigma_p^2 with sigma_p following |e_p| down: the
@@ -52,9 +54,11 @@ class PixelLoss:
         self.relative = False
 
     def evaluate(self, image, image_plus, image_minus, target, weight, log_variance, color_weights, ycocg,
-                 use_uncertainty, eps_stab, eps, central, update=None, lr: float = 0.0) -> float:
-        """Fills `d` (and `loss` when `want_value`); returns the weighted mean loss over all views
-        (None when `want_value` is off, so a GPU step never waits for the host).
+                 use_uncertainty, eps_stab, eps, central, update=None, lr: float = 0.0,
+                 channel_response: int = 0) -> float:
+        """Fills `d` (channel_response 0) or `d3` (1: per channel, 2: summed; the sampled
+        estimator, kernels/sampled.py), and `loss` when `want_value`; returns the weighted mean
+        loss over all views (None when `want_value` is off, so a GPU step never waits for the host).
 
         update: the uncertainty's `Adam` (over `log_variance`): its step with rate `lr` on
         w * dL/ds is fused into the same pass (kernels/loss.pixel_loss_update)."""
@@ -68,30 +72,49 @@ class PixelLoss:
         else:
             moments = [self.d, self.d]  # not read
             adam = [0.0, 0.9, 0.999, 1e-8, 1.0, 1.0]
+        if channel_response and self.d3 is None:
+            self.d3 = wp.zeros(self.d.shape[0], dtype=wp.vec3, device=self.device)
         wp.launch(loss_kernels.pixel_loss_update, dim=self.loss.shape[0], device=self.device,
                   inputs=[image, image_plus, minus, target, weight, log_variance, *moments, color_weights, int(ycocg),
                           int(use_uncertainty), float(eps_stab), float(eps), int(bool(central)), int(step), *adam,
-                          int(self.want_value), self.s_reference, self.H * self.W, int(self.relative)],
-                  outputs=[self.loss, self.d])
+                          int(self.want_value), self.s_reference, self.H * self.W, int(self.relative),
+                          int(channel_response)],
+                  outputs=[self.loss, self.d, self.d3 if channel_response else self._no_vec3()])
         if not self.want_value:
             return None
         view_loss, view_weight = self.view_sums(weight)
         return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
 
-    def set_reference(self, image, target, weight, color_weights, ycocg, factor: float) -> None:
-        """s_reference[v] = log(factor * median over view v of ||Phi e||_w^2), from a histogram
-        (kernels/loss.view_error_histogram; median to within a factor 2^0.25): the inlier level
-        the texture weights are relative to. The median holds while up to half of a view's pixels
-        are outliers."""
+    def _no_vec3(self):
+        if getattr(self, "_dummy3", None) is None:
+            self._dummy3 = wp.zeros(1, dtype=wp.vec3, device=self.device)
+        return self._dummy3
+
+    def set_reference(self, image, target, weight, color_weights, ycocg, factor: float, log_variance=None) -> None:
+        """s_reference[v] = log(factor * median over view v of sigma^2) (with `log_variance`), or
+        of ||Phi e||_w^2, from a histogram (kernels/loss.view_error_histogram; median to within a
+        factor 2^0.25): the inlier level the texture weights are relative to. The median holds
+        while up to half of a view's pixels are outliers.
+
+        Relative to the sigmas' own median, a view's weights do not move when all its sigmas lag
+        behind a falling error alike (they follow it at most `uncertainty_lr` per step): measured
+        on clean targets, weights relative to the errors' median cost 13 dB that way."""
+        self.s_reference.assign(self.log_medians(image, target, weight, color_weights, ycocg, factor, log_variance))
+        self.relative = True
+
+    def log_medians(self, image, target, weight, color_weights, ycocg, factor: float = 1.0,
+                    log_variance=None) -> np.ndarray:
+        """[V] log(factor * the view's median of ||Phi e||_w^2, or of sigma^2 with `log_variance`)."""
         bins = loss_kernels.HISTOGRAM_BINS
         if self._histogram is None:
             self._histogram = wp.zeros(self.V * bins, dtype=wp.int32, device=self.device)
         self._histogram.zero_()
+        of_variance = log_variance is not None
         wp.launch(loss_kernels.view_error_histogram, dim=self.loss.shape[0], device=self.device,
-                  inputs=[image, target, weight, color_weights, int(ycocg), self.H * self.W],
+                  inputs=[image, target, weight, color_weights, int(ycocg), self.H * self.W,
+                          log_variance if of_variance else self.loss, int(of_variance)],
                   outputs=[self._histogram])
-        self.s_reference.assign(reference_from_histogram(self._histogram.numpy().reshape(self.V, bins), factor))
-        self.relative = True
+        return reference_from_histogram(self._histogram.numpy().reshape(self.V, bins), factor)
 
     def view_sums(self, weight):
         """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""
@@ -152,18 +175,32 @@ class _MapTables(MipTables):
         self.lod = None  # the uv map's per-pixel level of detail of this map (FiniteDifferenceEstimator._lod)
 
 
+ESTIMATORS = ("sampled", "texel")
+
+
 class FiniteDifferenceEstimator:
-    """Rademacher perturbations and the scatter of per-pixel responses into texel gradients.
+    """Perturbations and the scatter of per-pixel responses into texel gradients.
+
+    estimator "texel" (the paper): an independent Rademacher sign per texel and channel, the
+    responses scattered unweighted into the sampler's support (kernels/scatter.py); unbiased,
+    with the other taps of each pixel left in as noise. "sampled": one sign per channel shared
+    by the whole map, the responses scattered with the sampler's weights (kernels/sampled.py):
+    the exact chain rule through the sampler, no cross-talk. `channel_response[name]` says how
+    a map's responses are formed there (1 per channel, 2 summed; set by the optimizer's probe).
 
     The texel weights W_t (summed footprint weights) depend only on the uv map and the pixel
     weights, so they are accumulated once, at the first scatter, and reused.
     """
 
-    def __init__(self, uv_map, layouts: dict[str, MapLayout], pixels: int, device, min_weight: float = 1e-2):
+    def __init__(self, uv_map, layouts: dict[str, MapLayout], pixels: int, device, min_weight: float = 1e-2,
+                 estimator: str = "sampled"):
         self.uv_map = uv_map
         self.device = device
         self.min_weight = float(min_weight)
         self.maps = {name: _MapTables(layout, device) for name, layout in layouts.items()}
+        self.sampled = estimator == "sampled"
+        # Summed responses are right for every engine; per channel only where channels do not mix.
+        self.channel_response = {name: 2 for name in layouts} if self.sampled else {name: 0 for name in layouts}
 
     def perturbed(self, name, texels: wp.array, seed, step, map_id, eps, sign) -> wp.array:
         """T + sign * eps * Z into a buffer owned by the estimator (one per map and sign)."""
@@ -171,8 +208,13 @@ class FiniteDifferenceEstimator:
         out = tables.perturbed if sign > 0 else getattr(tables, "perturbed_minus", None)
         if out is None:
             out = tables.perturbed_minus = wp.zeros_like(tables.perturbed)
-        wp.launch(perturb_kernels.perturb, dim=texels.shape[0], device=self.device,
-                  inputs=[texels, int(seed), int(step), int(map_id), float(eps), float(sign)], outputs=[out])
+        if self.sampled:
+            wp.launch(perturb_kernels.perturb_channels, dim=texels.shape[0], device=self.device,
+                      inputs=[texels, int(seed), int(step), int(map_id), float(eps), float(sign), tables.channels],
+                      outputs=[out])
+        else:
+            wp.launch(perturb_kernels.perturb, dim=texels.shape[0], device=self.device,
+                      inputs=[texels, int(seed), int(step), int(map_id), float(eps), float(sign)], outputs=[out])
         return out
 
     def _lod(self, name, t) -> wp.array:
@@ -217,6 +259,8 @@ class FiniteDifferenceEstimator:
         of kernels/footprint.py (about 4 atomics per covered pixel, no per-pixel lookup work),
         and the coarse levels summed top-down once per step instead of walked by every texel."""
         t = self.maps[name]
+        if self.sampled:
+            return self._sampled_gradient(name, t, response, weight, seed, step, map_id)
         uvm = self.uv_map
         t.accumulator.zero_()
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
@@ -250,4 +294,31 @@ class FiniteDifferenceEstimator:
         wp.launch(scatter_kernels.gather_gradient_accumulated, dim=level0, device=self.device,
                   inputs=[t.texel_response, t.parent_response, t.perturbation_mip, t.grad_weight, int(seed), int(step),
                           int(map_id), *tables, self.min_weight], outputs=[t.grad])
+        return t.grad
+
+    def _sampled_gradient(self, name, t, response3: wp.array, weight: wp.array, seed, step, map_id) -> wp.array:
+        """The sampled estimator (kernels/sampled.py): S^T r per channel, times zeta_c, over W_t.
+        W_t comes from the texel scatter's weight pass, once (its gradient output is discarded)."""
+        uvm = self.uv_map
+        tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
+        lod = self._lod(name, t)
+        if not t.weight_ready:
+            t.accumulator.zero_()
+            t.texel_weight.zero_()
+            wp.launch(scatter_kernels.scatter_response, dim=weight.shape[0], device=self.device,
+                      inputs=[weight, uvm.material, uvm.uv, lod, weight, *tables, 0, 1],
+                      outputs=[t.texel_response, t.texel_weight])
+            wp.launch(scatter_kernels.gather_gradient, dim=(t.rows, t.level_texels[0] if t.max_levels else 1),
+                      device=self.device,
+                      inputs=[t.texel_response, t.parent_response, t.texel_weight, t.perturbation_mip, int(seed),
+                              int(step), int(map_id), *tables, 0, self.min_weight], outputs=[t.grad, t.grad_weight])
+            t.weight_ready = True
+            t.accumulator3 = wp.zeros(t.texel_weight.shape[0], dtype=wp.vec3, device=self.device)
+        t.accumulator3.zero_()
+        wp.launch(sampled_kernels.scatter_sampled, dim=response3.shape[0], device=self.device,
+                  inputs=[response3, uvm.material, uvm.uv, lod, *tables], outputs=[t.accumulator3])
+        wp.launch(sampled_kernels.gather_sampled, dim=(t.rows, t.level_texels[0] if t.max_levels else 1),
+                  device=self.device,
+                  inputs=[t.accumulator3, t.grad_weight, int(seed), int(step), int(map_id), *tables, self.min_weight],
+                  outputs=[t.grad])
         return t.grad

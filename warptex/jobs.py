@@ -319,7 +319,8 @@ def optimize_job(args) -> int:
     folder = RunFolder(args.out, OPTIMIZE_OUTPUTS, force=args.force,
                        inputs=_input_paths(args.asset, args.cameras)).check()
     overrides = {k: v for k, v in dict(steps=args.steps, texture_lr=args.texture_lr, grid_lr=args.grid_lr,
-                                      uncertainty_lr=args.uncertainty_lr, seed=args.seed).items() if v is not None}
+                                      uncertainty_lr=args.uncertainty_lr, seed=args.seed,
+                                      estimator=getattr(args, "estimator", None)).items() if v is not None}
     maps = _parse_maps(args.maps)
     if maps is not None:
         overrides["maps"] = maps

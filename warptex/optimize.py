@@ -24,6 +24,7 @@ from .adam import Adam
 from .colour import ViewColourTransforms
 from .deformation import DeformationGrids
 from .kernels.elementwise import fill_per_view
+from .kernels.loss import pixel_log_variance
 from .textures import MAP_NAMES, MAP_RANGE, Textures
 
 
@@ -131,7 +132,7 @@ class _ViewBatch:
             raise WarptexError(f"{mask_name} contain NaN or infinite values ({bad_mask} of them)")
         uvm = engine.uv_map(cameras)
         self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
-        self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device)
+        self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device, estimator=config.estimator)
         self.loss = PixelLoss(V, H, W, device)
         # Identity grids: the weight is coverage x mask; only its V per-view sums come back.
         _, weight = self.grids.warp(self.coverage)
@@ -227,11 +228,20 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
             return _as_pixels(engine.render(batch.cameras, {**fixed, **tex}), device, wp.vec4, batch.P, "render")
         return render
 
-    # Uncertainty starts at each view's initial mean squared error, so that from the first step
-    # pixels worse than their view's average gain variance and better ones lose it.
+    # The uncertainty starts from the first render's errors (config.uncertainty_start), so that
+    # from the first step pixels worse than their view's typical error have less weight.
     for batch in batches:
         batch.image = timed("render", renderer_for(batch), params)
         if config.use_uncertainty:
+            if config.uncertainty_init is None and config.uncertainty_start == "pixel":
+                warped, weight = batch.grids.warp(batch.coverage)
+                floor = config.uncertainty_floor * np.exp(batch.loss.log_medians(batch.image, warped, weight,
+                                                                                   *grid_space))
+                floor = floor.astype(np.float32)
+                wp.launch(pixel_log_variance, dim=batch.P, device=device,
+                          inputs=[batch.image, warped, *grid_space, wp.array(floor, dtype=float, device=device), H * W],
+                          outputs=[batch.s])
+                continue
             if config.uncertainty_init is None:
                 warped, weight = batch.grids.warp(batch.coverage)
                 per_view = batch.loss.mean_squared_error(batch.image, warped, weight, *grid_space)
@@ -241,6 +251,11 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
             wp.launch(fill_per_view, dim=batch.P, device=device,
                       inputs=[wp.array(s_init, dtype=float, device=device), H * W], outputs=[batch.s])
 
+    if config.estimator == "sampled":
+        separate = _probe_channels(batches[0], names, params, renderer_for(batches[0]), device)
+        for batch in batches:
+            for n in names:
+                batch.estimator.channel_response[n] = 1 if separate[n] else 2
     phases = config.phases()
     history = {"step": [], "phase": [], "loss": [], "objective": [], "seconds": []}
     t_start = time.perf_counter()
@@ -275,7 +290,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                     if config.use_uncertainty and config.inlier_threshold > 0:
                         warped_now, weight_now = batch.grids.warp(batch.coverage)
                         batch.loss.set_reference(batch.image, warped_now, weight_now, *grid_space,
-                                                 config.inlier_threshold)
+                                                 config.inlier_threshold, batch.s)
                 image, batch.image = batch.image, None  # held only by the step, which frees it early
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
                                   batch.loss, batch.grids, batch.coverage, batch.s, batch.s_adam, tex_adam,
@@ -337,11 +352,43 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     )
 
 
+PROBE_STEP = 0.05
+"""The probe's uniform step on channel 0 (texture units): large enough that float rounding of
+the renders (1e-7 of their values) stays far below the leak threshold."""
+PROBE_LEAK = 1e-3
+"""Largest response of channels 1, 2 to channel 0, relative to channel 0's own, for which a
+map's channels are taken as separate."""
+
+
+def _probe_channels(batch, names, params, render, device) -> dict:
+    """Per map, whether its channels stay separate in the engine (channel c of the map moves only
+    channel c of the pixels), measured through the black box: one render with channel 0 of the
+    whole map raised by PROBE_STEP. Separate 3-channel maps get per-channel responses in the
+    sampled estimator (exact); the others summed ones (unbiased)."""
+    from .kernels.elementwise import channel_leak
+
+    out = {}
+    for name in names:
+        flat = params[name].numpy()
+        if flat.size % 3 or batch.estimator.maps[name].channels != 3:
+            out[name] = False
+            continue
+        probe = flat.copy()
+        probe[0::3] += PROBE_STEP
+        image_plus = render({**params, name: wp.array(probe, dtype=wp.float32, device=device)})
+        _, weight = batch.grids.warp(batch.coverage)
+        leak = wp.zeros(2, dtype=float, device=device)
+        wp.launch(channel_leak, dim=batch.P, device=device, inputs=[batch.image, image_plus, weight], outputs=[leak])
+        own, other = (float(x) for x in leak.numpy())
+        out[name] = other <= PROBE_LEAK * own
+    return out
+
+
 def _grid_level(config, phase: Phase, step: int) -> int:
     """Coarse-to-fine level (0 = coarsest) of a grid step: the phase's steps split evenly."""
     if config.grid_levels <= 1:
         return 0
-    if phase.texture and phase.start > 0:  # refinement after the alignment: the finest level
+    if phase.name == "refinement":  # after the alignment: the finest level
         return config.grid_levels - 1
     frac = (step - phase.start) / max(phase.stop - phase.start, 1)
     return min(int(frac * config.grid_levels), config.grid_levels - 1)
@@ -369,7 +416,7 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
             timed("grid", grids.gauss_newton_step, image, s, w, ycc,
                   int(config.use_uncertainty and config.grid_uncertainty), config.eps_stab,
                   delta, config.grid_smoothing, config.grid_damping, config.grid_min_explained,
-                  config.grid_max_step * widen)
+                  config.grid_max_step * widen, config.grid_decay)
     warped, weight = grids.warp(coverage)
     if not phase.texture:
         # Alignment changes no map: the loss is evaluated only on logged steps, for the history.
@@ -390,11 +437,13 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
             image_minus = timed("render", render, {**params, name: minus})
         w, ycc = color_space(name)
         # The uncertainty's Adam step runs inside the loss pass (s is read there anyway).
+        channels = estimator.channel_response[name]
         value = timed("loss", loss.evaluate, image, image_plus, image_minus, warped, weight, s, w, ycc,
                       int(config.use_uncertainty), config.eps_stab, config.eps, config.central,
-                      s_adam if phase.uncertainty else None, config.uncertainty_lr)
+                      s_adam if phase.uncertainty else None, config.uncertainty_lr, channels)
         total = value if total is None else total
-        grad = timed("scatter", estimator.texture_gradient, name, loss.d, weight, config.seed, step, map_id)
+        grad = timed("scatter", estimator.texture_gradient, name, loss.d3 if channels else loss.d, weight,
+                     config.seed, step, map_id)
         timed("adam", tex_adam[name].step, grad, config.texture_lr * lr_scale)
     # The maps changed: the next step (and the next map's baseline) needs a fresh render. The
     # old renders go first, so the engine can reuse their memory (one frame batch is 600 MB at

@@ -189,7 +189,7 @@ def grid_pixel_normal_equations(image, target_rgb, target_mask, log_variance, gr
     return b, h, c
 
 
-def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_explained, max_step):
+def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_explained, max_step, decay=0.0):
     """Reference of kernels/deformation.grid_gauss_newton_step on node arrays [V,g,g,2]."""
     grids = np.asarray(grids, np.float64).copy()
     b, h, c = (np.asarray(a, np.float64) for a in (b, h, c))
@@ -208,4 +208,4 @@ def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_ex
     length = np.linalg.norm(u, axis=-1, keepdims=True)
     u = np.where(length > max_step, u * max_step / np.maximum(length, 1e-30), u)
     u = np.where(ok[..., None], u, 0.0)
-    return grids + u - np.asarray(curvature, np.float64) * (smoothing / 64.0)
+    return grids * (1.0 - decay) + u - np.asarray(curvature, np.float64) * (smoothing / 64.0)

@@ -38,9 +38,16 @@ def perturb(texels, seed, step, map_id, eps, sign):
     return (np.asarray(texels, np.float32) + np.float32(sign * eps) * z).astype(np.float32)
 
 
+def perturb_channels(texels, seed, step, map_id, eps, sign, channels):
+    """kernels/perturb.perturb_channels: one sign per channel, shared by every texel."""
+    z = rademacher(seed, step, map_id, np.arange(len(texels)) % channels)
+    return (np.asarray(texels, np.float32) + np.float32(sign * eps) * z).astype(np.float32)
+
+
 def pixel_loss(image, image_plus, image_minus, target, target_weight, log_variance, colour_weights,
-               ycocg, use_uncertainty, eps_stab, eps, central):
-    """Returns (loss, response, grad_log_variance), each [P] float64; arguments as the kernel's."""
+               ycocg, use_uncertainty, eps_stab, eps, central, per_channel=False):
+    """Returns (loss, response, grad_log_variance), each [P] float64; arguments as the kernel's.
+    per_channel: the response is [P, 3] w g_c dI_c (pixel_loss_update's channel_response = 1)."""
     w = np.asarray(target_weight, np.float64)
     rgb = np.asarray(image, np.float64)[:, :3]
     e = rgb - np.asarray(target, np.float64)
@@ -51,7 +58,7 @@ def pixel_loss(image, image_plus, image_minus, target, target_weight, log_varian
     else:
         di = (np.asarray(image_plus, np.float64)[:, :3] - rgb) / eps
     loss = w * robust.robust_loss(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
-    response = w * (g * di).sum(-1)
+    response = w[:, None] * g * di if per_channel else w * (g * di).sum(-1)
     ds = w * robust.robust_loss_grad_s(e, s, colour_weights, ycocg, eps_stab) if use_uncertainty else 0 * w
     off = w == 0
     loss[off], response[off], ds[off] = 0.0, 0.0, 0.0
@@ -183,3 +190,24 @@ def scatter_gradient(response, material, uv, uv_dx, uv_dy, weight, layout, seed,
         grad[off : off + n * C] = g.reshape(-1)
         wsum[off // C : off // C + n] = wt
     return grad, wsum
+
+
+def sampled_gradient(response, material, uv, uv_dx, uv_dy, weight, layout, seed, step, map_id, min_weight=0.0,
+                     lod=None):
+    """Reference of kernels/sampled.py (scatter_sampled + gather_sampled, W_t as scatter_gradient):
+    grad[t, c] = zeta_c (S^T r)[t, c] / max(W_t, min_weight), S the dense sampling matrix.
+    response: [P, 3] r_p. Returns grad [layout.size]."""
+    C = layout.channels
+    grad = np.zeros(layout.size)
+    r = np.asarray(response, np.float64)[:, :C]
+    for m in range(len(layout.offsets)):
+        if layout.offsets[m] < 0:
+            continue
+        w0, h0, off = int(layout.widths[m]), int(layout.heights[m]), int(layout.offsets[m])
+        s = sampling_matrix(uv, uv_dx, uv_dy, material, w0, h0, m, lod)
+        wt = s.T @ np.asarray(weight, np.float64)
+        zeta = rademacher(seed, step, map_id, np.arange(C)).astype(np.float64)
+        g = (s.T @ r) * zeta[None, :]
+        g = np.where(wt[:, None] > 0, g / np.maximum(wt, min_weight)[:, None].clip(1e-300), 0.0)
+        grad[off: off + w0 * h0 * C] = g.reshape(-1)
+    return grad
