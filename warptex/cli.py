@@ -101,7 +101,7 @@ def _add_render(sub):
 
 
 def _add_optimize(sub):
-    from .config import PRESETS
+    from .config import ESTIMATORS, PRESETS
     from .initialization import INIT_METHODS
 
     p = sub.add_parser("optimize", help="optimize the asset's textures to match target images")
@@ -121,7 +121,7 @@ def _add_optimize(sub):
                         "only (the default grids take Gauss-Newton steps, which have no rate) (1e-4)")
     p.add_argument("--uncertainty-lr", type=_positive_float, default=None,
                    help="Adam rate of the per-pixel uncertainty s = log sigma^2 per step (default 3e-2; --preset paper: 3e-3)")
-    p.add_argument("--estimator", default=None, choices=("sampled", "texel"),
+    p.add_argument("--estimator", default=None, choices=ESTIMATORS,
                    help="finite-difference estimator: sampled (one random sign per channel for the whole map, the "
                         "responses handed to the texels with the sampler's weights; exact for engines that shade "
                         "each pixel from the texture values it samples) or texel (the paper's independent sign per "

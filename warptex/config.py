@@ -15,6 +15,8 @@ from dataclasses import dataclass, fields, replace
 
 from .errors import WarptexError
 
+ESTIMATORS = ("sampled", "texel")
+"""The finite-difference estimators (warptex/estimator.py; `OptimizeConfig.estimator`)."""
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
 PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False,
              inlier_threshold=0.0,
@@ -153,13 +155,12 @@ class OptimizeConfig:
     """With uncertainty_start "pixel": the share of the view's median squared error every pixel's
     starting sigma^2 gets on top of its own: pixels up to about 3 + 2 x this floor times the
     median error start at full weight. Measured on the bundled asset (multiphase, standard
-    corruption, train PSNR, flat start / true-texture start / 10% boxes): floor 1: 28.36 / 30.76
+    corruption, train PSNR, flat start / true-texture start / 10% boxes): floor 1: 28.36 / 30.56
     / 26.04; 4: 28.14 / 30.48 / 25.83; 16: 27.52 / 30.43 / 25.03; the view's mean instead
-    ("view"): 28.92 / 27.12 / 26.33."""
+    ("view"): 28.92 / 27.46 / 26.33."""
     uncertainty_start: str = "pixel"
     """"pixel": sigma_p^2 = the pixel's own first squared error plus `uncertainty_floor` x its
-    view's median, so
-    targets that disagree with a good start by far more than the rest of their view (hallucinated
+    view's median, so targets that disagree with a good start by far more than the rest of their view (hallucinated
     regions) carry little weight from the first step instead of after the ~100 steps the
     uncertainty needs to learn it; "view": the view's mean squared error for every pixel."""
     views_per_step: int | None = None
@@ -183,8 +184,8 @@ class OptimizeConfig:
             raise WarptexError(f"eps must be > 0, got {self.eps}")
         if self.grid_size is not None and self.grid_size < 2:
             raise WarptexError(f"grid_size must be >= 2, got {self.grid_size}")
-        if self.estimator not in ("sampled", "texel"):
-            raise WarptexError(f"estimator must be 'sampled' or 'texel', got {self.estimator!r}")
+        if self.estimator not in ESTIMATORS:
+            raise WarptexError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {self.estimator!r}")
         if self.uncertainty_start not in ("pixel", "view"):
             raise WarptexError(f"uncertainty_start must be 'pixel' or 'view', got {self.uncertainty_start!r}")
         if self.grid_solver not in ("gauss_newton", "adam"):

@@ -41,6 +41,7 @@ class PixelLoss:
         self.view_loss = wp.zeros(views, dtype=float, device=device)
         self.view_weight = wp.zeros(views, dtype=float, device=device)
         self.d3 = None  # [P] vec3 responses of the sampled estimator, allocated at first use
+        self._no_d3 = wp.zeros(1, dtype=wp.vec3, device=device)  # the kernel's unused output otherwise
         self.want_value = True  # False: skip the per-view reduction and its host read-back
         # Per view, the log squared error an inlier may have (set_reference). Without it the
         # texture sees the paper's weights 1 / sigma_p^2 with sigma_p following |e_p| down: the
@@ -79,16 +80,11 @@ class PixelLoss:
                           int(use_uncertainty), float(eps_stab), float(eps), int(bool(central)), int(step), *adam,
                           int(self.want_value), self.s_reference, self.H * self.W, int(self.relative),
                           int(channel_response)],
-                  outputs=[self.loss, self.d, self.d3 if channel_response else self._no_vec3()])
+                  outputs=[self.loss, self.d, self.d3 if channel_response else self._no_d3])
         if not self.want_value:
             return None
         view_loss, view_weight = self.view_sums(weight)
         return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
-
-    def _no_vec3(self):
-        if getattr(self, "_dummy3", None) is None:
-            self._dummy3 = wp.zeros(1, dtype=wp.vec3, device=self.device)
-        return self._dummy3
 
     def set_reference(self, image, target, weight, color_weights, ycocg, factor: float, log_variance=None) -> None:
         """s_reference[v] = log(factor * median over view v of sigma^2) (with `log_variance`), or
@@ -175,9 +171,6 @@ class _MapTables(MipTables):
         self.lod = None  # the uv map's per-pixel level of detail of this map (FiniteDifferenceEstimator._lod)
 
 
-ESTIMATORS = ("sampled", "texel")
-
-
 class FiniteDifferenceEstimator:
     """Perturbations and the scatter of per-pixel responses into texel gradients.
 
@@ -262,32 +255,21 @@ class FiniteDifferenceEstimator:
         if self.sampled:
             return self._sampled_gradient(name, t, response, weight, seed, step, map_id)
         uvm = self.uv_map
-        t.accumulator.zero_()
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
-        first = not t.weight_ready
         lod = self._lod(name, t)
-        if first:
-            t.texel_weight.zero_()
-            wp.launch(scatter_kernels.scatter_response, dim=response.shape[0], device=self.device,
-                      inputs=[response, uvm.material, uvm.uv, lod, weight, *tables, 0, 1],
-                      outputs=[t.texel_response, t.texel_weight])
-            t.weight_ready = True
-        else:
-            if t.footprint_pixel is None:
-                self._list_footprints(t, lod)
-            if t.footprint_pixel.shape[0] > 0:
-                wp.launch(footprint_kernels.scatter_footprints, dim=t.footprint_pixel.shape[0], device=self.device,
-                          inputs=[response, t.footprint_pixel, t.footprint_targets, uvm.material, uvm.uv, lod,
-                                  *tables], outputs=[t.accumulator])
         for lv in range(1, t.max_levels):
             wp.launch(scatter_kernels.perturbation_mip_level, dim=(t.rows, t.level_texels[lv]), device=self.device,
                       inputs=[int(seed), int(step), int(map_id), lv, *tables], outputs=[t.perturbation_mip])
+        if not t.weight_ready:
+            return self._general_scatter(t, lod, response, weight, seed, step, map_id)
+        t.accumulator.zero_()
+        if t.footprint_pixel is None:
+            self._list_footprints(t, lod)
+        if t.footprint_pixel.shape[0] > 0:
+            wp.launch(footprint_kernels.scatter_footprints, dim=t.footprint_pixel.shape[0], device=self.device,
+                      inputs=[response, t.footprint_pixel, t.footprint_targets, uvm.material, uvm.uv, lod,
+                              *tables], outputs=[t.accumulator])
         level0 = (t.rows, t.level_texels[0] if t.max_levels else 1)
-        if first:
-            wp.launch(scatter_kernels.gather_gradient, dim=level0, device=self.device,
-                      inputs=[t.texel_response, t.parent_response, t.texel_weight, t.perturbation_mip, int(seed),
-                              int(step), int(map_id), *tables, 0, self.min_weight], outputs=[t.grad, t.grad_weight])
-            return t.grad
         for lv in range(t.max_levels - 1, 0, -1):
             wp.launch(scatter_kernels.accumulate_down, dim=(t.rows, t.level_texels[lv]), device=self.device,
                       inputs=[t.texel_response, t.parent_response, lv, *tables], outputs=[t.perturbation_mip])
@@ -296,23 +278,32 @@ class FiniteDifferenceEstimator:
                           int(map_id), *tables, self.min_weight], outputs=[t.grad])
         return t.grad
 
+    def _general_scatter(self, t, lod, response, weight, seed, step, map_id) -> wp.array:
+        """The texel estimator's general scatter and ancestor-walking gather (kernels/scatter.py),
+        which also accumulate the static texel weights W_t into `t.grad_weight`: the first step
+        of either estimator."""
+        uvm = self.uv_map
+        tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
+        t.accumulator.zero_()
+        t.texel_weight.zero_()
+        wp.launch(scatter_kernels.scatter_response, dim=response.shape[0], device=self.device,
+                  inputs=[response, uvm.material, uvm.uv, lod, weight, *tables, 0, 1],
+                  outputs=[t.texel_response, t.texel_weight])
+        wp.launch(scatter_kernels.gather_gradient, dim=(t.rows, t.level_texels[0] if t.max_levels else 1),
+                  device=self.device,
+                  inputs=[t.texel_response, t.parent_response, t.texel_weight, t.perturbation_mip, int(seed),
+                          int(step), int(map_id), *tables, 0, self.min_weight], outputs=[t.grad, t.grad_weight])
+        t.weight_ready = True
+        return t.grad
+
     def _sampled_gradient(self, name, t, response3: wp.array, weight: wp.array, seed, step, map_id) -> wp.array:
         """The sampled estimator (kernels/sampled.py): S^T r per channel, times zeta_c, over W_t.
         W_t comes from the texel scatter's weight pass, once (its gradient output is discarded)."""
         uvm = self.uv_map
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
         lod = self._lod(name, t)
-        if not t.weight_ready:
-            t.accumulator.zero_()
-            t.texel_weight.zero_()
-            wp.launch(scatter_kernels.scatter_response, dim=weight.shape[0], device=self.device,
-                      inputs=[weight, uvm.material, uvm.uv, lod, weight, *tables, 0, 1],
-                      outputs=[t.texel_response, t.texel_weight])
-            wp.launch(scatter_kernels.gather_gradient, dim=(t.rows, t.level_texels[0] if t.max_levels else 1),
-                      device=self.device,
-                      inputs=[t.texel_response, t.parent_response, t.texel_weight, t.perturbation_mip, int(seed),
-                              int(step), int(map_id), *tables, 0, self.min_weight], outputs=[t.grad, t.grad_weight])
-            t.weight_ready = True
+        if not t.weight_ready:  # W_t only: the texel gradient it also forms is not used
+            self._general_scatter(t, lod, weight, weight, seed, step, map_id)
             t.accumulator3 = wp.zeros(t.texel_weight.shape[0], dtype=wp.vec3, device=self.device)
         t.accumulator3.zero_()
         wp.launch(sampled_kernels.scatter_sampled, dim=response3.shape[0], device=self.device,

@@ -23,7 +23,7 @@ from .estimator import FiniteDifferenceEstimator, PixelLoss
 from .adam import Adam
 from .colour import ViewColourTransforms
 from .deformation import DeformationGrids
-from .kernels.elementwise import fill_per_view
+from .kernels.elementwise import channel_leak, fill_per_view
 from .kernels.loss import pixel_log_variance
 from .textures import MAP_NAMES, MAP_RANGE, Textures
 
@@ -232,24 +232,22 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     # from the first step pixels worse than their view's typical error have less weight.
     for batch in batches:
         batch.image = timed("render", renderer_for(batch), params)
-        if config.use_uncertainty:
-            if config.uncertainty_init is None and config.uncertainty_start == "pixel":
-                warped, weight = batch.grids.warp(batch.coverage)
-                floor = config.uncertainty_floor * np.exp(batch.loss.log_medians(batch.image, warped, weight,
-                                                                                   *grid_space))
-                floor = floor.astype(np.float32)
-                wp.launch(pixel_log_variance, dim=batch.P, device=device,
-                          inputs=[batch.image, warped, *grid_space, wp.array(floor, dtype=float, device=device), H * W],
-                          outputs=[batch.s])
-                continue
-            if config.uncertainty_init is None:
-                warped, weight = batch.grids.warp(batch.coverage)
-                per_view = batch.loss.mean_squared_error(batch.image, warped, weight, *grid_space)
-                s_init = np.log(np.maximum(per_view, 1e-8)).astype(np.float32)
-            else:
-                s_init = np.full(len(batch.index), config.uncertainty_init, np.float32)
-            wp.launch(fill_per_view, dim=batch.P, device=device,
-                      inputs=[wp.array(s_init, dtype=float, device=device), H * W], outputs=[batch.s])
+        if not config.use_uncertainty:
+            continue
+        warped, weight = batch.grids.warp(batch.coverage)
+        if config.uncertainty_init is None and config.uncertainty_start == "pixel":
+            medians = np.exp(batch.loss.log_medians(batch.image, warped, weight, *grid_space))
+            floor = wp.array((config.uncertainty_floor * medians).astype(np.float32), dtype=float, device=device)
+            wp.launch(pixel_log_variance, dim=batch.P, device=device,
+                      inputs=[batch.image, warped, *grid_space, floor, H * W], outputs=[batch.s])
+            continue
+        if config.uncertainty_init is None:
+            per_view = batch.loss.mean_squared_error(batch.image, warped, weight, *grid_space)
+            s_init = np.log(np.maximum(per_view, 1e-8)).astype(np.float32)
+        else:
+            s_init = np.full(len(batch.index), config.uncertainty_init, np.float32)
+        wp.launch(fill_per_view, dim=batch.P, device=device,
+                  inputs=[wp.array(s_init, dtype=float, device=device), H * W], outputs=[batch.s])
 
     if config.estimator == "sampled":
         separate = _probe_channels(batches[0], names, params, renderer_for(batches[0]), device)
@@ -365,18 +363,15 @@ def _probe_channels(batch, names, params, render, device) -> dict:
     channel c of the pixels), measured through the black box: one render with channel 0 of the
     whole map raised by PROBE_STEP. Separate 3-channel maps get per-channel responses in the
     sampled estimator (exact); the others summed ones (unbiased)."""
-    from .kernels.elementwise import channel_leak
-
+    _, weight = batch.grids.warp(batch.coverage)
     out = {}
     for name in names:
-        flat = params[name].numpy()
-        if flat.size % 3 or batch.estimator.maps[name].channels != 3:
+        if batch.estimator.maps[name].channels != 3:
             out[name] = False
             continue
-        probe = flat.copy()
-        probe[0::3] += PROBE_STEP
+        probe = params[name].numpy().copy()
+        probe[0::3] += PROBE_STEP  # channels interleaved (MapLayout)
         image_plus = render({**params, name: wp.array(probe, dtype=wp.float32, device=device)})
-        _, weight = batch.grids.warp(batch.coverage)
         leak = wp.zeros(2, dtype=float, device=device)
         wp.launch(channel_leak, dim=batch.P, device=device, inputs=[batch.image, image_plus, weight], outputs=[leak])
         own, other = (float(x) for x in leak.numpy())
