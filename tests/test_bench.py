@@ -129,8 +129,9 @@ def test_stage_names_and_byte_model():
     assert "| render |" in table and "| setup |" in table and table.splitlines()[-1].startswith("| all | 0.600")
 
 
-def test_normal_maps_suite_judges_both_in_the_normal_mapped_engine(device):
-    rows, _ = bench.suite_normal_maps(TINY, device, with_flip=False)
+@pytest.mark.parametrize("engine", ["warp", "opengl"])
+def test_normal_maps_suite_judges_both_in_the_normal_mapped_engine(device, engine):
+    rows, _ = bench.suite_normal_maps(TINY, device, with_flip=False, engine=engine)
     assert [r["method"] for r in rows] == ["start (degraded)", "optimized with the normal map used, shown with it",
                                            "optimized with the normal map ignored, shown with it"]
     check_rows(rows, optimized=2)

@@ -15,7 +15,7 @@ from warptex.reference.gradient import rademacher
 
 TEXTURE, TILING, RES, VIEWS = 8, 16.0, 48, 2
 SEED, MAP_ID = 7, 0
-POINT_RIG = default_light_rig("none")  # both engines the same rig (the OpenGL engine has no image-based lighting)
+POINT_RIG = default_light_rig("none")  # both engines the same rig, the one these tolerances were measured with
 
 
 def tiled_scene(shape=(TEXTURE, TEXTURE)):

@@ -12,8 +12,8 @@ from warptex.lights import default_light_rig
 from warptex.metrics import psnr
 
 POINT_RIG = default_light_rig("none")
-"""The rig both engines light with where their frames are compared: the OpenGL engine has no
-image-based lighting, and the Warp engine's default is the studio environment."""
+"""The rig both engines light with where these frames are compared (no environment: the
+image-based lighting has its own comparisons in tests/test_opengl_realism.py)."""
 
 
 @pytest.fixture(scope="module")
@@ -132,14 +132,16 @@ def test_cli_engine_flag(tmp_path, capsys):
     from warptex.cli import main
     from warptex.imageio import read_image
 
-    # --engine opengl lights with the point rig by default (no image-based lighting): the Warp
-    # render gets the same rig with --env none
-    for engine, env in (("warp", ["--env", "none"]), ("opengl", [])):
+    # both engines light with the studio by default; --env none is the point rig in both
+    for name, engine, env in (("warp", "warp", []), ("opengl", "opengl", []),
+                              ("opengl_none", "opengl", ["--env", "none"])):
         assert main(["render", "default", "--views", "2", "--resolution", "32", "--device", "cpu", "--engine", engine,
-                     *env, "--out", str(tmp_path / engine)]) == 0
+                     *env, "--out", str(tmp_path / name)]) == 0
     a = read_image(tmp_path / "warp" / "view_000.png")
     b = read_image(tmp_path / "opengl" / "view_000.png")
     assert psnr(b[..., :3], a[..., :3]) > 30.0
+    # the point rig is another lighting: further from the studio frame than the other engine is
+    assert psnr(read_image(tmp_path / "opengl_none" / "view_000.png")[..., :3], b[..., :3]) < psnr(b[..., :3], a[..., :3])
     out = tmp_path / "result"
     assert main(["optimize", "default", "--cameras", str(tmp_path / "warp" / "transforms.json"), "--out", str(out),
                  "--steps", "3", "--device", "cpu", "--quiet", "--engine", "opengl"]) == 0
@@ -149,17 +151,18 @@ def test_cli_engine_flag(tmp_path, capsys):
                  "--out", str(tmp_path / "toon")])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("warptex: error: ") and err.count("\n") == 1 and "toon" in err
-    # An environment is refused with one line, not rendered with other lighting; nothing written.
-    for env in ("studio", str(tmp_path / "sky.hdr")):
-        if env != "studio":
-            from warptex.radiance_hdr import encode_hdr
+    # An environment file lights the OpenGL engine too; a bad one is one error line, nothing written.
+    from warptex.radiance_hdr import encode_hdr
 
-            (tmp_path / "sky.hdr").write_bytes(encode_hdr(np.ones((8, 16, 3), np.float32)))
-        code = main(["render", "default", "--views", "2", "--resolution", "32", "--engine", "opengl", "--env", env,
-                     "--out", str(tmp_path / "lit")])
-        err = capsys.readouterr().err
-        assert code == 2 and err.count("\n") == 1 and "no image-based lighting" in err and "--env none" in err
-        assert not (tmp_path / "lit").exists()
+    (tmp_path / "sky.hdr").write_bytes(encode_hdr(np.ones((8, 16, 3), np.float32)))
+    assert main(["render", "default", "--views", "2", "--resolution", "32", "--engine", "opengl", "--env",
+                 str(tmp_path / "sky.hdr"), "--device", "cpu", "--out", str(tmp_path / "lit")]) == 0
+    (tmp_path / "bad.hdr").write_bytes(encode_hdr(np.ones((8, 8, 3), np.float32)))
+    code = main(["render", "default", "--views", "2", "--resolution", "32", "--engine", "opengl", "--env",
+                 str(tmp_path / "bad.hdr"), "--out", str(tmp_path / "bad")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "twice as wide" in err
+    assert not (tmp_path / "bad").exists()
 
 
 def test_cli_without_gl_says_what_to_install(tmp_path, capsys, monkeypatch):
@@ -252,17 +255,3 @@ def test_bench_engines_suite_optimizes_in_one_and_shows_in_the_other(device):
         assert np.isfinite(row["train_psnr_masked"])
     # The judge is the named engine: the starts are scored against each engine's own renders.
     assert rows[0]["train_psnr_masked"] != rows[3]["train_psnr_masked"]
-
-
-def test_opengl_refuses_what_it_cannot_render(scene, device):
-    """No image-based lighting and no normal / occlusion / emissive maps yet: a clear error, not a
-    frame lit or shaded differently from the Warp engine's."""
-    with pytest.raises(WarptexError, match="no image-based lighting yet; use --env none"):
-        make_engine("opengl", scene, shader="standard", lights=default_light_rig("studio"), device=device)
-    assert make_engine("opengl", scene, shader="standard", device=device).lights.environment is None
-    for name, channels in (("normal", 3), ("occlusion", 1), ("emissive", 3)):
-        mats = [dataclasses.replace(m) for m in scene.materials]
-        shape = (8, 8, channels) if channels > 1 else (8, 8)
-        mats[0] = dataclasses.replace(mats[0], **{name: np.full(shape, 0.5, np.float32)})
-        with pytest.raises(WarptexError, match=f"no {name} maps yet"):
-            make_engine("opengl", dataclasses.replace(scene, materials=mats), shader="standard", device=device)

@@ -183,7 +183,7 @@ def bumpy_normal_map(size: int, cells: int = 6, depth: float = 0.35) -> np.ndarr
     return ((n + 1.0) / 2.0).astype(np.float32)
 
 
-def suite_normal_maps(size, device, asset=None, progress=False, with_flip=True):
+def suite_normal_maps(size, device, asset=None, progress=False, with_flip=True, engine="warp"):
     """Targets rendered with a normal map and image-based lighting (standard shader, the studio
     environment). Base colour optimized through the same engine (normal map used) and through one
     whose asset has no normal map (what the shaders did before issue 12: the optimized colour
@@ -202,9 +202,9 @@ def suite_normal_maps(size, device, asset=None, progress=False, with_flip=True):
     for mat in flat.materials:
         mat.normal = None
     flat.tangents = None
-    # the Warp engine: the only one with normal maps and image-based lighting (its default, the studio)
-    renderer = make_engine("warp", scene, shader="standard", device=device)
-    ignored = make_engine("warp", flat, shader="standard", device=device)
+    # lit by the engine's default, the studio (the figures in docs/results were measured so)
+    renderer = make_engine(engine, scene, shader="standard", device=device)
+    ignored = make_engine(engine, flat, shader="standard", device=device)
     case = make_case(renderer, views=size.views, resolution=size.resolution, heldout=size.heldout,
                      corruption=CorruptionConfig(seed=0, amplitude_px=size.elastic_px),
                      degrade=DegradeConfig(maps=("base_color",)), seed=0)
@@ -222,8 +222,8 @@ def suite_engines(size, device, asset=None, progress=False, with_flip=True, engi
     (warptex.engines), both `standard` + ACES. For each engine as the deployment engine B (its
     renders are the targets and the judge), the textures are optimized through the other engine
     and through B itself (multiphase, the Table 1 corruption). `engine` is ignored: both run.
-    Both light with the point rig (`--env none`): the OpenGL engine has no image-based lighting,
-    and the gap measured is the engines', not two lightings'."""
+    Both light with the same rig, the point rig (`--env none`), the lighting the suite's recorded
+    figures were measured with: the gap measured is the engines', not two lightings'."""
     from .lights import default_light_rig
 
     rows, record = [], None
@@ -448,9 +448,8 @@ def stage_table(rows) -> str:
 
 
 def _suite_engine(suite: str, engine: str) -> str:
-    """The engine(s) a suite ran on: `engines` runs both, `normal_maps` the Warp engine (the only
-    one with normal maps and image-based lighting), the others `--engine`."""
-    return {"engines": "warp and opengl", "normal_maps": "warp"}.get(suite, engine)
+    """The engine(s) a suite ran on: `engines` runs both, the others `--engine`."""
+    return {"engines": "warp and opengl"}.get(suite, engine)
 
 
 def bench_main(args) -> None:
@@ -478,9 +477,6 @@ def bench_main(args) -> None:
     assets = getattr(args, "assets", None) or [None]
     progress = not getattr(args, "quiet", False)
     engine = getattr(args, "engine", None) or "warp"
-    if args.suite == "normal_maps" and engine != "warp":
-        # not silently on the Warp engine: the OpenGL engine has no normal maps or image-based lighting
-        raise WarptexError(f"--engine {engine}: the normal_maps suite runs on the Warp engine only")
     out = {"device": _device_name(device), "engine": engine, "size": args.size, "workload": asdict(size),
            "suites": {}}
     if engine == "opengl" or "engines" in suites:
@@ -497,7 +493,7 @@ def bench_main(args) -> None:
             elif suite == "init":
                 rows, record = suite_init(size, device, asset, progress=progress, engine=engine)
             elif suite == "normal_maps":
-                rows, record = suite_normal_maps(size, device, asset, progress=progress)
+                rows, record = suite_normal_maps(size, device, asset, progress=progress, engine=engine)
             elif suite == "speed":
                 rows, record = suite_speed(size, device, asset, progress=progress, engine=engine)
             elif suite == "scaling":

@@ -56,8 +56,7 @@ def _nonnegative_float(text: str) -> float:
 def _add_environment(p):
     p.add_argument("--env", default=None, metavar="FILE|studio|none",
                    help="image-based lighting: an equirectangular .exr / .hdr, the bundled studio, or none "
-                        "(three point lights + ambient) (default studio; none with --engine opengl, which has "
-                        "no image-based lighting yet)")
+                        "(three point lights + ambient) (default studio, in both engines)")
     p.add_argument("--env-intensity", type=_nonnegative_float, default=1.0,
                    help="environment radiance scale (default 1)")
 
@@ -167,7 +166,7 @@ def _add_bench(sub):
                    help="table1 (the five presets, paper Table 1), eps / grid / views (sensitivity, Tables 2-3), "
                         "gap (optimized in another engine), init (back-projection start), engines (the Warp and "
                         "OpenGL engines, each as the other's deployment engine), normal_maps (normal map used or "
-                        "ignored, studio lighting; Warp engine), all (those eight), "
+                        "ignored, studio lighting), all (those eight), "
                         "speed (timed paper workload), scaling (views, image and texture sizes); quality suites "
                         "(defaults, every asset given): clean, rates, misalign, hallucinate, colour, lighting, "
                         "starts, quality (those seven), several comma-separated (default table1)")

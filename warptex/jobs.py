@@ -49,23 +49,15 @@ def make_renderer(scene, shader: str, supersample: int, device: str | None, ldr:
     """The CLI's engine (`--engine`: warptex.engines). LDR by default: targets and renders travel
     as 8-bit PNGs, which cannot hold highlights above 1, so the engine saturates like an 8-bit
     framebuffer (`--hdr`: off). environment: --env (studio, none or an equirectangular .exr /
-    .hdr), times --env-intensity; None: the engine's default, the studio for Warp and none for
-    OpenGL (which has no image-based lighting: it raises for any other)."""
+    .hdr), times --env-intensity; None: the studio, both engines' default."""
     from .engines import make_engine
-    from .lights import default_light_rig
+    from .lights import DEFAULT_ENVIRONMENT, default_light_rig
 
     if environment is None:
-        environment = default_environment(engine)
+        environment = DEFAULT_ENVIRONMENT
     lights = default_light_rig(environment, environment_intensity)
     return make_engine(engine, scene, shader=shader, supersample=supersample, device=resolve_device_arg(device),
                        ldr=ldr, lights=lights)
-
-
-def default_environment(engine: str) -> str:
-    """--env when not given: the studio, except for the OpenGL engine (no image-based lighting yet)."""
-    from .lights import DEFAULT_ENVIRONMENT
-
-    return "none" if engine == "opengl" else DEFAULT_ENVIRONMENT
 
 
 def _engine_args(args) -> dict:

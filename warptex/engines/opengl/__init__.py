@@ -16,17 +16,19 @@ from ...device import resolve_device
 from ...engine import TONEMAPS, UVMap
 from ...errors import WarptexError
 from ...lights import LightRig, default_light_rig
-from ...textures import Textures
+from ...textures import FIXED_MAP_NAMES, MAP_NAMES, Textures
 from .context import gl_context
+from .environment import GLEnvironment
 
 SHADERS = {"unlit": 0, "lambert": 1, "standard": 2}
 MAX_LIGHTS = 8  # the GLSL uniform arrays' size
 MAX_TARGET_SIZE = 8192  # the side of the tiled framebuffer one pass renders into
 MAX_VIEWS = 64  # views per pass: the size of the shaders' per-view uniform arrays (scene.vert)
 GL_CLIP_DISTANCE0 = 0x3000
-MAP_NAMES = ("base_color", "roughness", "metallic")
-"""The maps the GLSL shaders sample (the Warp engine's emissive, normal and occlusion maps not yet)."""
-UNSUPPORTED_MAPS = ("normal", "occlusion", "emissive")
+SAMPLED_MAPS = MAP_NAMES + FIXED_MAP_NAMES
+"""Every map the GLSL shaders sample, texture unit = index: the optimizable ones (base colour,
+roughness, metallic, emissive; `textures`) and the fixed normal and occlusion maps, as the Warp
+engine's."""
 
 
 def _source(name: str) -> str:
@@ -76,9 +78,9 @@ class OpenGLEngine:
 
     scene, shader ("unlit" | "lambert" | "standard"), lights, supersample, exposure, tonemap,
     cull_backfaces, ldr: as `warptex.Renderer` (the same light rig, camera conventions and
-    linear-in, linear-out colour handling), except that lights default to the point rig
-    (`default_light_rig("none")`) and a rig with an environment, or an asset with normal,
-    occlusion or emissive maps, raises a WarptexError: this engine has none of them yet.
+    linear-in, linear-out colour handling, default lighting: the studio environment), with the
+    same normal, occlusion and emissive maps and image-based lighting (SH9 irradiance,
+    prefiltered radiance, split-sum table: the Warp engine's own tables, shade.frag).
     msaa:        hardware multisampling, samples per pixel (0 = off); resolved by the driver.
     anisotropy:  the sampler's maximum anisotropy (1 = isotropic trilinear, what the scatter
                  transposes exactly; docs/engines.md).
@@ -108,36 +110,33 @@ class OpenGLEngine:
         self.ldr = bool(ldr)
         self.msaa = int(msaa)
         self.anisotropy = float(anisotropy)
-        # No image-based lighting here yet: the default is the point rig (`--env none`), and an
-        # environment is refused rather than dropped, so a Warp / OpenGL comparison never
-        # compares two different lightings without a word.
-        self.lights = lights if lights is not None else default_light_rig("none")
-        if self.lights.environment is not None:
-            raise WarptexError("the OpenGL engine has no image-based lighting yet; use --env none")
-        for mat in scene.materials:
-            have = [n for n in UNSUPPORTED_MAPS if getattr(mat, n, None) is not None]
-            if have:
-                raise WarptexError(f"the OpenGL engine has no {' / '.join(have)} maps yet (material {mat.name!r}); "
-                                   f"use --engine warp")
+        self.lights = lights if lights is not None else default_light_rig()  # the Warp engine's default
         if len(self.lights) > MAX_LIGHTS:
             raise WarptexError(f"the OpenGL engine takes at most {MAX_LIGHTS} lights, got {len(self.lights)}")
         self.textures = Textures.from_scene(scene)
         """The asset's own maps (the optimizer's starting point, part of the engine protocol)."""
+        fixed = Textures.from_scene(scene, FIXED_MAP_NAMES)  # normal, occlusion: uploaded once
+        self._layouts = {**self.textures.layouts, **fixed.layouts}
 
         vert = _source("scene.vert")
         self._shade = self.ctx.program(vertex_shader=vert, fragment_shader=_source("shade.frag"))
         self._uvmap = self.ctx.program(vertex_shader=vert, fragment_shader=_source("uvmap.frag"))
         self._geometry(scene)
         for program in (self._shade, self._uvmap):
-            for unit, name in enumerate(MAP_NAMES):
+            for unit, name in enumerate(SAMPLED_MAPS):
                 _set(program, f"{name}_map", unit)
+        self._environment = GLEnvironment(self.ctx, self.lights.environment)
         self._lighting()
+        # A material without a map samples white: 1 * factor (emissive: the factor; occlusion: 1),
+        # the Warp sampler's fallback; a missing normal map is a uniform flag instead.
         self._white = self.ctx.texture((1, 1), 4, np.ones(4, np.float32).tobytes(), dtype="f4")
         # Per map and material its GL texture; the floats last uploaded, to upload only changes.
-        self._gl_maps = {n: [None] * len(scene.materials) for n in MAP_NAMES}
-        self._uploaded = {n: [None] * len(scene.materials) for n in MAP_NAMES}
+        self._gl_maps = {n: [None] * len(scene.materials) for n in SAMPLED_MAPS}
+        self._uploaded = {n: [None] * len(scene.materials) for n in SAMPLED_MAPS}
         for n in MAP_NAMES:
             self._upload(n, self.textures[n])
+        for n in FIXED_MAP_NAMES:
+            self._upload(n, fixed[n])
         self._asset_loaded = {n: True for n in MAP_NAMES}  # the GL textures hold the asset's map
         self._uvmaps = {}
 
@@ -150,7 +149,12 @@ class OpenGLEngine:
         nrm = np.asarray(scene.normals, np.float32)[order]
         uv = np.asarray(scene.uvs, np.float32)[order]
         has = np.repeat(np.asarray(scene.has_uv, np.float32)[order][:, None, None], 3, axis=1)
-        data = np.concatenate([pos, nrm, uv, has], axis=2).astype(np.float32)
+        # The Warp engine's corner tangents (the file's TANGENT, else warptex.tangents'
+        # MikkTSpace port); w = 0 (no frame) where no normal map needs one.
+        tangents = scene.ensure_tangents()
+        tan = (np.zeros(pos.shape[:2] + (4,), np.float32) if tangents is None
+               else np.asarray(tangents, np.float32)[order])
+        data = np.concatenate([pos, nrm, uv, has, tan], axis=2).astype(np.float32)
         self._vbo = self.ctx.buffer(np.ascontiguousarray(data).tobytes())
         self._vao = {id(p): self.ctx.vertex_array(p, [self._layout(p)]) for p in (self._shade, self._uvmap)}
         counts = np.bincount(np.asarray(scene.material_ids), minlength=len(scene.materials))
@@ -159,7 +163,8 @@ class OpenGLEngine:
 
     def _layout(self, program):
         """The vertex buffer's format for `program`, padding over attributes its GLSL dropped."""
-        fields = (("in_position", "3f", 12), ("in_normal", "3f", 12), ("in_uv", "2f", 8), ("in_has_uv", "1f", 4))
+        fields = (("in_position", "3f", 12), ("in_normal", "3f", 12), ("in_uv", "2f", 8), ("in_has_uv", "1f", 4),
+                  ("in_tangent", "4f", 16))
         used = [name for name, _, _ in fields if name in program]
         fmt = " ".join(f if name in program else f"{nbytes}x" for name, f, nbytes in fields)
         return (self._vbo, fmt, *used)
@@ -180,12 +185,13 @@ class OpenGLEngine:
         _set(p, "exposure", self.exposure)
         _set(p, "tonemap", self.tonemap)
         _set(p, "ldr", int(self.ldr))
+        self._environment.set_uniforms(p, _set, _write)
 
     # -- texture maps ---------------------------------------------------------------------------
     def _upload(self, name, flat) -> None:
         """Upload the materials' slices of a flat map that differ from what the GL texture holds,
         and let the driver rebuild their mipmaps (glGenerateMipmap)."""
-        layout = self.textures.layouts[name]
+        layout = self._layouts[name]
         if layout.size == 0:
             return
         flat = flat.numpy() if isinstance(flat, wp.array) else np.asarray(flat, np.float32)
@@ -222,9 +228,10 @@ class OpenGLEngine:
 
     def _bind_material(self, program, m) -> None:
         mat = self.scene.materials[m]
-        for unit, name in enumerate(MAP_NAMES):
+        for unit, name in enumerate(SAMPLED_MAPS):
             (self._gl_maps[name][m] or self._white).use(location=unit)
         if program is self._shade:
+            _set(program, "has_normal_map", int(self._gl_maps["normal"][m] is not None))
             _set(program, "base_color_factor", tuple(float(x) for x in mat.base_color_factor))
             _set(program, "metallic_factor", float(mat.metallic_factor))
             _set(program, "roughness_factor", float(mat.roughness_factor))
@@ -281,6 +288,8 @@ class OpenGLEngine:
             _write(program, "world_to_camera", _padded(w2c[start:start + n].transpose(0, 2, 1)))
             _write(program, "projection", _padded(proj[start:start + n].transpose(0, 2, 1)))
             _write(program, "camera_centers", _padded(centers[start:start + n]))
+            if program is self._shade:
+                self._environment.bind()
             for m, first, count in self._ranges:
                 self._bind_material(program, m)
                 vao.render(ctx.TRIANGLES, vertices=count, first=first, instances=n)

@@ -12,10 +12,12 @@ in vec3 in_position;  // world
 in vec3 in_normal;    // world, per corner
 in vec2 in_uv;        // glTF convention (v down): the texture's first row is t = 0
 in float in_has_uv;   // 1 where the triangle has uvs
+in vec4 in_tangent;   // world tangent + bitangent sign w (0: no frame), per corner (warptex.tangents)
 
 out vec3 v_position;
 out vec3 v_normal;
 out vec2 v_uv;
+out vec4 v_tangent;
 flat out float v_has_uv;
 flat out int v_view;
 out float gl_ClipDistance[4];
@@ -25,6 +27,7 @@ void main() {
     v_position = in_position;
     v_normal = in_normal;
     v_uv = in_uv;
+    v_tangent = in_tangent;
     v_has_uv = in_has_uv;
     v_view = i;
     vec4 clip = projection[i] * (world_to_camera[i] * vec4(in_position, 1.0));
