@@ -421,6 +421,7 @@ def grid_gauss_newton_step(
     min_explained: float,  # below this fraction of the residual energy explained by the shift: no move
     max_step: float,  # largest data move of a node per step, target pixels
     decay: float,  # fraction of the offset given back toward 0 per step (where no evidence holds it)
+    noise_floor: float,  # residual energy per pixel (e^T M e) that is noise, not evidence of a shift
     grids: wp.array(dtype=wp.vec2),  # [V*g*g] in/out offsets
 ):
     """dim = V*g*g. One damped Gauss-Newton step per node, u = (H + mu)^-1 b, plus a relaxation
@@ -433,7 +434,10 @@ def grid_gauss_newton_step(
     e^T M e (1 for a pure misalignment, 0 where the residual has nothing to do with a shift, as with
     a texture that is still wrong, or noise): (rho - min_explained) / (1 - min_explained), clamped
     to [0, 1]. That keeps grids on aligned targets still instead of chasing texture error, which a
-    scale-free optimizer (Adam) turns into full-size steps."""
+    scale-free optimizer (Adam) turns into full-size steps. The energy is taken plus `noise_floor`
+    (per pixel): a residual far below what targets resolve (a texture's last 1e-4 of error) is
+    explained by some shift as well as a real misalignment is, so the fraction alone would let
+    the grids wander once the texture fits."""
     n = wp.tid()
     b = node_gradient[n]
     h = node_hessian[n]
@@ -446,7 +450,7 @@ def grid_gauss_newton_step(
     u = wp.vec2(0.0, 0.0)
     det_h = hxx * hyy - hxy * hxy
     if energy > 0.0 and trace > 0.0 and det_h > 1e-12 * trace * trace:
-        rho = (hyy * b[0] * b[0] - 2.0 * hxy * b[0] * b[1] + hxx * b[1] * b[1]) / det_h / energy
+        rho = (hyy * b[0] * b[0] - 2.0 * hxy * b[0] * b[1] + hxx * b[1] * b[1]) / det_h / (energy + noise_floor)
         gate = wp.clamp((rho - min_explained) / (1.0 - min_explained), 0.0, 1.0)
         d = damping * 0.5 * trace
         axx = hxx + d

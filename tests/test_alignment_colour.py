@@ -7,6 +7,7 @@ import warp as wp
 from scipy import ndimage
 
 from warptex.colour import median_gauge, solve_transforms
+from warptex.config import OptimizeConfig
 from warptex.corrupt import apply_displacement
 from warptex.deformation import DeformationGrids
 from warptex.kernels import colour as CK
@@ -42,6 +43,7 @@ def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, de
               outputs=out)
     ref = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, ycocg, use_uncertainty, 1e-6, 0.7,
                                          colour if use_colour else None)
+    assert len(ref) == len(out)
     for got, exp in zip(out, ref):
         exp = exp.reshape(-1, 2)
         np.testing.assert_allclose(got.numpy(), exp, rtol=2e-4, atol=2e-5 * np.abs(exp).max())
@@ -57,12 +59,20 @@ def test_gauss_newton_step_matches_reference(device, rng):
     grids = rng.normal(0, 1, (n, 2)).astype(np.float32)
     g = wp.array(grids, dtype=wp.vec2, device=device)
     vec = lambda a: wp.array(a, dtype=wp.vec2, device=device)  # noqa: E731
-    for decay in (0.0, 0.05):
+    for decay, floor in ((0.0, 0.0), (0.05, 0.0), (0.0, 2.0)):
         g = wp.array(grids, dtype=wp.vec2, device=device)
         wp.launch(DK.grid_gauss_newton_step, dim=n, device=device,
-                  inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8, decay], outputs=[g])
-        exp = RD.grid_gauss_newton_step(grids, b, h, c, curv, 0.5, 0.1, 0.2, 0.8, decay)
+                  inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8, decay, floor], outputs=[g])
+        exp = RD.grid_gauss_newton_step(grids, b, h, c, curv, 0.5, 0.1, 0.2, 0.8, decay, floor)
         np.testing.assert_allclose(g.numpy(), exp, rtol=1e-4, atol=1e-5)
+        if floor:  # the floor only ever holds nodes back: a smaller data step than without it
+            free = RD.grid_gauss_newton_step(grids, b, h, c, curv, 0.5, 0.1, 0.2, 0.8, decay, 0.0)
+            base = grids - curv * (0.5 / 64)
+            moved, moved_free = np.linalg.norm(exp - base, axis=1), np.linalg.norm(free - base, axis=1)
+            assert np.all(moved <= moved_free + 1e-9) and np.any(moved < moved_free - 1e-3)
+    g = wp.array(grids, dtype=wp.vec2, device=device)
+    wp.launch(DK.grid_gauss_newton_step, dim=n, device=device,
+              inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8, 0.05, 0.0], outputs=[g])
     # The decay is what moves the no-evidence nodes (energy 0): back toward 0.
     np.testing.assert_allclose(g.numpy()[:3], grids[:3] * 0.95 - curv[:3] * (0.5 / 64), rtol=1e-5, atol=1e-6)
 
@@ -84,6 +94,29 @@ def test_gauss_newton_recovers_a_shift_and_leaves_aligned_targets_alone(device, 
             grids.gauss_newton_step(image, s, wp.vec3(1.0, 1.0, 1.0), 0, 0, 1e-6, 1.0, 0.5, 0.1, 0.2, 2.0)
         inner = grids.offsets_numpy()[0, 1:3, 1:3].reshape(-1, 2)
         np.testing.assert_allclose(inner, np.broadcast_to(expected, inner.shape), atol=0.1)
+
+
+def test_noise_floor_keeps_grids_still_on_a_sub_quantization_residual(device, rng):
+    """A residual far below an 8-bit step is a texture's last error, not evidence: without the
+    floor the scale-free gate follows even a 0.002 px shift; with the default floor the grid stays
+    put, while a real 1 px shift is still recovered in full."""
+    img = _textured(rng)
+    image = wp.array(np.concatenate([img, np.ones(img.shape[:2] + (1,), np.float32)], -1).reshape(-1, 4),
+                     dtype=wp.vec4, device=device)
+    s = wp.zeros(img.shape[0] * img.shape[1], dtype=float, device=device)
+
+    def fit(shift, floor):
+        target = apply_displacement(img, np.broadcast_to(np.float32([shift, 0.0]), img.shape[:2] + (2,)))
+        grids = DeformationGrids(target[None], None, 4, device)
+        for _ in range(6):
+            grids.gauss_newton_step(image, s, wp.vec3(1.0, 1.0, 1.0), 0, 0, 1e-6, 1.0, 0.5, 0.1, 0.2, 2.0,
+                                    noise_floor=floor)
+        return grids.offsets_numpy()[0, 1:3, 1:3, 0].mean()
+
+    floor = OptimizeConfig().grid_noise_floor
+    assert fit(0.002, 0.0) > 0.001
+    assert abs(fit(0.002, floor)) < 0.2 * abs(fit(0.002, 0.0))
+    assert fit(1.0, floor) == pytest.approx(1.0, abs=0.1)
 
 
 def test_colour_kernels_match_reference(device, rng):

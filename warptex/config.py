@@ -100,6 +100,18 @@ class OptimizeConfig:
     79.75 / 69.47, Suzanne 72.32 / 73.06 -> 74.79 / 74.97), but real misalignment loses more
     (Spot elastic 4 px 28.91 -> 28.10, rigid 2 px 33.93 -> 32.08; bundled 24.07 -> 23.37 and
     23.49 -> 21.71)."""
+    grid_noise_floor: float = 1e-7
+    """Residual energy per pixel (sum of the squared channel errors, linear) that counts as noise,
+    not evidence of a shift: the explained fraction of the Gauss-Newton gate is taken of the
+    node's residual energy plus this floor (an RMS error of 2e-4 per channel, a twentieth of an
+    8-bit step). Without it the gate is scale-free: on aligned targets, once the texture nears
+    them, the grids chase its last 1e-4 of error and the texture follows them (multiphase, grid
+    RMS 0.23-0.25 px, max 2.5-3 px by the end on Spot and Suzanne). With it they stay at exactly
+    0 there. Measured (quick size, CPU, multiphase, train / held-out PSNR, docs/method.md):
+    clean targets Spot 64.41 / 59.27 -> 79.41 / 62.12 (plain: 79.42 / 62.10), Suzanne 72.32 /
+    73.06 -> 97.36 / 82.91, bundled 78.50 / 69.36 -> 84.28 / 69.56. A larger floor costs real
+    misalignment on a weakly textured asset: Suzanne elastic 4 px 44.13 (no floor) / 43.68 (1e-9)
+    / 43.27 (1e-7) / 42.85 (1e-6) / 42.10 (1e-5); Spot within 0.1 dB at 1e-7. 0 = scale-free."""
     grid_max_step: float = 1.0
     """Largest move of a node per step at the finest level, target pixels (doubles per coarser level)."""
     grid_size: int | None = None

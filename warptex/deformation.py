@@ -97,7 +97,7 @@ class DeformationGrids:
         self._dirty = True  # the caller's Adam step moves the offsets next
 
     def gauss_newton_step(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta,
-                          smoothing, damping, min_explained, max_step, decay=0.0):
+                          smoothing, damping, min_explained, max_step, decay=0.0, noise_floor=0.0):
         """One damped Gauss-Newton step of every node (kernels/deformation.grid_gauss_newton_step):
         the per-pixel normal equations of the robust loss, averaged over each node's support like
         the gradient, solved per node. Unlike Adam's step, its size follows the evidence: nodes
@@ -128,7 +128,7 @@ class DeformationGrids:
                   inputs=[self.offsets, self.g, 0.5, 0], outputs=[self._smooth_gradient, self.smoothness_loss])
         wp.launch(kernels.grid_gauss_newton_step, dim=n, device=self.device,
                   inputs=[self._gradient, self._node_hessian, self._node_cross, self._smooth_gradient, float(smoothing),
-                          float(damping), float(min_explained), float(max_step), float(decay)],
+                          float(damping), float(min_explained), float(max_step), float(decay), float(noise_floor)],
                   outputs=[self.offsets])
         self._dirty = True
 

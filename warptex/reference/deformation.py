@@ -189,7 +189,8 @@ def grid_pixel_normal_equations(image, target_rgb, target_mask, log_variance, gr
     return b, h, c
 
 
-def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_explained, max_step, decay=0.0):
+def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_explained, max_step, decay=0.0,
+                           noise_floor=0.0):
     """Reference of kernels/deformation.grid_gauss_newton_step on node arrays [V,g,g,2]."""
     grids = np.asarray(grids, np.float64).copy()
     b, h, c = (np.asarray(a, np.float64) for a in (b, h, c))
@@ -198,7 +199,7 @@ def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_ex
     det_h = hxx * hyy - hxy * hxy
     ok = (energy > 0) & (trace > 0) & (det_h > 1e-12 * trace * trace)
     safe = lambda a: np.where(ok, a, 1.0)  # noqa: E731
-    rho = (hyy * b[..., 0] ** 2 - 2 * hxy * b[..., 0] * b[..., 1] + hxx * b[..., 1] ** 2) / safe(det_h) / safe(energy)
+    rho = (hyy * b[..., 0] ** 2 - 2 * hxy * b[..., 0] * b[..., 1] + hxx * b[..., 1] ** 2) / safe(det_h) / safe(energy + noise_floor)
     gate = np.clip((rho - min_explained) / (1 - min_explained), 0, 1)
     d = damping * 0.5 * trace
     axx, ayy = hxx + d, hyy + d
