@@ -44,6 +44,22 @@ def _subparsers(parser):
     return {}
 
 
+def test_the_source_folder_runs_without_an_install():
+    """`python -m warptex` inside the repository imports the source folder, not an install (it
+    shadows one); the kernels live beside it in kernels/ and are found there. The install's
+    finders are taken away first, so this is the checkout alone."""
+    code = ("import sys; sys.meta_path[:] = [f for f in sys.meta_path if 'editable' not in repr(f).lower()]; "
+            "[sys.modules.pop(m) for m in list(sys.modules) if m.startswith('warptex')]; "
+            f"sys.path.insert(0, {str(ROOT)!r}); "
+            "import warptex, warptex.kernels.raster as r, warptex.kernels.shaders; "
+            "print(warptex.__file__); print(r.__file__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    package, kernel = out.stdout.split()[-2:]
+    assert Path(package).resolve() == ROOT / "warptex" / "__init__.py"
+    assert Path(kernel).resolve() == ROOT / "kernels" / "raster.py"
+
+
 def test_every_option_has_help_text():
     parser = build_parser()
     missing = []

@@ -3,7 +3,30 @@
 Finite-difference texture gradients through a black-box engine built on NVIDIA Warp, per-view
 uncertainty maps and deformation grids, and the multi-phase schedule of the paper.
 """
-from .device import quiet_warp as _quiet_warp
+def _kernels_beside_the_source() -> None:
+    """In a source checkout imported from its own folder (`python -m warptex` in the repository,
+    which shadows an installed warptex), the kernels are not inside this package: they live in
+    the repository's `kernels/`, installed as `warptex.kernels`. Map them here so the checkout
+    runs as the installed package does; an install (editable or not) is left alone."""
+    import importlib.util
+    import os
+    import sys
+
+    if importlib.util.find_spec(__name__ + ".kernels") is not None:
+        return
+    folder = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "kernels")
+    init = os.path.join(folder, "__init__.py")
+    if not os.path.isfile(init):
+        return
+    spec = importlib.util.spec_from_file_location(__name__ + ".kernels", init, submodule_search_locations=[folder])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+
+
+_kernels_beside_the_source()
+
+from .device import quiet_warp as _quiet_warp  # noqa: E402
 
 _quiet_warp()
 
