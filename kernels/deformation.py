@@ -362,6 +362,8 @@ def grid_pixel_normal_equations(
     pixel_gradient: wp.array(dtype=wp.vec2),  # [P] out: b = J^T M e (the descent direction's numerator)
     pixel_hessian: wp.array(dtype=wp.vec2),  # [P] out: (J^T M J)_xx, (J^T M J)_yy
     pixel_cross: wp.array(dtype=wp.vec2),  # [P] out: ((J^T M J)_xy, e^T M e)
+    pixel_gain: wp.array(dtype=wp.vec2),  # [P] out: (J_x^T M t, J_y^T M t), t the compared target
+    pixel_gain_energy: wp.array(dtype=wp.vec2),  # [P] out: (t^T M t, t^T M e)
 ):
     """dim = P. The Gauss-Newton normal equations of the robust loss in the offset at pixel p.
 
@@ -378,6 +380,8 @@ def grid_pixel_normal_equations(
         pixel_gradient[p] = zero
         pixel_hessian[p] = zero
         pixel_cross[p] = zero
+        pixel_gain[p] = zero
+        pixel_gain_energy[p] = zero
         return
     view = p / (width * height)
     q = warped_position(grids, p, g, height, width)
@@ -389,6 +393,8 @@ def grid_pixel_normal_equations(
         pixel_gradient[p] = zero
         pixel_hessian[p] = zero
         pixel_cross[p] = zero
+        pixel_gain[p] = zero
+        pixel_gain_energy[p] = zero
         return
     px = image[p]
     e = wp.vec3(px[0], px[1], px[2]) - sample_target_rgb(target_rgb, view, height, width, sx, sy)
@@ -408,6 +414,12 @@ def grid_pixel_normal_equations(
     pixel_gradient[p] = wp.vec2(wp.dot(jx, me), wp.dot(jy, me)) * scale
     pixel_hessian[p] = wp.vec2(wp.dot(jx, mjx), wp.dot(jy, mjy)) * scale
     pixel_cross[p] = wp.vec2(wp.dot(jx, mjy), wp.dot(e, me)) * scale
+    # The gain direction: the target itself (rendering = a * target + shift), so that a node's
+    # brightness difference is explained by a gain, not by a shift along a shading gradient.
+    t = wp.vec3(px[0], px[1], px[2]) - e
+    mt = weighted_sq_norm_grad(t, weights, ycocg) * 0.5
+    pixel_gain[p] = wp.vec2(wp.dot(jx, mt), wp.dot(jy, mt)) * scale
+    pixel_gain_energy[p] = wp.vec2(wp.dot(t, mt), wp.dot(e, mt)) * scale
 
 
 @wp.kernel(enable_backward=False)
@@ -422,6 +434,9 @@ def grid_gauss_newton_step(
     max_step: float,  # largest data move of a node per step, target pixels
     decay: float,  # fraction of the offset given back toward 0 per step (where no evidence holds it)
     noise_floor: float,  # residual energy per pixel (e^T M e) that is noise, not evidence of a shift
+    gain: wp.array(dtype=wp.vec2),  # [V*g*g] mean (J_x^T M t, J_y^T M t)
+    gain_energy: wp.array(dtype=wp.vec2),  # [V*g*g] mean (t^T M t, t^T M e)
+    use_gain: int,  # 1: a per-node gain on the target is fitted with the shift (Schur complement)
     grids: wp.array(dtype=wp.vec2),  # [V*g*g] in/out offsets
 ):
     """dim = V*g*g. One damped Gauss-Newton step per node, u = (H + mu)^-1 b, plus a relaxation
@@ -446,6 +461,21 @@ def grid_gauss_newton_step(
     hyy = h[1]
     hxy = c[0]
     energy = c[1]
+    bx = b[0]
+    by = b[1]
+    if use_gain != 0:
+        ge = gain_energy[n]
+        if ge[0] > 0.0:
+            # Eliminate the gain a from the 3 x 3 normal equations in (u, a): what is left is
+            # what the shift explains beyond a brightness change of the node.
+            gv = gain[n]
+            hxx = hxx - gv[0] * gv[0] / ge[0]
+            hyy = hyy - gv[1] * gv[1] / ge[0]
+            hxy = hxy - gv[0] * gv[1] / ge[0]
+            bx = bx - gv[0] * ge[1] / ge[0]
+            by = by - gv[1] * ge[1] / ge[0]
+            energy = wp.max(energy - ge[1] * ge[1] / ge[0], 0.0)
+    b = wp.vec2(bx, by)
     trace = hxx + hyy
     u = wp.vec2(0.0, 0.0)
     det_h = hxx * hyy - hxy * hxy

@@ -34,7 +34,7 @@ def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, de
     image, target, mask, grids, s, colour = _scene(rng)
     P = V * H * W
     arr = lambda a, dt: wp.array(np.ascontiguousarray(a).reshape(-1, *( (4,) if dt is wp.vec4 else (3,) if dt is wp.vec3 else (2,) if dt is wp.vec2 else ())), dtype=dt, device=device)  # noqa: E731
-    out = [wp.zeros(P, dtype=wp.vec2, device=device) for _ in range(3)]
+    out = [wp.zeros(P, dtype=wp.vec2, device=device) for _ in range(5)]
     weights = (0.3, 1.0, 0.7)
     wp.launch(DK.grid_pixel_normal_equations, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(mask, float), arr(s, float), arr(grids, wp.vec2),
@@ -59,11 +59,26 @@ def test_gauss_newton_step_matches_reference(device, rng):
     grids = rng.normal(0, 1, (n, 2)).astype(np.float32)
     g = wp.array(grids, dtype=wp.vec2, device=device)
     vec = lambda a: wp.array(a, dtype=wp.vec2, device=device)  # noqa: E731
-    for decay, floor in ((0.0, 0.0), (0.05, 0.0), (0.0, 2.0)):
+    # gain terms consistent with a positive semi-definite 3 x 3 system: per node a few samples
+    J = rng.normal(0, 1, (n, 6, 2))
+    tv = rng.normal(0, 1, (n, 6))
+    gain = np.einsum("nki,nk->ni", J, tv).astype(np.float32)
+    h_g = np.stack([np.einsum("nk,nk->n", J[..., 0], J[..., 0]), np.einsum("nk,nk->n", J[..., 1], J[..., 1])], -1)
+    ev = rng.normal(0, 1, (n, 6))
+    c_g = np.stack([np.einsum("nk,nk->n", J[..., 0], J[..., 1]), np.einsum("nk,nk->n", ev, ev)], -1).astype(np.float32)
+    b_g = np.einsum("nki,nk->ni", J, ev).astype(np.float32)
+    gain_energy = np.stack([(tv * tv).sum(1), (tv * ev).sum(1)], -1).astype(np.float32)
+    gain_energy[4, 0] = 0.0  # a black target: no gain to fit
+    cases = [(b, h, c, 0.0, 0.0, None), (b, h, c, 0.05, 0.0, None), (b, h, c, 0.0, 2.0, None),
+             (b_g, h_g.astype(np.float32), c_g, 0.0, 0.0, (gain, gain_energy))]
+    for bb, hh, cc, decay, floor, gains in cases:
         g = wp.array(grids, dtype=wp.vec2, device=device)
+        gv, gev = gains if gains else (np.zeros_like(b), np.zeros_like(b))
         wp.launch(DK.grid_gauss_newton_step, dim=n, device=device,
-                  inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8, decay, floor], outputs=[g])
-        exp = RD.grid_gauss_newton_step(grids, b, h, c, curv, 0.5, 0.1, 0.2, 0.8, decay, floor)
+                  inputs=[vec(bb), vec(hh), vec(cc), vec(curv), 0.5, 0.1, 0.2, 0.8, decay, floor, vec(gv), vec(gev),
+                          int(gains is not None)], outputs=[g])
+        exp = RD.grid_gauss_newton_step(grids, bb, hh, cc, curv, 0.5, 0.1, 0.2, 0.8, decay, floor,
+                                        *(gains if gains else (None, None)))
         np.testing.assert_allclose(g.numpy(), exp, rtol=1e-4, atol=1e-5)
         if floor:  # the floor only ever holds nodes back: a smaller data step than without it
             free = RD.grid_gauss_newton_step(grids, b, h, c, curv, 0.5, 0.1, 0.2, 0.8, decay, 0.0)
@@ -72,7 +87,8 @@ def test_gauss_newton_step_matches_reference(device, rng):
             assert np.all(moved <= moved_free + 1e-9) and np.any(moved < moved_free - 1e-3)
     g = wp.array(grids, dtype=wp.vec2, device=device)
     wp.launch(DK.grid_gauss_newton_step, dim=n, device=device,
-              inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8, 0.05, 0.0], outputs=[g])
+              inputs=[vec(b), vec(h), vec(c), vec(curv), 0.5, 0.1, 0.2, 0.8, 0.05, 0.0, vec(np.zeros_like(b)),
+                      vec(np.zeros_like(b)), 0], outputs=[g])
     # The decay is what moves the no-evidence nodes (energy 0): back toward 0.
     np.testing.assert_allclose(g.numpy()[:3], grids[:3] * 0.95 - curv[:3] * (0.5 / 64), rtol=1e-5, atol=1e-6)
 
@@ -117,6 +133,31 @@ def test_noise_floor_keeps_grids_still_on_a_sub_quantization_residual(device, rn
     assert fit(0.002, 0.0) > 0.001
     assert abs(fit(0.002, floor)) < 0.2 * abs(fit(0.002, 0.0))
     assert fit(1.0, floor) == pytest.approx(1.0, abs=0.1)
+
+
+def test_gain_keeps_a_brightness_difference_from_moving_the_grid(device):
+    """A rendering 30% darker than its aligned target on a smooth shading ramp (a texture still
+    wrong on a nearly uniform albedo): a shift along the ramp explains much of it, a gain all of
+    it. With the gain fitted the grid stays put; a real shift of the same ramp is still found."""
+    H_, W_ = 32, 48
+    y, x = np.mgrid[0:H_, 0:W_]
+    dome = 0.2 + 0.6 * (1 - ((x - W_ / 2) / W_) ** 2 - ((y - H_ / 2) / H_) ** 2)  # a shaded sphere's shape
+    ramp = np.repeat(dome[..., None], 3, -1).astype(np.float32)
+    s = wp.zeros(H_ * W_, dtype=float, device=device)
+
+    def fit(render, target, gain):
+        image = wp.array(np.concatenate([render, np.ones((H_, W_, 1), np.float32)], -1).reshape(-1, 4),
+                         dtype=wp.vec4, device=device)
+        grids = DeformationGrids(target[None], None, 3, device)
+        for _ in range(6):
+            grids.gauss_newton_step(image, s, wp.vec3(1.0, 1.0, 1.0), 0, 0, 1e-6, 1.0, 0.5, 0.1, 0.2, 2.0,
+                                    noise_floor=1e-7, gain=gain)
+        return grids.offsets_numpy()[0]
+
+    assert np.abs(fit(0.7 * ramp, ramp, False)[..., 0]).max() > 4.0  # without the gain: pixels off
+    np.testing.assert_allclose(fit(0.7 * ramp, ramp, True), 0.0, atol=1e-3)
+    shifted = apply_displacement(ramp, np.broadcast_to(np.float32([1.0, 0.0]), (H_, W_, 2)))
+    np.testing.assert_allclose(fit(ramp, shifted, True)[..., 0], 1.0, atol=0.1)
 
 
 def test_colour_kernels_match_reference(device, rng):

@@ -111,7 +111,18 @@ class OptimizeConfig:
     clean targets Spot 64.41 / 59.27 -> 79.41 / 62.12 (plain: 79.42 / 62.10), Suzanne 72.32 /
     73.06 -> 97.36 / 82.91, bundled 78.50 / 69.36 -> 84.28 / 69.56. A larger floor costs real
     misalignment on a weakly textured asset: Suzanne elastic 4 px 44.13 (no floor) / 43.68 (1e-9)
-    / 43.27 (1e-7) / 42.85 (1e-6) / 42.10 (1e-5); Spot within 0.1 dB at 1e-7. 0 = scale-free."""
+    / 43.27 (1e-7) / 42.85 (1e-6) / 42.10 (1e-5); Spot within 0.1 dB at 1e-7 (all measured
+    before `grid_gain`). 0 = scale-free."""
+    grid_gain: bool = True
+    """Fit a per-node gain on the target together with the shift (rendering ~ a * target(q + u)),
+    and let the grids move only by what the shift explains beyond it. A texture still wrong on a
+    nearly uniform albedo differs from the target by a brightness, and on a shading gradient a
+    shift explains much of a brightness difference: without the gain the first step from a flat
+    start moved Suzanne's nodes by up to 8 px (`deformation`, `single_phase`; clean targets, quick
+    size, CPU: 68.05 / 67.25 and 70.12 / 68.06 train / held-out, grids 0.08 px), with it 96.62 /
+    82.97 and 97.36 / 82.91, grids at 0. Real misalignment gained as well (multiphase, rigid 4 px:
+    Suzanne 35.07 -> 36.14, Spot 21.67 -> 22.05; docs/method.md). Costs 16 B per pixel while the
+    grids are optimized."""
     grid_max_step: float = 1.0
     """Largest move of a node per step at the finest level, target pixels (doubles per coarser level)."""
     grid_size: int | None = None

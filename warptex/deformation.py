@@ -55,8 +55,9 @@ class DeformationGrids:
         self._pixel_gradient = None  # [P] vec2, only while the grids are optimized (release_scratch)
         # Gauss-Newton buffers, made at the first step: per pixel (H_xx, H_yy) and (H_xy, e^T M e),
         # per node the same two and the smoothness curvature.
-        self._pixel_hessian = self._pixel_cross = None
+        self._pixel_hessian = self._pixel_cross = self._pixel_gain = self._pixel_gain_energy = None
         self._node_hessian = self._node_cross = self._smooth_gradient = None
+        self._node_gain = self._node_gain_energy = None
         self.smoothness_loss = wp.zeros(V, dtype=float, device=device)  # the kernel fills it only with want_loss = 1
         self.warped = wp.zeros(P, dtype=wp.vec3, device=device)
         self.weight = wp.zeros(P, dtype=float, device=device)  # the warped mask, then times coverage
@@ -97,7 +98,7 @@ class DeformationGrids:
         self._dirty = True  # the caller's Adam step moves the offsets next
 
     def gauss_newton_step(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta,
-                          smoothing, damping, min_explained, max_step, decay=0.0, noise_floor=0.0):
+                          smoothing, damping, min_explained, max_step, decay=0.0, noise_floor=0.0, gain=False):
         """One damped Gauss-Newton step of every node (kernels/deformation.grid_gauss_newton_step):
         the per-pixel normal equations of the robust loss, averaged over each node's support like
         the gradient, solved per node. Unlike Adam's step, its size follows the evidence: nodes
@@ -108,19 +109,27 @@ class DeformationGrids:
         if self._pixel_hessian is None:
             self._pixel_hessian = wp.zeros(P, dtype=wp.vec2, device=self.device)
             self._pixel_cross = wp.zeros(P, dtype=wp.vec2, device=self.device)
+            self._pixel_gain = wp.zeros(P, dtype=wp.vec2, device=self.device)
+            self._pixel_gain_energy = wp.zeros(P, dtype=wp.vec2, device=self.device)
         n = self.V * self.g * self.g
         if self._node_hessian is None:  # per grid size (resample drops them)
             self._node_hessian = wp.zeros(n, dtype=wp.vec2, device=self.device)
             self._node_cross = wp.zeros(n, dtype=wp.vec2, device=self.device)
             self._smooth_gradient = wp.zeros(n, dtype=wp.vec2, device=self.device)
+            self._node_gain = wp.zeros(n, dtype=wp.vec2, device=self.device)
+            self._node_gain_energy = wp.zeros(n, dtype=wp.vec2, device=self.device)
         wp.launch(kernels.grid_pixel_normal_equations, dim=P, device=self.device,
                   inputs=[image, self.target, self.mask, log_variance, self.offsets, self.g, self.H, self.W,
                           color_weights, int(ycocg), int(use_uncertainty), float(eps_stab), float(delta),
                           self.colour.transforms if self.colour is not None else self._no_colour,
                           int(self.colour is not None)],
-                  outputs=[self._pixel_gradient, self._pixel_hessian, self._pixel_cross])
-        for pixel, node in ((self._pixel_gradient, self._gradient), (self._pixel_hessian, self._node_hessian),
-                            (self._pixel_cross, self._node_cross)):
+                  outputs=[self._pixel_gradient, self._pixel_hessian, self._pixel_cross, self._pixel_gain,
+                           self._pixel_gain_energy])
+        pairs = [(self._pixel_gradient, self._gradient), (self._pixel_hessian, self._node_hessian),
+                 (self._pixel_cross, self._node_cross)]
+        if gain:
+            pairs += [(self._pixel_gain, self._node_gain), (self._pixel_gain_energy, self._node_gain_energy)]
+        for pixel, node in pairs:
             wp.launch(kernels.grid_downsample, dim=n, device=self.device, inputs=[pixel, self.g, self.H, self.W, 1],
                       outputs=[node, self._node_weight])
         self._smooth_gradient.zero_()
@@ -128,7 +137,8 @@ class DeformationGrids:
                   inputs=[self.offsets, self.g, 0.5, 0], outputs=[self._smooth_gradient, self.smoothness_loss])
         wp.launch(kernels.grid_gauss_newton_step, dim=n, device=self.device,
                   inputs=[self._gradient, self._node_hessian, self._node_cross, self._smooth_gradient, float(smoothing),
-                          float(damping), float(min_explained), float(max_step), float(decay), float(noise_floor)],
+                          float(damping), float(min_explained), float(max_step), float(decay), float(noise_floor),
+                          self._node_gain, self._node_gain_energy, int(gain)],
                   outputs=[self.offsets])
         self._dirty = True
 
@@ -167,6 +177,8 @@ class DeformationGrids:
         self._pixel_gradient = None
         self._pixel_hessian = None
         self._pixel_cross = None
+        self._pixel_gain = None
+        self._pixel_gain_energy = None
 
     def offsets_numpy(self) -> np.ndarray:
         """[V,g,g,2] float32 offsets in target pixels."""

@@ -411,7 +411,8 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
             timed("grid", grids.gauss_newton_step, image, s, w, ycc,
                   int(config.use_uncertainty and config.grid_uncertainty), config.eps_stab,
                   delta, config.grid_smoothing, config.grid_damping, config.grid_min_explained,
-                  config.grid_max_step * widen, config.grid_decay, config.grid_noise_floor)
+                  config.grid_max_step * widen, config.grid_decay, config.grid_noise_floor,
+                  config.grid_gain)
     warped, weight = grids.warp(coverage)
     if not phase.texture:
         # Alignment changes no map: the loss is evaluated only on logged steps, for the history.

@@ -159,7 +159,8 @@ def _phi_matrix(weights, ycocg):
 def grid_pixel_normal_equations(image, target_rgb, target_mask, log_variance, grids, weights, ycocg,
                                 use_uncertainty, eps_stab, delta, colour=None):
     """Reference of kernels/deformation.grid_pixel_normal_equations: -> (b [V,H,W,2], (Hxx, Hyy)
-    [V,H,W,2], (Hxy, e^T M e) [V,H,W,2]); colour: [V,3,4] per-view maps of the target or None."""
+    [V,H,W,2], (Hxy, e^T M e) [V,H,W,2], (J_x^T M t, J_y^T M t) [V,H,W,2], (t^T M t, t^T M e)
+    [V,H,W,2], t the target as compared); colour: [V,3,4] per-view maps of the target or None."""
     image = np.asarray(image, np.float64)
     V, H, W, _ = image.shape
     offsets = upsample_grid_dense(grids, H, W)
@@ -186,15 +187,27 @@ def grid_pixel_normal_equations(image, target_rgb, target_mask, log_variance, gr
     b = np.stack([dot(jx, e), dot(jy, e)], -1) * weight[..., None]
     h = np.stack([dot(jx, jx), dot(jy, jy)], -1) * weight[..., None]
     c = np.stack([dot(jx, jy), dot(e, e)], -1) * weight[..., None]
-    return b, h, c
+    t = image[..., :3] - e  # the target as compared (after its colour map)
+    gain = np.stack([dot(jx, t), dot(jy, t)], -1) * weight[..., None]
+    gain_energy = np.stack([dot(t, t), dot(t, e)], -1) * weight[..., None]
+    return b, h, c, gain, gain_energy
 
 
 def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_explained, max_step, decay=0.0,
-                           noise_floor=0.0):
+                           noise_floor=0.0, gain=None, gain_energy=None):
     """Reference of kernels/deformation.grid_gauss_newton_step on node arrays [V,g,g,2]."""
     grids = np.asarray(grids, np.float64).copy()
     b, h, c = (np.asarray(a, np.float64) for a in (b, h, c))
     hxx, hyy, hxy, energy = h[..., 0], h[..., 1], c[..., 0], c[..., 1]
+    if gain is not None:  # the gain on the target eliminated (Schur complement)
+        g, ge = np.asarray(gain, np.float64), np.asarray(gain_energy, np.float64)
+        tt = np.where(ge[..., 0] > 0, ge[..., 0], 1.0)
+        on = ge[..., 0] > 0
+        hxx = np.where(on, hxx - g[..., 0] ** 2 / tt, hxx)
+        hyy = np.where(on, hyy - g[..., 1] ** 2 / tt, hyy)
+        hxy = np.where(on, hxy - g[..., 0] * g[..., 1] / tt, hxy)
+        b = np.where(on[..., None], b - g * (ge[..., 1] / tt)[..., None], b)
+        energy = np.where(on, np.maximum(energy - ge[..., 1] ** 2 / tt, 0.0), energy)
     trace = hxx + hyy
     det_h = hxx * hyy - hxy * hxy
     ok = (energy > 0) & (trace > 0) & (det_h > 1e-12 * trace * trace)
