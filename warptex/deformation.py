@@ -53,8 +53,8 @@ class DeformationGrids:
         self.gradient_flat = self._gradient.view(float).reshape((2 * n,))
         self._node_weight = wp.zeros(n, dtype=float, device=device)
         self._pixel_gradient = None  # [P] vec2, only while the grids are optimized (release_scratch)
-        # Gauss-Newton buffers, made at the first step: per pixel (H_xx, H_yy) and (H_xy, e^T M e),
-        # per node the same two and the smoothness curvature.
+        # Gauss-Newton buffers, made at the first step: per pixel (H_xx, H_yy), (H_xy, e^T M e) and
+        # the gain's (J^T M t) and (t^T M t, t^T M e); per node the same and the smoothness curvature.
         self._pixel_hessian = self._pixel_cross = self._pixel_gain = self._pixel_gain_energy = None
         self._node_hessian = self._node_cross = self._smooth_gradient = None
         self._node_gain = self._node_gain_energy = None
