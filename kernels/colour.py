@@ -1,6 +1,6 @@
 """Per-view colour transforms on the target side: the weighted moments a least-squares fit of an
-affine colour map (target -> render) needs, and applying the fitted maps. All views in one
-launch. Generative views disagree in exposure, white balance and hue; one affine map per view in
+affine colour map (target -> render) needs (the maps are applied by
+kernels/deformation.warp_targets). All views in one launch. Generative views disagree in exposure, white balance and hue; one affine map per view in
 linear RGB absorbs that, so the texture does not average the disagreement into a tint.
 
 Layouts: per-pixel arrays are flat [P = V*H*W]; moments are [V*22] floats per view: the 10
@@ -70,13 +70,3 @@ def colour_moments(
     for r in range(4):
         for c in range(3):
             wp.atomic_add(moments, o + 10 + r * 3 + c, xy[r, c])
-
-
-@wp.kernel(enable_backward=False)
-def apply_colour_transform(
-    target: wp.array(dtype=wp.vec3),  # [P] in/out: t -> A_v t + c_v
-    transforms: wp.array(dtype=float),  # [V*12] per view [A | c], row-major 3 x 4
-    pixels_per_view: int,
-):
-    p = wp.tid()
-    target[p] = view_colour(transforms, p // pixels_per_view, target[p], 1)

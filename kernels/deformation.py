@@ -141,17 +141,25 @@ def warp_targets(
     g: int,
     height: int,
     width: int,
-    warped_rgb: wp.array(dtype=wp.vec3),  # [P] out: I_tgt(p + G(p))
-    warped_mask: wp.array(dtype=float),  # [P] out: mask sampled at the same point (0 outside the image)
+    coverage: wp.array(dtype=float),  # [P] the rendering's coverage (the weight's other factor)
+    transforms: wp.array(dtype=float),  # [V*12] per-view colour maps (kernels/colour.py), read if use_colour
+    use_colour: int,
+    warped_rgb: wp.array(dtype=wp.vec3),  # [P] out: C_v(I_tgt(p + G(p))), C_v the view's colour map or identity
+    warped_weight: wp.array(dtype=float),  # [P] out: the mask sampled at the same point (0 outside the image) * coverage
 ):
-    """dim = P. The texture loss should weight each pixel by warped_mask."""
+    """dim = P. The texture loss weights each pixel by warped_weight. The colour map and the
+    coverage are applied here rather than in passes of their own: the warp reruns after every
+    grid step, and the two extra passes cost 155 ms of a paper workload on an H100."""
     p = wp.tid()
     view = p / (width * height)
     q = warped_position(grids, p, g, height, width)
     sx = q[0]
     sy = q[1]
-    warped_rgb[p] = sample_target_rgb(target_rgb, view, height, width, sx, sy)
-    warped_mask[p] = sample_target_mask(target_mask, view, height, width, sx, sy)
+    rgb = sample_target_rgb(target_rgb, view, height, width, sx, sy)
+    if use_colour != 0:
+        rgb = view_colour(transforms, view, rgb, 1)
+    warped_rgb[p] = rgb
+    warped_weight[p] = sample_target_mask(target_mask, view, height, width, sx, sy) * coverage[p]
 
 
 @wp.func
@@ -342,6 +350,67 @@ def laplacian_smoothness(
         wp.atomic_add(loss, view, lam * wp.dot(lc, lc))
 
 
+vec10 = wp.types.vector(length=10, dtype=float)
+"""The Gauss-Newton sums of one pixel or node: b = J^T M e (2), (H_xx, H_yy), (H_xy, e^T M e),
+(J_x^T M t, J_y^T M t), (t^T M t, t^T M e), in that order."""
+
+
+@wp.func
+def pixel_normal_equations(
+    p: int,
+    image: wp.array(dtype=wp.vec4),
+    target_rgb: wp.array(dtype=wp.vec3),
+    target_mask: wp.array(dtype=float),
+    log_variance: wp.array(dtype=float),
+    grids: wp.array(dtype=wp.vec2),
+    g: int,
+    height: int,
+    width: int,
+    weights: wp.vec3,
+    ycocg: int,
+    use_uncertainty: int,
+    eps_stab: float,
+    delta: float,
+    transforms: wp.array(dtype=float),
+    use_colour: int,
+) -> vec10:
+    """The normal equations of pixel p (see grid_pixel_normal_equations); 0 without weight."""
+    out = vec10()
+    coverage = image[p][3]
+    if coverage <= 0.0:
+        return out
+    view = p / (width * height)
+    q = warped_position(grids, p, g, height, width)
+    sx = q[0]
+    sy = q[1]
+    m = fd_sample_confidence(target_mask, view, height, width, sx, sy, delta)
+    weight = coverage * m
+    if weight <= 0.0:
+        return out
+    px = image[p]
+    e = wp.vec3(px[0], px[1], px[2]) - sample_target_rgb(target_rgb, view, height, width, sx, sy)
+    jx = (sample_target_rgb(target_rgb, view, height, width, sx + delta, sy) - sample_target_rgb(target_rgb, view, height, width, sx - delta, sy)) / (2.0 * delta)
+    jy = (sample_target_rgb(target_rgb, view, height, width, sx, sy + delta) - sample_target_rgb(target_rgb, view, height, width, sx, sy - delta)) / (2.0 * delta)
+    if use_colour != 0:
+        e = wp.vec3(px[0], px[1], px[2]) - view_colour(transforms, view, wp.vec3(px[0], px[1], px[2]) - e, 1)
+        jx = view_colour(transforms, view, jx, 0)
+        jy = view_colour(transforms, view, jy, 0)
+    scale = weight
+    if use_uncertainty != 0:
+        scale = weight / (2.0 * wp.exp(log_variance[p]) + eps_stab)
+    # M x = Phi^T W Phi x: weighted_sq_norm_grad(x) / 2, so x^T M y = dot(x, weighted_sq_norm_grad(y)) / 2.
+    me = weighted_sq_norm_grad(e, weights, ycocg) * 0.5
+    mjx = weighted_sq_norm_grad(jx, weights, ycocg) * 0.5
+    mjy = weighted_sq_norm_grad(jy, weights, ycocg) * 0.5
+    # The gain direction: the target itself (rendering = a * target + shift), so that a node's
+    # brightness difference is explained by a gain, not by a shift along a shading gradient.
+    t = wp.vec3(px[0], px[1], px[2]) - e
+    mt = weighted_sq_norm_grad(t, weights, ycocg) * 0.5
+    out = vec10(wp.dot(jx, me), wp.dot(jy, me), wp.dot(jx, mjx), wp.dot(jy, mjy), wp.dot(jx, mjy), wp.dot(e, me),
+                wp.dot(jx, mt), wp.dot(jy, mt), wp.dot(t, mt), wp.dot(e, mt))
+    return out * scale
+
+
 @wp.kernel(enable_backward=False)
 def grid_pixel_normal_equations(
     image: wp.array(dtype=wp.vec4),  # [P] rendering: linear rgb, coverage in .w (0..1)
@@ -366,6 +435,8 @@ def grid_pixel_normal_equations(
     pixel_gain_energy: wp.array(dtype=wp.vec2),  # [P] out: (t^T M t, t^T M e)
 ):
     """dim = P. The Gauss-Newton normal equations of the robust loss in the offset at pixel p.
+    The optimizer does not store them per pixel (grid_row_normal_equations reduces them as it
+    goes); this kernel holds `pixel_normal_equations` to its reference in the tests.
 
     With e = I - t(q) at the warped position q and J = dt/dq (3 x 2, central differences of the
     target at +-delta, the screen-resolution finite difference of the paper), the loss after a
@@ -374,52 +445,119 @@ def grid_pixel_normal_equations(
     residual energy e^T M e, times coverage * the smallest mask of the four samples (the same
     confidence weight as grid_pixel_gradient). The best shift of a node is H^-1 b."""
     p = wp.tid()
-    zero = wp.vec2(0.0, 0.0)
-    coverage = image[p][3]
-    if coverage <= 0.0:
-        pixel_gradient[p] = zero
-        pixel_hessian[p] = zero
-        pixel_cross[p] = zero
-        pixel_gain[p] = zero
-        pixel_gain_energy[p] = zero
-        return
-    view = p / (width * height)
-    q = warped_position(grids, p, g, height, width)
-    sx = q[0]
-    sy = q[1]
-    m = fd_sample_confidence(target_mask, view, height, width, sx, sy, delta)
-    weight = coverage * m
-    if weight <= 0.0:
-        pixel_gradient[p] = zero
-        pixel_hessian[p] = zero
-        pixel_cross[p] = zero
-        pixel_gain[p] = zero
-        pixel_gain_energy[p] = zero
-        return
-    px = image[p]
-    e = wp.vec3(px[0], px[1], px[2]) - sample_target_rgb(target_rgb, view, height, width, sx, sy)
-    jx = (sample_target_rgb(target_rgb, view, height, width, sx + delta, sy) - sample_target_rgb(target_rgb, view, height, width, sx - delta, sy)) / (2.0 * delta)
-    jy = (sample_target_rgb(target_rgb, view, height, width, sx, sy + delta) - sample_target_rgb(target_rgb, view, height, width, sx, sy - delta)) / (2.0 * delta)
-    if use_colour != 0:
-        e = wp.vec3(px[0], px[1], px[2]) - view_colour(transforms, view, wp.vec3(px[0], px[1], px[2]) - e, 1)
-        jx = view_colour(transforms, view, jx, 0)
-        jy = view_colour(transforms, view, jy, 0)
-    scale = weight
-    if use_uncertainty != 0:
-        scale = weight / (2.0 * wp.exp(log_variance[p]) + eps_stab)
-    # M x = Phi^T W Phi x: weighted_sq_norm_grad(x) / 2, so x^T M y = dot(x, weighted_sq_norm_grad(y)) / 2.
-    me = weighted_sq_norm_grad(e, weights, ycocg) * 0.5
-    mjx = weighted_sq_norm_grad(jx, weights, ycocg) * 0.5
-    mjy = weighted_sq_norm_grad(jy, weights, ycocg) * 0.5
-    pixel_gradient[p] = wp.vec2(wp.dot(jx, me), wp.dot(jy, me)) * scale
-    pixel_hessian[p] = wp.vec2(wp.dot(jx, mjx), wp.dot(jy, mjy)) * scale
-    pixel_cross[p] = wp.vec2(wp.dot(jx, mjy), wp.dot(e, me)) * scale
-    # The gain direction: the target itself (rendering = a * target + shift), so that a node's
-    # brightness difference is explained by a gain, not by a shift along a shading gradient.
-    t = wp.vec3(px[0], px[1], px[2]) - e
-    mt = weighted_sq_norm_grad(t, weights, ycocg) * 0.5
-    pixel_gain[p] = wp.vec2(wp.dot(jx, mt), wp.dot(jy, mt)) * scale
-    pixel_gain_energy[p] = wp.vec2(wp.dot(t, mt), wp.dot(e, mt)) * scale
+    q = pixel_normal_equations(p, image, target_rgb, target_mask, log_variance, grids, g, height, width, weights,
+                               ycocg, use_uncertainty, eps_stab, delta, transforms, use_colour)
+    pixel_gradient[p] = wp.vec2(q[0], q[1])
+    pixel_hessian[p] = wp.vec2(q[2], q[3])
+    pixel_cross[p] = wp.vec2(q[4], q[5])
+    pixel_gain[p] = wp.vec2(q[6], q[7])
+    pixel_gain_energy[p] = wp.vec2(q[8], q[9])
+
+
+@wp.func
+def band_range(band: int, size: int, g: int) -> wp.vec2i:
+    """Inclusive pixel range that contains every pixel whose lower node is `band` (one pixel of
+    slack each side; lower_node decides)."""
+    if g <= 1 or size <= 1:
+        return wp.vec2i(0, size - 1)
+    step = float(size - 1) / float(g - 1)
+    lo = wp.max(int(wp.floor(float(band) * step)) - 1, 0)
+    hi = wp.min(int(wp.ceil(float(band + 1) * step)) + 1, size - 1)
+    return wp.vec2i(lo, hi)
+
+
+@wp.kernel(enable_backward=False)
+def grid_row_normal_equations(
+    image: wp.array(dtype=wp.vec4),
+    target_rgb: wp.array(dtype=wp.vec3),
+    target_mask: wp.array(dtype=float),
+    log_variance: wp.array(dtype=float),
+    grids: wp.array(dtype=wp.vec2),
+    g: int,
+    height: int,
+    width: int,
+    weights: wp.vec3,
+    ycocg: int,
+    use_uncertainty: int,
+    eps_stab: float,
+    delta: float,
+    transforms: wp.array(dtype=float),
+    use_colour: int,
+    upper: wp.array(dtype=vec10),  # [V*g*W] out: per node row i and pixel column x, the sum over
+    lower: wp.array(dtype=vec10),  # the rows of band i of (1 - f_y) q (upper) and f_y q (lower)
+):
+    """dim = V*g*W: the first, vertical half of the reduction of the per-pixel normal equations
+    (grid_pixel_normal_equations' quantities q, computed here and never stored) to the nodes.
+    Thread (v, i, x) walks the pixel rows y of band i (those whose lower node row is i) down
+    column x, so the threads of a warp read neighbouring pixels. Node row i then gets
+    upper[v, i, x] + lower[v, i - 1, x] (grid_node_gauss_newton_step): the bilinear weights of
+    node_weight_1d, exactly; band g - 1 is the last pixel row alone, all of it on node row g - 1.
+
+    Storing q per pixel and gathering it per node (grid_downsample) wrote and re-read 40 B per
+    pixel, and the gather walked each node's support serially: 2.2 s of a 6.8 s paper workload on
+    an H100, most of it at the coarse levels whose supports are large."""
+    tid = wp.tid()
+    x = tid % width
+    i = (tid / width) % g
+    view = tid / (width * g)
+    rows = band_range(i, height, g)
+    up = vec10()
+    low = vec10()
+    for y in range(rows[0], rows[1] + 1):
+        gy = grid_coordinate(y, height, g)
+        n0 = lower_node(gy, g)
+        if n0 == i:
+            q = pixel_normal_equations((view * height + y) * width + x, image, target_rgb, target_mask, log_variance,
+                                       grids, g, height, width, weights, ycocg, use_uncertainty, eps_stab, delta,
+                                       transforms, use_colour)
+            f = gy - float(n0)
+            if wp.min(n0 + 1, g - 1) == n0:
+                up += q
+            else:
+                up += q * (1.0 - f)
+                low += q * f
+    upper[tid] = up
+    lower[tid] = low
+
+
+@wp.func
+def gauss_newton_offset(offset: wp.vec2, b: wp.vec2, h: wp.vec2, c: wp.vec2, curvature: wp.vec2, smoothing: float,
+                        damping: float, min_explained: float, max_step: float, decay: float, noise_floor: float,
+                        gv: wp.vec2, ge: wp.vec2, use_gain: int) -> wp.vec2:
+    """A node's offset after one step of grid_gauss_newton_step (see there), from its means."""
+    hxx = h[0]
+    hyy = h[1]
+    hxy = c[0]
+    energy = c[1]
+    bx = b[0]
+    by = b[1]
+    if use_gain != 0:
+        if ge[0] > 0.0:
+            # Eliminate the gain a from the 3 x 3 normal equations in (u, a): what is left is
+            # what the shift explains beyond a brightness change of the node.
+            hxx = hxx - gv[0] * gv[0] / ge[0]
+            hyy = hyy - gv[1] * gv[1] / ge[0]
+            hxy = hxy - gv[0] * gv[1] / ge[0]
+            bx = bx - gv[0] * ge[1] / ge[0]
+            by = by - gv[1] * ge[1] / ge[0]
+            energy = wp.max(energy - ge[1] * ge[1] / ge[0], 0.0)
+    r0 = wp.vec2(bx, by)
+    trace = hxx + hyy
+    u = wp.vec2(0.0, 0.0)
+    det_h = hxx * hyy - hxy * hxy
+    if energy > 0.0 and trace > 0.0 and det_h > 1e-12 * trace * trace:
+        rho = (hyy * r0[0] * r0[0] - 2.0 * hxy * r0[0] * r0[1] + hxx * r0[1] * r0[1]) / det_h / (energy + noise_floor)
+        gate = wp.clamp((rho - min_explained) / (1.0 - min_explained), 0.0, 1.0)
+        d = damping * 0.5 * trace
+        axx = hxx + d
+        ayy = hyy + d
+        det = axx * ayy - hxy * hxy
+        r = r0 * gate
+        u = wp.vec2((ayy * r[0] - hxy * r[1]) / det, (axx * r[1] - hxy * r[0]) / det)
+        length = wp.length(u)
+        if length > max_step:
+            u = u * (max_step / length)
+    return offset * (1.0 - decay) + u - curvature * (smoothing / 64.0)
 
 
 @wp.kernel(enable_backward=False)
@@ -454,41 +592,56 @@ def grid_gauss_newton_step(
     explained by some shift as well as a real misalignment is, so the fraction alone would let
     the grids wander once the texture fits."""
     n = wp.tid()
-    b = node_gradient[n]
-    h = node_hessian[n]
-    c = node_cross[n]
-    hxx = h[0]
-    hyy = h[1]
-    hxy = c[0]
-    energy = c[1]
-    bx = b[0]
-    by = b[1]
-    if use_gain != 0:
-        ge = gain_energy[n]
-        if ge[0] > 0.0:
-            # Eliminate the gain a from the 3 x 3 normal equations in (u, a): what is left is
-            # what the shift explains beyond a brightness change of the node.
-            gv = gain[n]
-            hxx = hxx - gv[0] * gv[0] / ge[0]
-            hyy = hyy - gv[1] * gv[1] / ge[0]
-            hxy = hxy - gv[0] * gv[1] / ge[0]
-            bx = bx - gv[0] * ge[1] / ge[0]
-            by = by - gv[1] * ge[1] / ge[0]
-            energy = wp.max(energy - ge[1] * ge[1] / ge[0], 0.0)
-    b = wp.vec2(bx, by)
-    trace = hxx + hyy
-    u = wp.vec2(0.0, 0.0)
-    det_h = hxx * hyy - hxy * hxy
-    if energy > 0.0 and trace > 0.0 and det_h > 1e-12 * trace * trace:
-        rho = (hyy * b[0] * b[0] - 2.0 * hxy * b[0] * b[1] + hxx * b[1] * b[1]) / det_h / (energy + noise_floor)
-        gate = wp.clamp((rho - min_explained) / (1.0 - min_explained), 0.0, 1.0)
-        d = damping * 0.5 * trace
-        axx = hxx + d
-        ayy = hyy + d
-        det = axx * ayy - hxy * hxy
-        r = b * gate
-        u = wp.vec2((ayy * r[0] - hxy * r[1]) / det, (axx * r[1] - hxy * r[0]) / det)
-        length = wp.length(u)
-        if length > max_step:
-            u = u * (max_step / length)
-    grids[n] = grids[n] * (1.0 - decay) + u - curvature[n] * (smoothing / 64.0)
+    grids[n] = gauss_newton_offset(grids[n], node_gradient[n], node_hessian[n], node_cross[n], curvature[n], smoothing,
+                                   damping, min_explained, max_step, decay, noise_floor, gain[n], gain_energy[n],
+                                   use_gain)
+
+
+@wp.kernel(enable_backward=False)
+def grid_node_gauss_newton_step(
+    upper: wp.array(dtype=vec10),  # [V*g*W] from grid_row_normal_equations
+    lower: wp.array(dtype=vec10),
+    g: int,
+    height: int,
+    width: int,
+    curvature: wp.array(dtype=wp.vec2),  # [V*g*g] L^T L G of the current grids (laplacian_smoothness, lam = 1/2)
+    smoothing: float,
+    damping: float,
+    min_explained: float,
+    max_step: float,
+    decay: float,
+    noise_floor: float,
+    use_gain: int,
+    grids: wp.array(dtype=wp.vec2),  # [V*g*g] in/out offsets
+):
+    """dim = V*g*g: the horizontal half of the reduction and the node's step. Node (i, j) sums
+    the column sums of its row, upper[i] + lower[i - 1], with the bilinear weights of column j,
+    divides by its weight sum over all its pixels (the mean, as grid_downsample with mean = 1),
+    and takes the Gauss-Newton step of grid_gauss_newton_step."""
+    n = wp.tid()
+    j = n % g
+    i = (n / g) % g
+    view = n / (g * g)
+    xr = support_range(j, width, g)
+    yr = support_range(i, height, g)
+    total = vec10()
+    wx_sum = float(0.0)
+    for x in range(xr[0], xr[1] + 1):
+        wx = node_weight_1d(grid_coordinate(x, width, g), j, g)
+        if wx > 0.0:
+            k = (view * g + i) * width + x
+            q = upper[k]
+            if i > 0:
+                q = q + lower[k - width]
+            total += q * wx
+            wx_sum += wx
+    wy_sum = float(0.0)
+    for y in range(yr[0], yr[1] + 1):
+        wy_sum += node_weight_1d(grid_coordinate(y, height, g), i, g)
+    wsum = wx_sum * wy_sum
+    if wsum > 0.0:
+        total = total / wsum
+    grids[n] = gauss_newton_offset(grids[n], wp.vec2(total[0], total[1]), wp.vec2(total[2], total[3]),
+                                   wp.vec2(total[4], total[5]), curvature[n], smoothing, damping, min_explained,
+                                   max_step, decay, noise_floor, wp.vec2(total[6], total[7]),
+                                   wp.vec2(total[8], total[9]), use_gain)

@@ -200,11 +200,15 @@ def view_error_histogram(
     pixels_per_view: int,
     log_variance: wp.array(dtype=float),  # [P] s (read only when of_variance = 1)
     of_variance: int,  # 1: bin sigma^2 = exp(s) instead of the squared error
-    histogram: wp.array(dtype=wp.int32),  # [V*HISTOGRAM_BINS] out, accumulated: zero it first
+    copies: int,  # histograms per view, summed by the caller
+    histogram: wp.array(dtype=wp.int32),  # [V*copies*HISTOGRAM_BINS] out, accumulated: zero it first
 ):
     """dim = P. Per view, a histogram of log2 ||Phi e||_w^2 (or of log2 sigma^2) over the pixels
     of nonzero weight, in HISTOGRAM_BINS bins of 0.5 from HISTOGRAM_LOW (clamped at both ends):
-    the view's median comes from it (a robust scale: up to half the pixels can be outliers)."""
+    the view's median comes from it (a robust scale: up to half the pixels can be outliers).
+    Pixel p counts in copy p % copies of its view's histogram ([V, copies, bins]): the errors of
+    a view fall in a few bins, and a million atomics on one address serialize (one histogram per
+    view: 7.3 ms a launch at 36 x 1024^2 on an H100)."""
     p = wp.tid()
     if target_weight[p] <= 0.0:
         return
@@ -216,7 +220,7 @@ def view_error_histogram(
         e = wp.vec3(i[0], i[1], i[2]) - target[p]
         l2 = wp.log2(wp.max(weighted_sq_norm(e, colour_weights, ycocg), 1e-30))
     b = wp.clamp(int(wp.floor((l2 - HISTOGRAM_LOW) * 2.0)), 0, HISTOGRAM_BINS - 1)
-    wp.atomic_add(histogram, (p // pixels_per_view) * HISTOGRAM_BINS + b, 1)
+    wp.atomic_add(histogram, ((p // pixels_per_view) * copies + p % copies) * HISTOGRAM_BINS + b, 1)
 
 
 @wp.kernel(enable_backward=False)

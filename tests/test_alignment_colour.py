@@ -174,11 +174,6 @@ def test_colour_kernels_match_reference(device, rng):
               outputs=[moments])
     np.testing.assert_allclose(moments.numpy().reshape(V, -1), RC.colour_moments(target, image, weight, s, 1, V),
                                rtol=2e-4)
-    maps = np.repeat(np.eye(3, 4)[None], V, 0) + rng.normal(0, 0.1, (V, 3, 4))
-    t = wp.array(target, dtype=wp.vec3, device=device)
-    wp.launch(CK.apply_colour_transform, dim=P, device=device,
-              inputs=[t, wp.array(maps.reshape(-1).astype(np.float32), dtype=float, device=device), H * W])
-    np.testing.assert_allclose(t.numpy(), RC.apply_colour_transform(target, maps, V), rtol=1e-5, atol=1e-6)
 
 
 def test_colour_fit_corrects_the_odd_view_and_keeps_the_majority():
@@ -193,3 +188,47 @@ def test_colour_fit_corrects_the_odd_view_and_keeps_the_majority():
     maps = median_gauge(solve_transforms(moments, 1e-4))
     np.testing.assert_allclose(maps[[0, 1, 3]], np.repeat(np.eye(3, 4)[None], 3, 0), atol=1e-3)
     np.testing.assert_allclose(maps[2][:, :3], np.eye(3) / 1.5, atol=1e-3)
+    linear = median_gauge(solve_transforms(moments, 1e-4, offset=False))  # the default model
+    np.testing.assert_allclose(linear[2][:, :3], np.eye(3) / 1.5, atol=1e-3)
+    assert np.all(linear[..., 3] == 0)
+
+
+def test_linear_colour_maps_keep_a_misaligned_views_contrast(rng):
+    """A view shifted by 6 px against a textured rendering: the misregistered pixels dilute the
+    regression. The affine fit puts the view's mean in the offset and flattens all its contrast;
+    the linear fit must carry the mean through A, which keeps the contrast along the mean colour
+    (the brightness) whole, and only the chroma is diluted."""
+    image = ndimage.gaussian_filter(rng.uniform(0, 1, (64, 64, 3)), (2, 2, 0)) * 0.8 + 0.1
+    t = np.roll(image, 6, axis=1).reshape(-1, 3)
+    moments = RC.colour_moments(t, np.concatenate([image, np.ones((64, 64, 1))], -1).reshape(-1, 4),
+                                np.ones(64 * 64), np.zeros(64 * 64), 0, 1)
+    mean = t.mean(0) / np.linalg.norm(t.mean(0))
+    kept = {}
+    for offset in (True, False):
+        m = solve_transforms(moments, 1e-3, offset=offset)[0]
+        kept[offset] = np.std((t @ m[:, :3].T + m[:, 3]) @ mean) / np.std(t @ mean)
+    assert kept[True] < 0.8 and kept[False] > 0.97, kept
+
+
+@pytest.mark.parametrize("g,gain", [(G, 1), (1, 0), (2, 1), (7, 0)])
+def test_fused_gauss_newton_step_matches_reference(g, gain, device, rng):
+    """The optimizer's two-pass step (normal equations reduced per band of rows as they are
+    computed, then per node with the step) equals the per-pixel normal equations averaged over
+    each node's support (grid_downsample's mean) and stepped (grid_gauss_newton_step)."""
+    image, target, mask, _, s, colour = _scene(rng)
+    grids = rng.normal(0, 0.7, (V, g, g, 2)).astype(np.float32)
+    weights = (0.3, 1.0, 0.7)
+    b, h, c, gv, ge = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, 0, 1, 1e-6, 0.7, colour)
+    means = [RD.grid_downsample(a, g, True)[0] for a in (b, h, c, gv, ge)]
+    curv = RD.smoothness_gradient(grids, 0.5)
+    exp = RD.grid_gauss_newton_step(grids, *means[:3], curv, 0.5, 0.1, 0.2, 0.8, 0.01, 1e-7,
+                                    *(means[3:] if gain else (None, None)))
+    arr = lambda a, dt: wp.array(np.ascontiguousarray(a).reshape(-1, *( (4,) if dt is wp.vec4 else (3,) if dt is wp.vec3 else (2,) if dt is wp.vec2 else ())), dtype=dt, device=device)  # noqa: E731
+    dg = DeformationGrids(target, mask, g, device)
+    dg.offsets.assign(arr(grids, wp.vec2))
+    dg.colour = type("Colour", (), {"transforms": wp.array(colour.reshape(-1), dtype=float, device=device)})()
+    dg.gauss_newton_step(arr(image, wp.vec4), arr(s, float), wp.vec3(*weights), 0, 1, 1e-6, 0.7, 0.5, 0.1, 0.2, 0.8,
+                         0.01, 1e-7, bool(gain))
+    got = dg.offsets_numpy()
+    np.testing.assert_allclose(got, exp, rtol=1e-4, atol=1e-5)
+    assert np.abs(got - grids).max() > 1e-3  # the step moved something

@@ -112,9 +112,13 @@ def test_stage_names_and_byte_model():
     for kernel in ("scatter_footprints_eb8c", "accumulate_down_977b", "gather_gradient_accumulated_8e72"):
         assert profiling.stage_of(f"forward kernel {kernel}") == "scatter"
     # Every kernel of the optimizer's step has a stage; only the one-off setup ones fall to "setup".
+    import warptex.kernels.colour as C
+    import warptex.kernels.deformation as D
     import warptex.kernels.footprint as F
+    import warptex.kernels.perturb as PT
+    import warptex.kernels.sampled as SA
     import warptex.kernels.scatter as S
-    for module in (F, S):
+    for module in (F, S, SA, PT, D, C):
         for name in dir(module):
             obj = getattr(module, name)
             if isinstance(obj, wp.Kernel) and name not in ("footprint_count", "footprint_fill", "footprint_lod"):

@@ -4,6 +4,7 @@ import pytest
 import warp as wp
 
 from warptex.kernels import deformation as K
+from warptex.reference import colour as RC
 from warptex.reference import deformation as R
 
 SIZES = [(2, 24, 40, 4), (2, 33, 20, 8)]  # (views, height, width, grid)
@@ -15,13 +16,16 @@ def _arr(a, dtype, device):
     return wp.array(np.ascontiguousarray(a, np.float32).reshape(shape), dtype=dtype, device=device)
 
 
-def _launch_warp(tgt, mask, grids, device):
+def _launch_warp(tgt, mask, grids, device, coverage=None, colour=None):
     V, H, W, _ = tgt.shape
     g = grids.shape[1]
     out_rgb = wp.zeros(V * H * W, dtype=wp.vec3, device=device)
     out_mask = wp.zeros(V * H * W, dtype=float, device=device)
+    coverage = np.ones((V, H, W)) if coverage is None else coverage
+    maps = np.zeros((V, 3, 4)) if colour is None else colour
     wp.launch(K.warp_targets, dim=V * H * W, device=device,
-              inputs=[_arr(tgt, wp.vec3, device), _arr(mask, float, device), _arr(grids, wp.vec2, device), g, H, W],
+              inputs=[_arr(tgt, wp.vec3, device), _arr(mask, float, device), _arr(grids, wp.vec2, device), g, H, W,
+                      _arr(coverage, float, device), _arr(maps, float, device), int(colour is not None)],
               outputs=[out_rgb, out_mask])
     return out_rgb.numpy().reshape(V, H, W, 3), out_mask.numpy().reshape(V, H, W)
 
@@ -92,6 +96,13 @@ def test_warp_targets_matches_reference(V, H, W, g, rng, device):
     ref_rgb, ref_m = R.warp_targets(tgt, mask, grids)
     np.testing.assert_allclose(rgb, ref_rgb, atol=1e-5)
     np.testing.assert_allclose(m, ref_m, atol=1e-5)
+    # The coverage and the per-view colour maps are applied in the same pass.
+    coverage = rng.uniform(0, 1, (V, H, W))
+    maps = np.repeat(np.eye(3, 4)[None], V, 0) + rng.normal(0, 0.1, (V, 3, 4))
+    rgb, m = _launch_warp(tgt, mask, grids, device, coverage, maps)
+    np.testing.assert_allclose(rgb, RC.apply_colour_transform(ref_rgb.reshape(-1, 3), maps, V).reshape(rgb.shape),
+                               rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(m, ref_m * coverage, atol=1e-5)
 
 
 def test_warp_zero_grid_is_identity(rng, device):

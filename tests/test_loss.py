@@ -129,13 +129,16 @@ def test_relative_weights_and_median_reference(device, rng):
     scale = np.minimum(1.0, np.exp(np.repeat(ref, H * W) - s))
     np.testing.assert_allclose(response.numpy(), plain * scale, rtol=1e-4, atol=1e-6 * np.abs(plain).max())
 
-    hist = wp.zeros(V * K.HISTOGRAM_BINS, dtype=wp.int32, device=device)
+    copies = 3  # pixels take turns in 3 histograms per view
+    hist = wp.zeros(V * copies * K.HISTOGRAM_BINS, dtype=wp.int32, device=device)
     wp.launch(K.view_error_histogram, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(weight, float), wp.vec3(1.0, 1.0, 1.0), 0, H * W,
-                      arr(s, float), 0], outputs=[hist])
+                      arr(s, float), 0, copies], outputs=[hist])
     n = RR.weighted_sq_norm(image[:, :3].astype(np.float64) - target, (1, 1, 1), 0).reshape(V, -1)
     on = (weight > 0).reshape(V, -1)
-    got = reference_from_histogram(hist.numpy().reshape(V, -1), 20.0)
+    counts = hist.numpy().reshape(V, copies, -1)
+    assert np.all(counts.sum((1, 2)) == on.sum(1)) and np.all(counts.sum(2) > 0)
+    got = reference_from_histogram(counts.sum(1), 20.0)
     for v in range(V):
         expected = np.log(20.0 * np.median(n[v][on[v]]))
         assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)
@@ -143,8 +146,8 @@ def test_relative_weights_and_median_reference(device, rng):
     hist.zero_()
     wp.launch(K.view_error_histogram, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(weight, float), wp.vec3(1.0, 1.0, 1.0), 0, H * W,
-                      arr(s, float), 1], outputs=[hist])
-    got = reference_from_histogram(hist.numpy().reshape(V, -1), 20.0)
+                      arr(s, float), 1, copies], outputs=[hist])
+    got = reference_from_histogram(hist.numpy().reshape(V, copies, -1).sum(1), 20.0)
     for v in range(V):
         expected = np.log(20.0) + np.median(s.reshape(V, -1)[v][on[v]])
         assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)

@@ -153,7 +153,7 @@ class OptimizeConfig:
     ycocg: bool = False
     """Compare colours in YCoCg while updating base color (the paper: on, with (0.1, 1, 1))."""
     colour_correction: bool = True
-    """Per-view affine colour maps of the targets (warptex/colour.py), fitted by least squares to
+    """Per-view linear colour maps of the targets (warptex/colour.py), fitted by least squares to
     the render with the views' median map factored out: views that disagree in exposure, white
     balance or hue are corrected toward the majority instead of tinting the texture."""
     colour_start: float = 0.2
@@ -161,15 +161,26 @@ class OptimizeConfig:
     views' consensus first)."""
     colour_every: int = 10
     """Refit the colour maps every this many steps."""
-    colour_shrinkage: float = 0.05
+    colour_shrinkage: float = 1e-3
     """Pull of each refit toward the identity map (per unit of pixel weight). Each refit is an
-    increment on the previous map, and this pull stops the increments short of a cast, but it
-    also holds the maps against misaligned targets, whose least-squares fit flattens contrast
-    (the misregistered pixels dilute the regression). Measured on the bundled asset (multiphase,
-    quick size, CPU, train PSNR) at 0.05 / 1e-3: a third of the views cast, exposure 41.13 /
-    58.29, hue 39.73 / 50.59, white balance 50.43 / 66.05; unshifted 78.50 / 78.28; but rigid
-    shifts of 4 px 17.08 / 14.12 and 8 px 15.07 / 10.58, elastic 8 px 18.67 / 17.48. The casts
-    are corrected to 40 dB and more either way; the misalignment losses are visible."""
+    increment on the previous map; the pull slows the increments, so a larger one stops them
+    short of a cast. With affine maps it was what held them against misaligned targets (0.05:
+    the casts 40-50 dB, see colour_offset); linear maps need no such hold. Measured on the
+    bundled asset with affine maps (multiphase, quick size, CPU, train PSNR) at 0.05 / 1e-3 / 0:
+    hue 39.83 / 50.72 / 51.04, exposure 41.81 / 60.33 / 61.13, rigid 4 px 16.79 / 13.78 / 11.47."""
+    colour_offset: bool = False
+    """Affine colour maps t' = A t + c instead of linear ones (c = 0). Exposure, white balance and
+    hue casts are linear in linear RGB. On a misaligned view the misregistered pixels dilute the
+    regression: an affine fit puts the view's mean in c and flattens all its contrast, and each
+    refit compounds it; a linear fit must carry the mean through A, which keeps the contrast
+    along the mean colour (tests/test_alignment_colour.py). Measured with linear maps at
+    colour_shrinkage 1e-3 against affine ones at 0.05 (multiphase, quick size, CPU, train PSNR,
+    docs/method.md): casts in a third of the views, hue / exposure: bundled 39.83 / 41.81 ->
+    50.96 / 65.80, Spot 51.76 / 50.36 -> 54.97 / 54.45, Suzanne 62.10 / 45.75 -> 65.03 / 64.63;
+    rigid 4 px shifts bundled 16.79 -> 16.83, Spot 22.05 -> 23.13, Suzanne 36.14 -> 37.51, rigid
+    8 px bundled 14.99 -> 14.67; elastic 4 px 24.27 -> 24.26, 30% boxes 19.18 -> 19.27, the
+    standard corruption 28.61 -> 28.62 (bundled). Affine maps at 1e-3 collapse under rigid shifts
+    (bundled 4 px: 13.78)."""
     eps_stab: float = 1e-6
     """Stabilizer of 1 / (2 sigma^2 + eps_stab)."""
     uncertainty_init: float | None = None

@@ -53,11 +53,10 @@ class DeformationGrids:
         self.gradient_flat = self._gradient.view(float).reshape((2 * n,))
         self._node_weight = wp.zeros(n, dtype=float, device=device)
         self._pixel_gradient = None  # [P] vec2, only while the grids are optimized (release_scratch)
-        # Gauss-Newton buffers, made at the first step: per pixel (H_xx, H_yy), (H_xy, e^T M e) and
-        # the gain's (J^T M t) and (t^T M t, t^T M e); per node the same and the smoothness curvature.
-        self._pixel_hessian = self._pixel_cross = self._pixel_gain = self._pixel_gain_energy = None
-        self._node_hessian = self._node_cross = self._smooth_gradient = None
-        self._node_gain = self._node_gain_energy = None
+        # Gauss-Newton buffers, made at the first step of each grid size: the normal equations
+        # summed down each pixel column of a node row's band (kernels/deformation.vec10, 80 B per
+        # node row and pixel column, twice) and the smoothness curvature per node.
+        self._band_upper = self._band_lower = self._smooth_gradient = None
         self.smoothness_loss = wp.zeros(V, dtype=float, device=device)  # the kernel fills it only with want_loss = 1
         self.warped = wp.zeros(P, dtype=wp.vec3, device=device)
         self.weight = wp.zeros(P, dtype=float, device=device)  # the warped mask, then times coverage
@@ -71,13 +70,11 @@ class DeformationGrids:
         to the warped target, so the grid gradient sees the uncorrected target (a shift does not
         depend on a view's colour cast to first order)."""
         if self._dirty:
+            colour = self.colour is not None
             wp.launch(kernels.warp_targets, dim=self.warped.shape[0], device=self.device,
-                      inputs=[self.target, self.mask, self.offsets, self.g, self.H, self.W],
+                      inputs=[self.target, self.mask, self.offsets, self.g, self.H, self.W, coverage,
+                              self.colour.transforms if colour else self._no_colour, int(colour)],
                       outputs=[self.warped, self.weight])
-            wp.launch(multiply, dim=self.weight.shape[0], device=self.device,
-                      inputs=[self.weight, coverage], outputs=[self.weight])
-            if self.colour is not None:
-                self.colour.apply(self.warped)
             self._dirty = False
         return self.warped, self.weight
 
@@ -102,43 +99,28 @@ class DeformationGrids:
         """One damped Gauss-Newton step of every node (kernels/deformation.grid_gauss_newton_step):
         the per-pixel normal equations of the robust loss, averaged over each node's support like
         the gradient, solved per node. Unlike Adam's step, its size follows the evidence: nodes
-        whose residual a shift does not explain (textureless, or a texture still wrong) stay put."""
-        P = self.V * self.H * self.W
-        if self._pixel_gradient is None:
-            self._pixel_gradient = wp.zeros(P, dtype=wp.vec2, device=self.device)
-        if self._pixel_hessian is None:
-            self._pixel_hessian = wp.zeros(P, dtype=wp.vec2, device=self.device)
-            self._pixel_cross = wp.zeros(P, dtype=wp.vec2, device=self.device)
-            self._pixel_gain = wp.zeros(P, dtype=wp.vec2, device=self.device)
-            self._pixel_gain_energy = wp.zeros(P, dtype=wp.vec2, device=self.device)
+        whose residual a shift does not explain (textureless, or a texture still wrong) stay put.
+        Three launches: the normal equations reduced down each band of pixel rows as they are
+        computed (grid_row_normal_equations), the smoothness curvature, then across each node's
+        columns and the step (grid_node_gauss_newton_step)."""
         n = self.V * self.g * self.g
-        if self._node_hessian is None:  # per grid size (resample drops them)
-            self._node_hessian = wp.zeros(n, dtype=wp.vec2, device=self.device)
-            self._node_cross = wp.zeros(n, dtype=wp.vec2, device=self.device)
+        if self._band_upper is None:  # per grid size (resample drops them)
+            self._band_upper = wp.empty(self.V * self.g * self.W, dtype=kernels.vec10, device=self.device)
+            self._band_lower = wp.empty(self.V * self.g * self.W, dtype=kernels.vec10, device=self.device)
             self._smooth_gradient = wp.zeros(n, dtype=wp.vec2, device=self.device)
-            self._node_gain = wp.zeros(n, dtype=wp.vec2, device=self.device)
-            self._node_gain_energy = wp.zeros(n, dtype=wp.vec2, device=self.device)
-        wp.launch(kernels.grid_pixel_normal_equations, dim=P, device=self.device,
+        wp.launch(kernels.grid_row_normal_equations, dim=self._band_upper.shape[0], device=self.device,
                   inputs=[image, self.target, self.mask, log_variance, self.offsets, self.g, self.H, self.W,
                           color_weights, int(ycocg), int(use_uncertainty), float(eps_stab), float(delta),
                           self.colour.transforms if self.colour is not None else self._no_colour,
                           int(self.colour is not None)],
-                  outputs=[self._pixel_gradient, self._pixel_hessian, self._pixel_cross, self._pixel_gain,
-                           self._pixel_gain_energy])
-        pairs = [(self._pixel_gradient, self._gradient), (self._pixel_hessian, self._node_hessian),
-                 (self._pixel_cross, self._node_cross)]
-        if gain:
-            pairs += [(self._pixel_gain, self._node_gain), (self._pixel_gain_energy, self._node_gain_energy)]
-        for pixel, node in pairs:
-            wp.launch(kernels.grid_downsample, dim=n, device=self.device, inputs=[pixel, self.g, self.H, self.W, 1],
-                      outputs=[node, self._node_weight])
+                  outputs=[self._band_upper, self._band_lower])
         self._smooth_gradient.zero_()
         wp.launch(kernels.laplacian_smoothness, dim=n, device=self.device,
                   inputs=[self.offsets, self.g, 0.5, 0], outputs=[self._smooth_gradient, self.smoothness_loss])
-        wp.launch(kernels.grid_gauss_newton_step, dim=n, device=self.device,
-                  inputs=[self._gradient, self._node_hessian, self._node_cross, self._smooth_gradient, float(smoothing),
-                          float(damping), float(min_explained), float(max_step), float(decay), float(noise_floor),
-                          self._node_gain, self._node_gain_energy, int(gain)],
+        wp.launch(kernels.grid_node_gauss_newton_step, dim=n, device=self.device,
+                  inputs=[self._band_upper, self._band_lower, self.g, self.H, self.W, self._smooth_gradient,
+                          float(smoothing), float(damping), float(min_explained), float(max_step), float(decay),
+                          float(noise_floor), int(gain)],
                   outputs=[self.offsets])
         self._dirty = True
 
@@ -165,7 +147,7 @@ class DeformationGrids:
         self._gradient = wp.zeros(n, dtype=wp.vec2, device=self.device)
         self.gradient_flat = self._gradient.view(float).reshape((2 * n,))
         self._node_weight = wp.zeros(n, dtype=float, device=self.device)
-        self._node_hessian = None
+        self._band_upper = self._band_lower = self._smooth_gradient = None
         self._dirty = True
 
     def mark_dirty(self) -> None:
@@ -173,12 +155,9 @@ class DeformationGrids:
         self._dirty = True
 
     def release_scratch(self) -> None:
-        """Free the per-pixel gradient buffers (8-24 B per pixel) once the grids stop moving."""
+        """Free the grid step's buffers once the grids stop moving."""
         self._pixel_gradient = None
-        self._pixel_hessian = None
-        self._pixel_cross = None
-        self._pixel_gain = None
-        self._pixel_gain_energy = None
+        self._band_upper = self._band_lower = self._smooth_gradient = None
 
     def offsets_numpy(self) -> np.ndarray:
         """[V,g,g,2] float32 offsets in target pixels."""

@@ -29,6 +29,11 @@ def _as_float_pixels(array, device) -> wp.array:
                                                     np.float32).reshape(-1)), dtype=float, device=device)
 
 
+HISTOGRAM_COPIES = 32
+"""Copies of each view's error histogram that the pixels take turns in (kernels/loss.py
+view_error_histogram: fewer atomics on one address)."""
+
+
 class PixelLoss:
     """Per-pixel robust loss of one step: outputs `d` (the FD response times g) and `loss`."""
 
@@ -101,16 +106,17 @@ class PixelLoss:
     def log_medians(self, image, target, weight, color_weights, ycocg, factor: float = 1.0,
                     log_variance=None) -> np.ndarray:
         """[V] log(factor * the view's median of ||Phi e||_w^2, or of sigma^2 with `log_variance`)."""
-        bins = loss_kernels.HISTOGRAM_BINS
+        bins, copies = loss_kernels.HISTOGRAM_BINS, HISTOGRAM_COPIES
         if self._histogram is None:
-            self._histogram = wp.zeros(self.V * bins, dtype=wp.int32, device=self.device)
+            self._histogram = wp.zeros(self.V * copies * bins, dtype=wp.int32, device=self.device)
         self._histogram.zero_()
         of_variance = log_variance is not None
         wp.launch(loss_kernels.view_error_histogram, dim=self.loss.shape[0], device=self.device,
                   inputs=[image, target, weight, color_weights, int(ycocg), self.H * self.W,
-                          log_variance if of_variance else self.loss, int(of_variance)],
+                          log_variance if of_variance else self.loss, int(of_variance), copies],
                   outputs=[self._histogram])
-        return reference_from_histogram(self._histogram.numpy().reshape(self.V, bins), factor)
+        counts = self._histogram.numpy().reshape(self.V, copies, bins).sum(1)
+        return reference_from_histogram(counts, factor)
 
     def view_sums(self, weight):
         """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""

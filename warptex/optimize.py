@@ -145,7 +145,8 @@ class _ViewBatch:
         self.s_adam = Adam(self.s, beta1, beta2, config.adam_eps)
         self.grid_adam = Adam(self.grids.offsets_flat, beta1, beta2, config.adam_eps)
         if config.colour_correction and V > 1:
-            self.grids.colour = ViewColourTransforms(V, H * W, device, config.colour_shrinkage)
+            self.grids.colour = ViewColourTransforms(V, H * W, device, config.colour_shrinkage,
+                                                     config.colour_offset)
         self.image = None
 
 

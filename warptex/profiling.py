@@ -22,6 +22,8 @@ STAGE_OF = (
     ("pixel_loss", "loss"), ("view_sums", "loss"),
     ("scatter_response", "scatter"), ("scatter_footprints", "scatter"), ("perturbation_mip_level", "scatter"),
     ("accumulate_down", "scatter"), ("gather_gradient", "scatter"), ("memset", "scatter"),
+    ("scatter_sampled", "scatter"), ("gather_sampled", "scatter"),  # the sampled estimator's
+    ("view_error_histogram", "loss"), ("colour_moments", "loss"),  # the refits every colour_every steps
     ("perturb", "perturb"), ("adam_step", "adam"),
     ("grid_", "grid"), ("laplacian_smoothness", "grid"), ("warp_targets", "grid"), ("multiply", "grid"),
 )
