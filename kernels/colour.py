@@ -1,7 +1,8 @@
-"""Per-view colour transforms on the target side: the weighted moments a least-squares fit of an
-affine colour map (target -> render) needs (the maps are applied by
-kernels/deformation.warp_targets). All views in one launch. Generative views disagree in exposure, white balance and hue; one affine map per view in
-linear RGB absorbs that, so the texture does not average the disagreement into a tint.
+"""Per-view colour transforms on the target side: the weighted moments a least-squares fit of a
+linear or affine colour map (target -> render) needs; the maps are applied by
+kernels/deformation.warp_targets. All views in one launch. Generative views disagree in exposure,
+white balance and hue; one map per view in linear RGB absorbs that, so the texture does not
+average the disagreement into a tint.
 
 Layouts: per-pixel arrays are flat [P = V*H*W]; moments are [V*22] floats per view: the 10
 unique entries of X = sum w x x^T (x = (t_r, t_g, t_b, 1)) in row-major upper-triangle order, then

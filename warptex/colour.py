@@ -1,7 +1,8 @@
 """Per-view colour transforms (target side): generative views disagree in exposure, white
 balance and hue. Each view gets a linear map of linear RGB, t' = A t (affine, + c, with
 `OptimizeConfig.colour_offset`), fitted by weighted least squares of the warped target onto the
-current render (kernels/colour.py), shrunk toward the identity, with the views' median map factored out so that the majority of views sets the
+current render (kernels/colour.py), shrunk toward the identity, with the views' median map
+factored out so that the majority of views sets the
 colours: the texture takes the consensus, and a view that disagrees is corrected rather than
 averaged into a tint. The paper has no such term; `OptimizeConfig.colour_correction` turns it off.
 """
