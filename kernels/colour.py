@@ -4,16 +4,17 @@ kernels/deformation.warp_targets. All views in one launch. Generative views disa
 white balance and hue; one map per view in linear RGB absorbs that, so the texture does not
 average the disagreement into a tint.
 
-Layouts: per-pixel arrays are flat [P = V*H*W]; moments are [V*22] floats per view: the 10
-unique entries of X = sum w x x^T (x = (t_r, t_g, t_b, 1)) in row-major upper-triangle order, then
-the 12 entries of Y = sum w x I^T (row-major 4 x 3). Transforms are [V*12] floats per view: the
+Layouts: per-pixel arrays are flat [P = V*H*W]; moments are [V*23] floats per view: the 10
+unique entries of X = sum w x x^T (x = (t_r, t_g, t_b, 1)) in row-major upper-triangle order, the
+12 entries of Y = sum w x I^T (row-major 4 x 3), then sum w ||I||^2 (for the fit's residual
+energy). Transforms are [V*12] floats per view: the
 3 x 4 matrix [A | c] row-major, t' = A t + c.
 """
 import warp as wp
 
 wp.set_module_options({"enable_backward": False})
 
-MOMENTS = 22
+MOMENTS = 23
 TRANSFORM = 12
 mat43 = wp.types.matrix(shape=(4, 3), dtype=float)
 
@@ -32,23 +33,26 @@ def view_colour(transforms: wp.array(dtype=float), view: int, t: wp.vec3, affine
 
 @wp.kernel(enable_backward=False)
 def colour_moments(
-    target: wp.array(dtype=wp.vec3),  # [P] warped target before its colour transform
+    target: wp.array(dtype=wp.vec3),  # [P] warped target, after its current colour transform
     image: wp.array(dtype=wp.vec4),  # [P] rendering (rgb)
     weight: wp.array(dtype=float),  # [P] pixel weight (mask * coverage)
-    log_variance: wp.array(dtype=float),  # [P] s; the fit weights pixels by w / sigma^2 when used
-    use_uncertainty: int,
+    log_variance: wp.array(dtype=float),  # [P] s
+    log_scale: wp.array(dtype=float),  # [V] log c_v^2: pixels weigh 1 / (1 + ||t - i||^2 / c_v^2) (Cauchy)
+    use_uncertainty: int,  # 1: and by 1 / sigma^2
     pixels_per_view: int,
     threads_per_view: int,
-    moments: wp.array(dtype=float),  # [V*22] out, accumulated: zero it first
+    moments: wp.array(dtype=float),  # [V*23] out, accumulated: zero it first
 ):
     """dim = V * threads_per_view; thread j of view v sums pixels j, j + T, ... of its view, then
-    adds its 22 partial sums with one atomic each (few atomics per address, as loss.view_sums)."""
+    adds its 23 partial sums with one atomic each (few atomics per address, as loss.view_sums)."""
     tid = wp.tid()
     v = tid // threads_per_view
     j = tid - v * threads_per_view
     base = v * pixels_per_view
+    inv_c2 = wp.exp(-log_scale[v])
     xx = wp.mat44(0.0)
     xy = mat43()
+    ii = float(0.0)
     k = j
     while k < pixels_per_view:
         p = base + k
@@ -59,10 +63,13 @@ def colour_moments(
             t = target[p]
             x = wp.vec4(t[0], t[1], t[2], 1.0)
             i = image[p]
+            r = wp.vec3(i[0], i[1], i[2]) - t
+            w = w / (1.0 + wp.dot(r, r) * inv_c2)
             xx += wp.outer(x, x) * w
             xy += wp.outer(x, wp.vec3(i[0], i[1], i[2])) * w
+            ii += (i[0] * i[0] + i[1] * i[1] + i[2] * i[2]) * w
         k += threads_per_view
-    o = v * 22
+    o = v * 23
     n = int(0)
     for r in range(4):
         for c in range(r, 4):
@@ -71,3 +78,4 @@ def colour_moments(
     for r in range(4):
         for c in range(3):
             wp.atomic_add(moments, o + 10 + r * 3 + c, xy[r, c])
+    wp.atomic_add(moments, o + 22, ii)

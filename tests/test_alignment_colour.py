@@ -6,7 +6,7 @@ import pytest
 import warp as wp
 from scipy import ndimage
 
-from warptex.colour import median_gauge, solve_transforms
+from warptex.colour import ViewColourTransforms, median_gauge, residual_energy, select_transforms, solve_transforms
 from warptex.config import OptimizeConfig
 from warptex.corrupt import apply_displacement
 from warptex.deformation import DeformationGrids
@@ -167,13 +167,16 @@ def test_colour_kernels_match_reference(device, rng):
     weight = rng.uniform(0, 1, P).astype(np.float32)
     weight[rng.random(P) < 0.2] = 0
     s = rng.normal(-2, 0.5, P).astype(np.float32)
-    moments = wp.zeros(V * CK.MOMENTS, dtype=float, device=device)
-    wp.launch(CK.colour_moments, dim=V * 3, device=device,
-              inputs=[wp.array(target, dtype=wp.vec3, device=device), wp.array(image, dtype=wp.vec4, device=device),
-                      wp.array(weight, dtype=float, device=device), wp.array(s, dtype=float, device=device), 1, H * W, 3],
-              outputs=[moments])
-    np.testing.assert_allclose(moments.numpy().reshape(V, -1), RC.colour_moments(target, image, weight, s, 1, V),
-                               rtol=2e-4)
+    s_ref = rng.normal(-2, 0.3, V).astype(np.float32)  # c_v^2 about the median squared residual
+    for use in (0, 1):
+        moments = wp.zeros(V * CK.MOMENTS, dtype=float, device=device)
+        wp.launch(CK.colour_moments, dim=V * 3, device=device,
+                  inputs=[wp.array(target, dtype=wp.vec3, device=device), wp.array(image, dtype=wp.vec4, device=device),
+                          wp.array(weight, dtype=float, device=device), wp.array(s, dtype=float, device=device),
+                          wp.array(s_ref, dtype=float, device=device), use, H * W, 3],
+                  outputs=[moments])
+        np.testing.assert_allclose(moments.numpy().reshape(V, -1),
+                                   RC.colour_moments(target, image, weight, s, s_ref, use, V), rtol=2e-4)
 
 
 def test_colour_fit_corrects_the_odd_view_and_keeps_the_majority():
@@ -184,13 +187,70 @@ def test_colour_fit_corrects_the_odd_view_and_keeps_the_majority():
     targets = render.copy()
     targets[2] *= 1.5
     moments = RC.colour_moments(targets.reshape(-1, 3), np.concatenate([render, np.ones((4, 500, 1))], -1).reshape(-1, 4),
-                                np.ones(2000), np.zeros(2000), 0, 4)
+                                np.ones(2000), np.zeros(2000), np.full(4, 50.0), 0, 4)
     maps = median_gauge(solve_transforms(moments, 1e-4))
     np.testing.assert_allclose(maps[[0, 1, 3]], np.repeat(np.eye(3, 4)[None], 3, 0), atol=1e-3)
     np.testing.assert_allclose(maps[2][:, :3], np.eye(3) / 1.5, atol=1e-3)
     linear = median_gauge(solve_transforms(moments, 1e-4, offset=False))  # the default model
     np.testing.assert_allclose(linear[2][:, :3], np.eye(3) / 1.5, atol=1e-3)
     assert np.all(linear[..., 3] == 0)
+
+
+def _hue(degrees):
+    k = np.ones(3) / np.sqrt(3)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    a = np.deg2rad(degrees)
+    return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * kx @ kx
+
+
+def test_cross_terms_only_where_they_explain_the_residual(rng):
+    """A nearly grey view with a brightness error (as a texture still wrong leaves) gets a
+    diagonal map: its colours do not determine the cross terms. A hue-rotated colourful view
+    gets the full inverse rotation. (Not covered, and a known limit: independent per-channel
+    noise on a grey view lets a map that averages the channels explain more, so it gets cross
+    terms.)
+    the residual energy from the moments equals the one summed over the pixels."""
+    render = np.repeat(rng.uniform(0.05, 0.8, (2, 400, 1)), 3, -1) * (1 + rng.normal(0, 0.01, (2, 400, 3)))
+    render[1] = rng.uniform(0.05, 0.8, (400, 3))
+    target = render + rng.normal(0, 0.01, render.shape[:2] + (1,))
+    target[1] = render[1] @ _hue(30).T
+    image = np.concatenate([render, np.ones((2, 400, 1))], -1).reshape(-1, 4)
+    scale = np.log(9 * np.median(((target - render) ** 2).sum(-1), 1) + 1e-12)  # as the optimizer's
+    moments = RC.colour_moments(target.reshape(-1, 3), image, np.ones(800), np.zeros(800), scale, 0, 2)
+    maps = select_transforms(moments, 1e-6, 1e-5, False, 0.2)
+    off = ~np.eye(3, dtype=bool)
+    assert np.abs(maps[0][:, :3][off]).max() < 1e-5
+    assert np.abs(solve_transforms(moments, 1e-6, False, 1e-5)[0][:, :3][off]).max() > 1e-4  # what it avoided
+    np.testing.assert_allclose(maps[1][:, :3], _hue(-30), atol=0.02)
+    full = solve_transforms(moments, 1e-6, False, 1e-5)
+    w = 1.0 / (1.0 + ((target - render) ** 2).sum(-1) / np.exp(scale)[:, None])  # the fit's Cauchy weights
+    direct = [(w[v] * ((target[v] @ full[v][:, :3].T - render[v]) ** 2).sum(-1)).sum() for v in range(2)]
+    np.testing.assert_allclose(residual_energy(moments, full), direct, rtol=1e-6)
+
+
+def test_each_refit_fits_the_whole_map_again(device, rng):
+    """The refit does not depend on the maps it starts from (so a map fitted while the texture was
+    wrong is not kept): from the identity and from a perturbed start it ends at the same maps,
+    the odd view's exposure undone and the others at the identity."""
+    views, pixels = 4, 300
+    render = rng.uniform(0.05, 0.7, (views, pixels, 3))
+    target = render.copy()
+    target[2] *= 1.6
+    image = wp.array(np.concatenate([render, np.ones((views, pixels, 1))], -1).reshape(-1, 4).astype(np.float32),
+                     dtype=wp.vec4, device=device)
+    ones = wp.array(np.ones(views * pixels, np.float32), dtype=float, device=device)
+    zeros = wp.zeros(views * pixels, dtype=float, device=device)
+    ends = []
+    for start in (np.repeat(np.eye(3, 4)[None], views, 0), np.repeat(np.eye(3, 4)[None], views, 0) * 1.1):
+        maps = ViewColourTransforms(views, pixels, device)
+        maps.current = start.astype(np.float64)
+        seen = np.einsum("vrc,vpc->vpr", start[:, :, :3], target)  # the targets through the current maps
+        warped = wp.array(seen.reshape(-1, 3).astype(np.float32), dtype=wp.vec3, device=device)
+        maps.refit(warped, image, ones, zeros, np.full(views, 50.0), False)
+        ends.append(maps.numpy())
+    np.testing.assert_allclose(ends[0], ends[1], atol=1e-4)
+    np.testing.assert_allclose(ends[0][2][:, :3], np.eye(3) / 1.6, atol=1e-3)
+    np.testing.assert_allclose(ends[0][[0, 1, 3]], np.repeat(np.eye(3, 4)[None], 3, 0), atol=1e-3)
 
 
 def test_linear_colour_maps_keep_a_misaligned_views_contrast(rng):
@@ -201,7 +261,7 @@ def test_linear_colour_maps_keep_a_misaligned_views_contrast(rng):
     image = ndimage.gaussian_filter(rng.uniform(0, 1, (64, 64, 3)), (2, 2, 0)) * 0.8 + 0.1
     t = np.roll(image, 6, axis=1).reshape(-1, 3)
     moments = RC.colour_moments(t, np.concatenate([image, np.ones((64, 64, 1))], -1).reshape(-1, 4),
-                                np.ones(64 * 64), np.zeros(64 * 64), 0, 1)
+                                np.ones(64 * 64), np.zeros(64 * 64), np.full(1, 50.0), 0, 1)
     mean = t.mean(0) / np.linalg.norm(t.mean(0))
     kept = {}
     for offset in (True, False):

@@ -161,13 +161,23 @@ class OptimizeConfig:
     views' consensus first)."""
     colour_every: int = 10
     """Refit the colour maps every this many steps."""
-    colour_shrinkage: float = 1e-3
-    """Pull of each refit toward the identity map (per unit of pixel weight). Each refit is an
-    increment on the previous map; the pull slows the increments, so a larger one stops them
-    short of a cast. With affine maps it was what held them against misaligned targets (0.05:
-    the casts 40-50 dB, see colour_offset); linear maps need no such hold. Measured on the
-    bundled asset with affine maps (multiphase, quick size, CPU, train PSNR) at 0.05 / 1e-3 / 0:
-    hue 39.83 / 50.72 / 51.04, exposure 41.81 / 60.33 / 61.13, rigid 4 px 16.79 / 13.78 / 11.47."""
+    colour_shrinkage: float = 1e-6
+    """Pull of each view's map toward the identity, on its gains (and offsets), per unit of pixel
+    weight. Each refit fits the whole map again, so the pull is a prior, not a brake: strong
+    enough to hold the gains a grey asset does not determine, weak enough not to bias a cast
+    (the fit's bias is about pull / mean t^2 of the cast). Until session 7 each refit was an
+    increment on the last, pulled at 1e-3: a map fitted while the texture was wrong stayed, and
+    Suzanne's clean targets ended 1.1 dB short of plain held-out (docs/method.md)."""
+    colour_cross_shrinkage: float = 1e-5
+    """Pull of the cross terms a_rk (k != r) toward 0: a hue cast needs them, but on a nearly grey
+    asset they are fitted from noise and hallucinated colours (see colour_min_cross_gain)."""
+    colour_min_cross_gain: float = 0.2
+    """A view's map has cross terms only where the full 3 x 3 leaves at most (1 - this) of the
+    residual energy the diagonal map (per-channel gains) leaves; else it is diagonal."""
+    colour_robust_scale: float = 9.0
+    """The colour fit weighs pixel p by 1 / (1 + r_p^2 / c_v^2), r_p its RGB residual, c_v^2 this
+    factor times the view's median r^2: pixels a few times the typical error (hallucinated boxes,
+    misregistered edges) lose their pull on the view's map."""
     colour_offset: bool = False
     """Affine colour maps t' = A t + c instead of linear ones (c = 0). Exposure, white balance and
     hue casts are linear in linear RGB. On a misaligned view the misregistered pixels dilute the

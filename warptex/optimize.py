@@ -146,7 +146,8 @@ class _ViewBatch:
         self.grid_adam = Adam(self.grids.offsets_flat, beta1, beta2, config.adam_eps)
         if config.colour_correction and V > 1:
             self.grids.colour = ViewColourTransforms(V, H * W, device, config.colour_shrinkage,
-                                                     config.colour_offset)
+                                                     config.colour_offset, config.colour_cross_shrinkage,
+                                                     config.colour_min_cross_gain)
         self.image = None
 
 
@@ -282,14 +283,19 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                     level = _grid_level(config, phase, step)
                     batch.grids.resample(_level_size(config, level, H, W))
                 if phase.texture and (step - phase.start) % config.colour_every == 0:
-                    if batch.grids.colour is not None and step >= config.colour_start * config.steps:
-                        warped_now, weight_now = batch.grids.warp(batch.coverage)
-                        batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, config.use_uncertainty)
-                        batch.grids.mark_dirty()
                     if config.use_uncertainty and config.inlier_threshold > 0:
                         warped_now, weight_now = batch.grids.warp(batch.coverage)
                         batch.loss.set_reference(batch.image, warped_now, weight_now, *grid_space,
                                                  config.inlier_threshold, batch.s)
+                    if batch.grids.colour is not None and step >= config.colour_start * config.steps:
+                        # The colour fit is robust (Cauchy weights, scale from the view's median
+                        # residual), so the boxes a view hallucinates do not bend its map.
+                        warped_now, weight_now = batch.grids.warp(batch.coverage)
+                        scale = batch.loss.log_medians(batch.image, warped_now, weight_now, *rgb_weights,
+                                                       config.colour_robust_scale)
+                        batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, scale,
+                                                 config.use_uncertainty)
+                        batch.grids.mark_dirty()
                 image, batch.image = batch.image, None  # held only by the step, which frees it early
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
                                   batch.loss, batch.grids, batch.coverage, batch.s, batch.s_adam, tex_adam,
