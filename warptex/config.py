@@ -59,6 +59,15 @@ class OptimizeConfig:
     pixels whose sigma^2 is up to t x the view's typical one weigh alike and outliers lose weight
     as in the paper. 0 = the paper's weights 1 / (2 sigma_p^2), which let the pixels already
     fitted take all the weight (measured in docs/method.md)."""
+    inlier_quantile: float = 0.5
+    """Which quantile of the view's sigma^2 is m_v in the inlier weights (0.5: the median). The
+    median breaks down where half of a view's pixels are hallucinated; a lower quantile holds
+    longer but trusts fewer pixels. Measured with colour_robust_quantile at the same value
+    (multiphase, quick size, CPU, train PSNR, docs/results/session7/experiments/), 0.5 -> 0.25:
+    50% boxes, bundled asset 13.61 -> 15.33 from a flat start and 15.13 -> 23.70 from the true
+    texture, Spot 16.41 and Suzanne 12.14 at 0.25; but 30% boxes bundled 19.3 -> 18.79, Spot
+    20.65 -> 19.84, Suzanne 17.24 -> 16.32, and Spot's hue cast 59.05 -> 51.29. Either alone
+    gains little (bundled 50% boxes, flat / true start: 14.97 / 16.47 and 13.95 / 14.75)."""
     grid_lr: float = 1e-4
     """Adam rate of the deformation grids (grid_solver = "adam" only), in fractions of the image's
     larger side per step."""
@@ -178,6 +187,8 @@ class OptimizeConfig:
     """The colour fit weighs pixel p by 1 / (1 + r_p^2 / c_v^2), r_p its RGB residual, c_v^2 this
     factor times the view's median r^2: pixels a few times the typical error (hallucinated boxes,
     misregistered edges) lose their pull on the view's map."""
+    colour_robust_quantile: float = 0.5
+    """Which quantile of the view's r^2 sets c_v^2 (0.5: the median); see inlier_quantile."""
     colour_offset: bool = False
     """Affine colour maps t' = A t + c instead of linear ones (c = 0). Exposure, white balance and
     hue casts are linear in linear RGB. On a misaligned view the misregistered pixels dilute the

@@ -91,7 +91,8 @@ class PixelLoss:
         view_loss, view_weight = self.view_sums(weight)
         return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
 
-    def set_reference(self, image, target, weight, color_weights, ycocg, factor: float, log_variance=None) -> None:
+    def set_reference(self, image, target, weight, color_weights, ycocg, factor: float, log_variance=None,
+                      quantile: float = 0.5) -> None:
         """s_reference[v] = log(factor * median over view v of sigma^2) (with `log_variance`), or
         of ||Phi e||_w^2, from a histogram (kernels/loss.view_error_histogram; median to within a
         factor 2^0.25): the inlier level the texture weights are relative to. The median holds
@@ -100,12 +101,14 @@ class PixelLoss:
         Relative to the sigmas' own median, a view's weights do not move when all its sigmas lag
         behind a falling error alike (they follow it at most `uncertainty_lr` per step): measured
         on clean targets, weights relative to the errors' median cost 13 dB that way."""
-        self.s_reference.assign(self.log_medians(image, target, weight, color_weights, ycocg, factor, log_variance))
+        self.s_reference.assign(self.log_medians(image, target, weight, color_weights, ycocg, factor, log_variance,
+                                                 quantile))
         self.relative = True
 
     def log_medians(self, image, target, weight, color_weights, ycocg, factor: float = 1.0,
-                    log_variance=None) -> np.ndarray:
-        """[V] log(factor * the view's median of ||Phi e||_w^2, or of sigma^2 with `log_variance`)."""
+                    log_variance=None, quantile: float = 0.5) -> np.ndarray:
+        """[V] log(factor * the view's median (or `quantile`) of ||Phi e||_w^2, or of sigma^2 with
+        `log_variance`)."""
         bins, copies = loss_kernels.HISTOGRAM_BINS, HISTOGRAM_COPIES
         if self._histogram is None:
             self._histogram = wp.zeros(self.V * copies * bins, dtype=wp.int32, device=self.device)
@@ -116,7 +119,7 @@ class PixelLoss:
                           log_variance if of_variance else self.loss, int(of_variance), copies],
                   outputs=[self._histogram])
         counts = self._histogram.numpy().reshape(self.V, copies, bins).sum(1)
-        return reference_from_histogram(counts, factor)
+        return reference_from_histogram(counts, factor, quantile)
 
     def view_sums(self, weight):
         """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""
@@ -137,9 +140,9 @@ class PixelLoss:
         return view_loss / np.maximum(view_weight, 1e-12)
 
 
-def reference_from_histogram(histogram: np.ndarray, factor: float) -> np.ndarray:
+def reference_from_histogram(histogram: np.ndarray, factor: float, quantile: float = 0.5) -> np.ndarray:
     """[V, bins] counts of log2 squared error (kernels/loss.view_error_histogram) -> [V] float32
-    log(factor * median); views with no pixel get 0."""
+    log(factor * median), or of another quantile; views with no pixel get 0."""
     from .kernels.loss import HISTOGRAM_LOW
 
     counts = np.asarray(histogram, np.float64)
@@ -148,7 +151,7 @@ def reference_from_histogram(histogram: np.ndarray, factor: float) -> np.ndarray
         total = c.sum()
         if total <= 0:
             continue
-        b = int(np.searchsorted(np.cumsum(c), 0.5 * total))
+        b = int(np.searchsorted(np.cumsum(c), quantile * total))
         log2_median = float(HISTOGRAM_LOW) + (b + 0.5) / 2.0  # bin centre
         out[v] = log2_median * np.log(2.0) + np.log(factor)
     return out

@@ -286,13 +286,13 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                     if config.use_uncertainty and config.inlier_threshold > 0:
                         warped_now, weight_now = batch.grids.warp(batch.coverage)
                         batch.loss.set_reference(batch.image, warped_now, weight_now, *grid_space,
-                                                 config.inlier_threshold, batch.s)
+                                                 config.inlier_threshold, batch.s, config.inlier_quantile)
                     if batch.grids.colour is not None and step >= config.colour_start * config.steps:
                         # The colour fit is robust (Cauchy weights, scale from the view's median
                         # residual), so the boxes a view hallucinates do not bend its map.
                         warped_now, weight_now = batch.grids.warp(batch.coverage)
                         scale = batch.loss.log_medians(batch.image, warped_now, weight_now, *rgb_weights,
-                                                       config.colour_robust_scale)
+                                                       config.colour_robust_scale, None, config.colour_robust_quantile)
                         batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, scale,
                                                  config.use_uncertainty)
                         batch.grids.mark_dirty()
