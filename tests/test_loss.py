@@ -142,6 +142,10 @@ def test_relative_weights_and_median_reference(device, rng):
     for v in range(V):
         expected = np.log(20.0 * np.median(n[v][on[v]]))
         assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)
+    got = reference_from_histogram(counts.sum(1), 1.0, 0.25)  # another quantile (inlier_quantile)
+    for v in range(V):
+        expected = np.log(np.quantile(n[v][on[v]], 0.25))
+        assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)
     # Of the sigmas instead: the median of sigma^2 = exp(s).
     hist.zero_()
     wp.launch(K.view_error_histogram, dim=P, device=device,
