@@ -99,6 +99,8 @@ def select_transforms(moments: np.ndarray, shrinkage: float, cross_shrinkage: fl
     """Per view, the full map where it leaves at most (1 - min_cross_gain) of the residual energy
     the diagonal map (gains, plus c with offset) leaves, else the diagonal map."""
     full = solve_transforms(moments, shrinkage, offset, cross_shrinkage)
+    # The same solver with the cross terms pinned at 0 (a pull 1e6 x the pixel weight: below
+    # 1e-6 of a gain, and no second code path).
     diagonal = solve_transforms(moments, shrinkage, offset, 1e6)
     keep = residual_energy(moments, full) < (1.0 - min_cross_gain) * residual_energy(moments, diagonal)
     return np.where(keep[:, None, None], full, diagonal)

@@ -162,8 +162,8 @@ class OptimizeConfig:
     ycocg: bool = False
     """Compare colours in YCoCg while updating base color (the paper: on, with (0.1, 1, 1))."""
     colour_correction: bool = True
-    """Per-view linear colour maps of the targets (warptex/colour.py), fitted by least squares to
-    the render with the views' median map factored out: views that disagree in exposure, white
+    """Per-view linear colour maps of the targets (warptex/colour.py), fitted by robust least
+    squares to the render with the views' median map factored out: views that disagree in exposure, white
     balance or hue are corrected toward the majority instead of tinting the texture."""
     colour_start: float = 0.2
     """Fraction of `steps` after which the colour maps are fitted (the texture must carry the
