@@ -325,6 +325,9 @@ def test_usage_errors_exit_2(tmp_path, capsys):
     assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"), "--steps", "0"]) == 2
     assert "--steps" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+    assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"),
+                 "--inlier-quantile", "1"]) == 2
+    assert "between 0 and 1" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------------------------
@@ -418,3 +421,18 @@ def test_entry_point_help():
     assert done.returncode == 0, done.stderr
     for command in ("render", "optimize", "demo", "bench"):
         assert command in done.stdout
+
+
+def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
+    import importlib
+
+    opt = importlib.import_module("warptex.optimize")  # the package exports the function under that name
+    real, seen = opt.optimize, {}
+
+    def spy(*args, **kwargs):
+        seen["config"] = args[4] if len(args) > 4 else kwargs["config"]
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(opt, "optimize", spy)
+    assert main(optimize_argv(dataset / "transforms.json", tmp_path / "out", "--inlier-quantile", "0.25", steps=1)) == 0
+    assert seen["config"].inlier_quantile == 0.25 and seen["config"].colour_robust_quantile == 0.25

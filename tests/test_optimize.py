@@ -90,6 +90,31 @@ def test_uncertainty_flags_boxes_and_beats_plain(renderer):
     assert p_robust > p_plain + 3.0, (p_plain, p_robust)
 
 
+def test_start_floor_is_the_inliers_level(renderer):
+    """uncertainty_start "pixel" from the true texture with 60% of each view's object covered by
+    one box colour: at the median the floor is a box pixel's error and every inlier starts at it;
+    at inlier_quantile 0.25 the inliers start near 0, far below the boxes."""
+    from warptex.failures import hallucinate
+    from warptex.textures import Textures
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 3, 48, 48)
+    truth = Textures.from_scene(renderer.scene)
+    clean = renderer.render_numpy(cams, truth)
+    targets, boxed = clean[..., :3].copy(), np.zeros(clean.shape[:3], bool)
+    for v in range(len(cams)):
+        targets[v], boxed[v] = hallucinate(targets[v], clean[v, ..., 3], 0.6, "box", np.random.default_rng(v))
+    covered = clean[..., 3] > 0.999
+    s_inlier = {}
+    for q in (0.5, 0.25):
+        result = optimize(renderer, cams, targets, clean[..., 3], preset("uncertainty", steps=1, inlier_quantile=q,
+                                                                      maps=("base_color",)), textures=truth)
+        s_inlier[q] = float(np.median(result.uncertainty[covered & ~boxed]))
+        s_box = float(np.median(result.uncertainty[covered & boxed]))
+        if q == 0.25:
+            assert s_inlier[q] < s_box - 5.0, (s_inlier, s_box)
+    assert s_inlier[0.25] < s_inlier[0.5] - 5.0, s_inlier
+
+
 def test_black_box_engine_behind_post_effect(renderer):
     """The optimizer drives an engine it cannot see inside: the Warp engine behind a numpy
     vignette and tone curve, returning numpy images."""

@@ -470,6 +470,8 @@ def bench_main(args) -> None:
     size = SIZES[args.size]
     if getattr(args, "steps", None):
         size = replace(size, steps=args.steps)
+    if getattr(args, "views", None):
+        size = replace(size, views=args.views)
     suites = SUITES if args.suite == "all" else (args.suite,)
     unknown = [x for x in suites if x not in SUITES + TIMING_SUITES]
     if unknown:

@@ -94,7 +94,8 @@ def _grid_stats(result, displacement, masks) -> dict:
     return out
 
 
-def fit(case, method: str, targets=None, masks=None, start=None, displacement=None, label=None, **overrides) -> dict:
+def fit(case, method: str, targets=None, masks=None, start=None, displacement=None, label=None, tint=False,
+        **overrides) -> dict:
     """One optimize run of preset `method` with its defaults (plus `overrides`) on the base colour;
     metrics against the truth, grid statistics, wall time."""
     config = preset(method, maps=("base_color",), log_every=50, **{**case.corruption.get("overrides", {}), **overrides})
@@ -108,6 +109,8 @@ def fit(case, method: str, targets=None, masks=None, start=None, displacement=No
            "wall_s": wall}
     if config.use_deformation:
         row.update(_grid_stats(result, displacement, case.clean_train[..., 3]))
+    if tint:
+        row["tint"] = texture_tint(case, result.textures)
     if result.colour_transforms is not None:
         row["colour_map_deviation"] = float(np.abs(result.colour_transforms - np.eye(3, 4)).max())
     return row
@@ -195,17 +198,24 @@ def suite_misalign(case, shifts=(2, 4, 8), **_):
     return rows
 
 
+LOW_QUANTILE = {"inlier_quantile": 0.25, "colour_robust_quantile": 0.25}
+"""`warptex optimize --inlier-quantile 0.25`: the robust fits' inlier level from the lower quartile."""
+
+
 def suite_hallucinate(case, fractions=(0.1, 0.3, 0.5), **_):
     """Hallucinated regions covering 10/30/50% of the object's pixels in every view, as opaque
-    boxes or as pasted texture; plain, uncertainty-only and multiphase."""
+    boxes or as pasted texture; plain, uncertainty-only and multiphase, with the median and with
+    the lower quartile as the inliers' level."""
     rows = [fit(case, "multiphase", label="multiphase, clean targets")]
     for mode in ("box", "paste"):
         for f in fractions:
             tgt = case.clean_train[..., :3].copy()
             for v in range(len(tgt)):
                 tgt[v], _ = hallucinate(tgt[v], case.clean_train[v, ..., 3], f, mode, np.random.default_rng([0, v, 3]))
-            for method in ("plain", "uncertainty", "multiphase"):
-                row = fit(case, method, tgt, label=f"{method}, {mode} {int(f * 100)}%")
+            for method, label, extra in (("plain", "plain", {}), ("uncertainty", "uncertainty", {}),
+                                         ("multiphase", "multiphase", {}),
+                                         ("multiphase", "multiphase, inlier quantile 0.25", LOW_QUANTILE)):
+                row = fit(case, method, tgt, label=f"{label}, {mode} {int(f * 100)}%", **extra)
                 row.update(mode=mode, fraction=f)
                 rows.append(row)
     return rows
@@ -214,7 +224,8 @@ def suite_hallucinate(case, fractions=(0.1, 0.3, 0.5), **_):
 def suite_colour(case, **_):
     """A third of the views with a whole-view colour cast (hue, exposure, white balance, or one of
     each): multiphase with and without the per-view colour maps, the paper's settings, and the
-    unshifted run; `tint` is the largest mean per-channel error of the texture."""
+    unshifted run; then the same casts on top of the standard corruption, against it unshifted.
+    `tint` is the largest mean per-channel error of the texture."""
     base = fit(case, "multiphase", label="multiphase, unshifted")
     base["tint"] = None
     rows = [base]
@@ -233,6 +244,18 @@ def suite_colour(case, **_):
             row = {"asset": case.corruption["asset"], "method": f"{label}, {kind}", **_metrics(case, result.textures),
                    "tint": texture_tint(case, result.textures), "kind": kind}
             rows.append(row)
+    # The same casts on realistic targets (the standard corruption: elastic warp and boxes), where
+    # the unshifted run is not at the clean targets' 80-100 dB and a 0.5 dB budget can be read.
+    std, std_masks, disp = _standard_corruption(case)
+    rows.append({**fit(case, "multiphase", std, std_masks, displacement=disp, tint=True,
+                       label="multiphase, standard corruption"), "kind": "none, standard corruption"})
+    for kind in ("hue", "exposure", "white_balance", "mixed"):
+        tgt = std.copy()
+        for i, v in enumerate(shifted):
+            k = ("hue", "exposure", "white_balance")[i % 3] if kind == "mixed" else kind
+            tgt[v], _ = colour_shift(tgt[v], k, np.random.default_rng([0, int(v), 5]))
+        rows.append({**fit(case, "multiphase", tgt, std_masks, displacement=disp, tint=True,
+                           label=f"multiphase, standard corruption + {kind}"), "kind": f"{kind}, standard corruption"})
     return rows
 
 
@@ -291,15 +314,19 @@ def quality_main(args, device, device_name) -> None:
     from .bench import _jsonable
 
     suites = [x for name in args.suite.split(",") for x in (QUALITY_SUITES if name == "quality" else (name,))]
-    out = {"device": device_name, "size": args.size, "workload": QUALITY_SIZES[args.size].__dict__, "suites": {}}
+    size = QUALITY_SIZES[args.size]
+    if getattr(args, "views", None):
+        size = replace(size, views=args.views)
+    out = {"device": device_name, "size": args.size, "workload": size.__dict__, "suites": {}}
     for asset in getattr(args, "assets", None) or [None]:
         for suite in suites:
             t0 = time.perf_counter()
             kwargs = {"exact": args.size == "quick"} if suite == "clean" else {}
             steps = {"steps": args.steps} if getattr(args, "steps", None) else None
-            rows = run_quality_suite(suite, args.size, device, asset, overrides=steps, **kwargs)
+            rows = run_quality_suite(suite, size, device, asset, overrides=steps, **kwargs)
             out["suites"][f"{suite}:{asset or 'default'}"] = {"rows": rows, "seconds": time.perf_counter() - t0}
-            print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size} — {device_name} "
+            views = f" ({size.views} views)" if size.views != QUALITY_SIZES[args.size].views else ""
+            print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size}{views} — {device_name} "
                   f"({time.perf_counter() - t0:.0f} s)\n", flush=True)
             print(quality_table(rows), flush=True)
             write_json(args.out, _jsonable(out))

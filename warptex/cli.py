@@ -43,6 +43,16 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _unit_fraction(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1 (exclusive), got {text}")
+    return value
+
+
 def _nonnegative_float(text: str) -> float:
     try:
         value = float(text)
@@ -120,6 +130,11 @@ def _add_optimize(sub):
                         "only (the default grids take Gauss-Newton steps, which have no rate) (1e-4)")
     p.add_argument("--uncertainty-lr", type=_positive_float, default=None,
                    help="Adam rate of the per-pixel uncertainty s = log sigma^2 per step (default 3e-2; --preset paper: 3e-3)")
+    p.add_argument("--inlier-quantile", type=_unit_fraction, default=None, metavar="Q",
+                   help="which quantile of a view's errors counts as the inliers' level, for the uncertainty's weights "
+                        "and the colour maps (default 0.5, the median). 0.25 holds where half of each view is "
+                        "hallucinated (measured: 6.9 dB over plain with 36 views, 1-2 dB with 12) but costs up to "
+                        "2.5 dB where a third or less is (README, Quality in real use)")
     p.add_argument("--estimator", default=None, choices=ESTIMATORS,
                    help="finite-difference estimator: sampled (one random sign per channel for the whole map, the "
                         "responses handed to the texels with the sampler's weights; exact for engines that shade "
@@ -176,6 +191,9 @@ def _add_bench(sub):
                         "(default quick)")
     p.add_argument("--device", default=None, help=DEVICE_HELP)
     p.add_argument("--steps", type=_positive_int, default=None, help="override the size's step count")
+    p.add_argument("--views", type=_positive_int, default=None,
+                   help="override the size's number of training views (for the quality suites: how many views see "
+                        "each texel decides how much a robust fit can outvote)")
     p.add_argument("--out", default="results.json", help="results file (JSON; the tables are printed) (default results.json)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     _add_engine(p)

@@ -60,14 +60,15 @@ class OptimizeConfig:
     as in the paper. 0 = the paper's weights 1 / (2 sigma_p^2), which let the pixels already
     fitted take all the weight (measured in docs/method.md)."""
     inlier_quantile: float = 0.5
-    """Which quantile of the view's sigma^2 is m_v in the inlier weights (0.5: the median). The
-    median breaks down where half of a view's pixels are hallucinated; a lower quantile holds
-    longer but trusts fewer pixels. Measured with colour_robust_quantile at the same value
-    (multiphase, quick size, CPU, train PSNR, docs/results/session7/experiments/), 0.5 -> 0.25:
-    50% boxes, bundled asset 13.61 -> 15.33 from a flat start and 15.13 -> 23.70 from the true
-    texture, Spot 16.41 and Suzanne 12.14 at 0.25; but 30% boxes bundled 19.3 -> 18.79, Spot
-    20.65 -> 19.84, Suzanne 17.24 -> 16.32, and Spot's hue cast 59.05 -> 51.29. Either alone
-    gains little (bundled 50% boxes, flat / true start: 14.97 / 16.47 and 13.95 / 14.75)."""
+    """Which quantile of the view's sigma^2 is m_v in the inlier weights (0.5: the median), and of
+    the first squared errors for the uncertainty's start floor. The median breaks down where half
+    of a view's pixels are hallucinated: it is then a hallucinated pixel's error, and so is every
+    inlier's starting sigma^2. A lower quantile holds longer but trusts fewer pixels.
+    `warptex optimize --inlier-quantile Q` sets this and colour_robust_quantile together. Measured
+    at 0.25 against 0.5 (multiphase, quick size, CPU, train PSNR, docs/results/session8/): 50% boxes
+    +1.3 to +4.3 dB with 12 views, and +6.5 dB with 36 views (bundled asset, 15.18 -> 21.67, plain
+    14.74); but 10-30% boxes -0.5 to -2.5 dB, 4 px misalignment -1.1 to +1.3 dB, and clean targets
+    -0.6 to +0.8 dB with 12 views (the README's hallucination table has the benchmark's rows)."""
     grid_lr: float = 1e-4
     """Adam rate of the deformation grids (grid_solver = "adam" only), in fractions of the image's
     larger side per step."""
@@ -207,9 +208,9 @@ class OptimizeConfig:
     uncertainty_init: float | None = None
     """Initial log-variance; None = from the first render (`uncertainty_start`)."""
     uncertainty_floor: float = 1.0
-    """With uncertainty_start "pixel": the share of the view's median squared error every pixel's
-    starting sigma^2 gets on top of its own: pixels up to about 3 + 2 x this floor times the
-    median error start at full weight. Measured on the bundled asset (multiphase, standard
+    """With uncertainty_start "pixel": the share of the view's median squared error (its
+    `inlier_quantile`) every pixel's starting sigma^2 gets on top of its own: pixels up to about
+    3 + 2 x this floor times the median error start at full weight. Measured on the bundled asset (multiphase, standard
     corruption, train PSNR, flat start / true-texture start / 10% boxes): floor 1: 28.36 / 30.56
     / 26.04; 4: 28.14 / 30.48 / 25.83; 16: 27.52 / 30.43 / 25.03; the view's mean instead
     ("view"): 28.92 / 27.46 / 26.33."""
@@ -235,6 +236,9 @@ class OptimizeConfig:
     def __post_init__(self):
         if self.steps < 1:
             raise WarptexError(f"steps must be >= 1, got {self.steps}")
+        for name in ("inlier_quantile", "colour_robust_quantile"):
+            if not 0.0 < getattr(self, name) < 1.0:
+                raise WarptexError(f"{name} must be between 0 and 1 (exclusive), got {getattr(self, name)}")
         if not self.eps > 0:
             raise WarptexError(f"eps must be > 0, got {self.eps}")
         if self.grid_size is not None and self.grid_size < 2:

@@ -313,6 +313,9 @@ def optimize_job(args) -> int:
     overrides = {k: v for k, v in dict(steps=args.steps, texture_lr=args.texture_lr, grid_lr=args.grid_lr,
                                       uncertainty_lr=args.uncertainty_lr, seed=args.seed,
                                       estimator=getattr(args, "estimator", None)).items() if v is not None}
+    quantile = getattr(args, "inlier_quantile", None)
+    if quantile is not None:  # one notion of "the inliers' level" for both robust fits
+        overrides.update(inlier_quantile=quantile, colour_robust_quantile=quantile)
     maps = _parse_maps(args.maps)
     if maps is not None:
         overrides["maps"] = maps

@@ -238,8 +238,10 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
             continue
         warped, weight = batch.grids.warp(batch.coverage)
         if config.uncertainty_init is None and config.uncertainty_start == "pixel":
-            medians = np.exp(batch.loss.log_medians(batch.image, warped, weight, *grid_space))
-            floor = wp.array((config.uncertainty_floor * medians).astype(np.float32), dtype=float, device=device)
+            # The floor is the view's inlier level, measured like the inlier weights' reference.
+            floor_level = np.exp(batch.loss.log_medians(batch.image, warped, weight, *grid_space, 1.0, None,
+                                                        config.inlier_quantile))
+            floor = wp.array((config.uncertainty_floor * floor_level).astype(np.float32), dtype=float, device=device)
             wp.launch(pixel_log_variance, dim=batch.P, device=device,
                       inputs=[batch.image, warped, *grid_space, floor, H * W], outputs=[batch.s])
             continue

@@ -1,0 +1,3 @@
+# r8.sh LABEL ASSET '{overrides}' START cases...
+lab=$1; a=$2; ov=$3; st=$4; shift 4
+for c in "$@"; do python /work/scratch/s8/run8.py $a $c "$ov" $st 2>&1 | grep -v Warp | sed "s|^|$lab $(basename $a) |; s/'texture_psnr'.*'colour_map_deviation'/dev/"; done

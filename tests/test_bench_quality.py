@@ -1,0 +1,57 @@
+"""Smoke runs of the quality suites on a tiny case (CPU backend, 4 steps): the rows each suite
+promises are there, with finite metrics; `--views` reaches the case."""
+import argparse
+import json
+import math
+
+import pytest
+
+from warptex import bench_quality as bq
+
+TINY = bq.QualitySize(texture=48, views=3, resolution=48, heldout=1)
+
+
+@pytest.fixture(scope="module")
+def case():
+    return bq.quality_case(None, TINY, "cpu", overrides={"steps": 4})
+
+
+def finite(rows):
+    for row in rows:
+        for key in ("train_psnr_masked", "heldout_psnr_masked"):
+            assert math.isfinite(row[key]), (row["method"], key)
+
+
+def test_hallucinate_rows_include_the_lower_quartile(case):
+    rows = bq.suite_hallucinate(case, fractions=(0.5,))
+    methods = [r["method"] for r in rows]
+    assert methods[0] == "multiphase, clean targets"
+    for mode in ("box", "paste"):
+        for label in ("plain", "uncertainty", "multiphase", "multiphase, inlier quantile 0.25"):
+            assert f"{label}, {mode} 50%" in methods
+    finite(rows)
+
+
+def test_colour_casts_on_the_standard_corruption(case):
+    rows = bq.suite_colour(case)
+    kinds = [r["kind"] for r in rows if r.get("kind", "").endswith("standard corruption")]
+    assert kinds == ["none, standard corruption"] + [f"{k}, standard corruption"
+                                                     for k in ("hue", "exposure", "white_balance", "mixed")]
+    for row in rows[-5:]:
+        assert row["tint"] is not None and row["tint"] >= 0
+    finite(rows)
+
+
+def test_views_override_reaches_the_case(tmp_path, monkeypatch):
+    seen = {}
+
+    def fake_suite(name, size, device, asset=None, overrides=None, **kwargs):
+        seen["size"] = size
+        return [{"asset": "default", "method": "m", "train_psnr_masked": 1.0, "heldout_psnr_masked": 1.0}]
+
+    monkeypatch.setattr(bq, "run_quality_suite", fake_suite)
+    out = tmp_path / "r.json"
+    args = argparse.Namespace(suite="starts", size="quick", views=7, steps=None, assets=None, out=str(out))
+    bq.quality_main(args, "cpu", "cpu")
+    assert seen["size"].views == 7 and seen["size"].resolution == bq.QUALITY_SIZES["quick"].resolution
+    assert json.loads(out.read_text())["workload"]["views"] == 7
