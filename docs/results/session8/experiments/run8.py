@@ -54,4 +54,4 @@ for item in which.split(","):
         row = fit(case, METHOD, **extra)
     else:
         row = fit(case, METHOD, cast(item), **extra)
-    print(START, METHOD, item, extra, {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items() if k in ("train_psnr_masked", "heldout_psnr_masked", "texture_psnr", "grid_recovery", "colour_map_deviation", "train_ssim_masked")}, f"{time.time()-t0:.0f}s", flush=True)
+    print(START, METHOD, item, extra, {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items() if k in ("train_psnr_masked", "heldout_psnr_masked", "texture_psnr", "grid_recovery", "colour_map_deviation", "train_ssim_masked", "grid_rms_px")}, f"{time.time()-t0:.0f}s", flush=True)
