@@ -55,3 +55,12 @@ def test_views_override_reaches_the_case(tmp_path, monkeypatch):
     bq.quality_main(args, "cpu", "cpu")
     assert seen["size"].views == 7 and seen["size"].resolution == bq.QUALITY_SIZES["quick"].resolution
     assert json.loads(out.read_text())["workload"]["views"] == 7
+
+
+def test_starts_rows_include_the_true_texture_under_rigid_shifts(case):
+    rows = bq.suite_starts(case, shifts=(2,))
+    methods = [r["method"] for r in rows]
+    assert methods == ["start: asset", "multiphase from asset", "start: flat", "multiphase from flat",
+                       "start: backproject", "multiphase from backproject", "multiphase from asset, rigid 2 px only"]
+    assert rows[0]["train_psnr_masked"] == float("inf")  # the true texture renders the clean targets
+    assert "grid_recovery" in rows[-1]

@@ -280,9 +280,10 @@ def suite_lighting(case, device=None, **_):
     return rows
 
 
-def suite_starts(case, **_):
+def suite_starts(case, shifts=(2, 4), **_):
     """Each start a user may have (the asset's true texture, flat 0.5, shading-aware
-    back-projection) with the standard corruption: the start and the multiphase result."""
+    back-projection) with the standard corruption: the start and the multiphase result; then
+    the true texture under rigid shifts alone."""
     from .initialization import initial_textures
 
     targets, masks, disp = _standard_corruption(case)
@@ -294,6 +295,12 @@ def suite_starts(case, **_):
         after["start_train_psnr"] = before["train_psnr_masked"]
         after["start_train_ssim"] = before["train_ssim_masked"]
         rows += [before, after]
+    # Issue 10's point 6 with less resampling blur than the elastic warp: rigid shifts alone,
+    # from the true texture (what the optimizer does to a right start under misaligned targets).
+    for px in shifts:
+        tgt, msk, d = shift_views(case.clean_train[..., :3], case.clean_train[..., 3], px)
+        rows.append(fit(case, "multiphase", tgt, msk, start=case.true_textures, displacement=d,
+                        label=f"multiphase from asset, rigid {px} px only"))
     return rows
 
 
