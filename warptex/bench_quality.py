@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .config import preset
+from .config import inlier_quantiles, preset
 from .corrupt import CorruptionConfig, apply_displacement, corrupt_views
 from .failures import colour_shift, hallucinate, shift_views
 from .optimize import optimize
@@ -198,7 +198,7 @@ def suite_misalign(case, shifts=(2, 4, 8), **_):
     return rows
 
 
-LOW_QUANTILE = {"inlier_quantile": 0.25, "colour_robust_quantile": 0.25}
+LOW_QUANTILE = inlier_quantiles(0.25)
 """`warptex optimize --inlier-quantile 0.25`: the robust fits' inlier level from the lower quartile."""
 
 
@@ -221,6 +221,19 @@ def suite_hallucinate(case, fractions=(0.1, 0.3, 0.5), **_):
     return rows
 
 
+CAST_KINDS = ("hue", "exposure", "white_balance", "mixed")
+
+
+def _cast_views(images: np.ndarray, kind: str) -> np.ndarray:
+    """A copy of views [V,H,W,3] with every third view (1, 4, 7, ...) cast by `kind` ("mixed":
+    hue, exposure and white balance in turn), each view's cast seeded by its index."""
+    out = images.copy()
+    for i, v in enumerate(range(1, len(images), 3)):
+        k = ("hue", "exposure", "white_balance")[i % 3] if kind == "mixed" else kind
+        out[v], _ = colour_shift(out[v], k, np.random.default_rng([0, v, 5]))
+    return out
+
+
 def suite_colour(case, **_):
     """A third of the views with a whole-view colour cast (hue, exposure, white balance, or one of
     each): multiphase with and without the per-view colour maps, the paper's settings, and the
@@ -229,13 +242,8 @@ def suite_colour(case, **_):
     base = fit(case, "multiphase", label="multiphase, unshifted")
     base["tint"] = None
     rows = [base]
-    V = len(case.train)
-    shifted = np.arange(V)[np.arange(V) % 3 == 1]
-    for kind in ("hue", "exposure", "white_balance", "mixed"):
-        tgt = case.clean_train[..., :3].copy()
-        for i, v in enumerate(shifted):
-            k = ("hue", "exposure", "white_balance")[i % 3] if kind == "mixed" else kind
-            tgt[v], _ = colour_shift(tgt[v], k, np.random.default_rng([0, int(v), 5]))
+    for kind in CAST_KINDS:
+        tgt = _cast_views(case.clean_train[..., :3], kind)
         for label, method, extra in (("multiphase", "multiphase", {}),
                                      ("multiphase, no colour maps", "multiphase", {"colour_correction": False}),
                                      ("paper settings", "paper", {})):
@@ -249,12 +257,8 @@ def suite_colour(case, **_):
     std, std_masks, disp = _standard_corruption(case)
     rows.append({**fit(case, "multiphase", std, std_masks, displacement=disp, tint=True,
                        label="multiphase, standard corruption"), "kind": "none, standard corruption"})
-    for kind in ("hue", "exposure", "white_balance", "mixed"):
-        tgt = std.copy()
-        for i, v in enumerate(shifted):
-            k = ("hue", "exposure", "white_balance")[i % 3] if kind == "mixed" else kind
-            tgt[v], _ = colour_shift(tgt[v], k, np.random.default_rng([0, int(v), 5]))
-        rows.append({**fit(case, "multiphase", tgt, std_masks, displacement=disp, tint=True,
+    for kind in CAST_KINDS:
+        rows.append({**fit(case, "multiphase", _cast_views(std, kind), std_masks, displacement=disp, tint=True,
                            label=f"multiphase, standard corruption + {kind}"), "kind": f"{kind}, standard corruption"})
     return rows
 

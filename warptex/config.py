@@ -210,10 +210,10 @@ class OptimizeConfig:
     uncertainty_floor: float = 1.0
     """With uncertainty_start "pixel": the share of the view's median squared error (its
     `inlier_quantile`) every pixel's starting sigma^2 gets on top of its own: pixels up to about
-    3 + 2 x this floor times the median error start at full weight. Measured on the bundled asset (multiphase, standard
-    corruption, train PSNR, flat start / true-texture start / 10% boxes): floor 1: 28.36 / 30.56
-    / 26.04; 4: 28.14 / 30.48 / 25.83; 16: 27.52 / 30.43 / 25.03; the view's mean instead
-    ("view"): 28.92 / 27.46 / 26.33."""
+    3 + 2 x this floor times the median error start at full weight. Measured on the bundled
+    asset (multiphase, standard corruption, train PSNR, flat start / true-texture start / 10%
+    boxes): floor 1: 28.36 / 30.56 / 26.04; 4: 28.14 / 30.48 / 25.83; 16: 27.52 / 30.43 / 25.03;
+    the view's mean instead ("view"): 28.92 / 27.46 / 26.33."""
     uncertainty_start: str = "pixel"
     """"pixel": sigma_p^2 = the pixel's own first squared error plus `uncertainty_floor` x its
     view's median, so targets that disagree with a good start by far more than the rest of their view (hallucinated
@@ -285,6 +285,12 @@ class Phase:
     texture: bool
     uncertainty: bool
     grid: bool
+
+
+def inlier_quantiles(quantile: float) -> dict:
+    """Overrides that set the inliers' level of both robust fits (the uncertainty's weights and
+    start floor, and the colour maps' robust scale) to one quantile (`--inlier-quantile`)."""
+    return {"inlier_quantile": quantile, "colour_robust_quantile": quantile}
 
 
 def preset(name: str, **overrides) -> OptimizeConfig:

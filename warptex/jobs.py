@@ -300,7 +300,7 @@ def _parse_maps(text: str | None):
 def optimize_job(args) -> int:
     """Returns the exit code: 0 when done, 130 when interrupted (the last step's results are written)."""
     from .cameras import load_cameras
-    from .config import preset
+    from .config import inlier_quantiles, preset
     from .initialization import initial_textures
     from .optimize import optimize
     from .limits import check_view_pixels
@@ -313,9 +313,8 @@ def optimize_job(args) -> int:
     overrides = {k: v for k, v in dict(steps=args.steps, texture_lr=args.texture_lr, grid_lr=args.grid_lr,
                                       uncertainty_lr=args.uncertainty_lr, seed=args.seed,
                                       estimator=getattr(args, "estimator", None)).items() if v is not None}
-    quantile = getattr(args, "inlier_quantile", None)
-    if quantile is not None:  # one notion of "the inliers' level" for both robust fits
-        overrides.update(inlier_quantile=quantile, colour_robust_quantile=quantile)
+    if getattr(args, "inlier_quantile", None) is not None:
+        overrides.update(inlier_quantiles(args.inlier_quantile))
     maps = _parse_maps(args.maps)
     if maps is not None:
         overrides["maps"] = maps
