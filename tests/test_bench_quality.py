@@ -64,3 +64,25 @@ def test_starts_rows_include_the_true_texture_under_rigid_shifts(case):
                        "start: backproject", "multiphase from backproject", "multiphase from asset, rigid 2 px only"]
     assert rows[0]["train_psnr_masked"] == float("inf")  # the true texture renders the clean targets
     assert "grid_recovery" in rows[-1]
+
+
+def test_rendered_shift_moves_the_view_sharply(case):
+    """The rigid rows' targets: each view rendered with its principal point moved by the drawn
+    shift, so a point's pixel moves by exactly u and the image is not resampled (an integer
+    shift of the camera reproduces the clean render shifted by whole pixels)."""
+    import numpy as np
+    from dataclasses import replace
+
+    from warptex.failures import shift_cameras
+
+    cams, disp = shift_cameras(case.train, 2.0)
+    u = disp[:, 0, 0]
+    assert np.allclose(np.linalg.norm(u, axis=1), 2.0, atol=1e-5)
+    points = case.renderer.scene.positions[:5]
+    before, after = case.train.project(points)[0], cams.project(points)[0]
+    assert np.allclose(after - before, u[:, None], atol=1e-4)
+    tgt, msk, d = bq.rendered_shift(case, 2.0)
+    assert np.array_equal(d, disp) and tgt.shape == case.clean_train[..., :3].shape
+    whole = replace(case.train, cx=case.train.cx + 3.0)  # 3 px right: the clean render moved, exactly
+    moved = case.renderer.render_numpy(whole, case.true_textures)
+    assert np.allclose(moved[:, :, 3:], case.clean_train[:, :, :-3], atol=1e-5)

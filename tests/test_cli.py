@@ -186,6 +186,7 @@ def test_optimize_writes_every_output(dataset, tmp_path, capsys):
     with np.load(out / "grids.npz") as npz:
         assert npz["grids"].shape[0] == VIEWS and npz["grids"].shape[-1] == 2
         assert npz["uncertainty"].shape == (VIEWS, SIZE, SIZE)
+        assert npz["camera_shifts"].shape == (VIEWS, 2)
     assert optimized.dtype == np.float32 and optimized.shape == (256, 256, 3)
     assert not np.array_equal(optimized, default_scene().materials[0].base_color)
     report = (out / "report.html").read_text()

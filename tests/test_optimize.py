@@ -274,3 +274,50 @@ def test_channel_probe_and_mixing_engine(renderer, monkeypatch):
     res = optimize(engine, case.train, targets, case.masks, config, textures=case.start_textures)
     assert seen == [{"base_color": True}, {"base_color": False}]
     assert res.history["loss"][-1] < 0.01 * res.history["loss"][0]
+
+
+def test_recentre_moves_rigid_shifts_into_the_cameras(renderer):
+    """Targets rendered 3 px off their cameras (principal points moved, a sharp misaligned view):
+    the coarse, blurred levels find each view's shift, recentring moves it into the camera, and
+    the result reports it (`camera_shifts`, with the grids in the caller's cameras again). On
+    aligned targets nothing moves and the run is bit for bit the one without recentring."""
+    from warptex.failures import shift_cameras
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 6, 64, 64)
+    shifted, disp = shift_cameras(cams, 3.0)
+    truth = renderer.textures
+    targets = renderer.render_numpy(shifted, truth)
+    start = DegradeConfig(maps=("base_color",), flat=True)
+    from warptex.synthetic import degrade_textures
+
+    flat = degrade_textures(truth, start)
+    config = preset("multiphase", steps=300, maps=("base_color",))
+    res = optimize(renderer, cams, targets[..., :3], targets[..., 3], config, textures=flat)
+    u = disp[:, 0, 0]
+    # Measured: at most 0.40 px off in any view at 64 px (the grids' own mean: 0.39 px).
+    assert np.abs(res.camera_shifts - u).max() < 0.6, (res.camera_shifts, u)
+    mean_grid = res.grids.reshape(6, -1, 2).mean(1)
+    assert np.abs(mean_grid - u).max() < 0.6, (mean_grid, u)
+    off = optimize(renderer, cams, targets[..., :3], targets[..., 3], replace_config(config, recentre_cameras=()),
+                   textures=flat)
+    assert not off.camera_shifts.any()
+
+    def train_psnr(textures):
+        img = renderer.render_numpy(shifted, textures)
+        return psnr(img[..., :3], targets[..., :3], targets[..., 3])
+
+    assert train_psnr(res.textures) > train_psnr(off.textures) + 0.75  # measured 33.24 against 31.68 dB
+
+    clean = renderer.render_numpy(cams, truth)
+    a = optimize(renderer, cams, clean[..., :3], clean[..., 3], preset("multiphase", steps=30, maps=("base_color",)),
+                 textures=flat)
+    b = optimize(renderer, cams, clean[..., :3], clean[..., 3],
+                 preset("multiphase", steps=30, maps=("base_color",), recentre_cameras=()), textures=flat)
+    assert not a.camera_shifts.any()
+    np.testing.assert_array_equal(a.textures["base_color"], b.textures["base_color"])
+
+
+def replace_config(config, **changes):
+    from dataclasses import replace
+
+    return replace(config, **changes)

@@ -16,7 +16,7 @@ import numpy as np
 
 from .config import inlier_quantiles, preset
 from .corrupt import CorruptionConfig, apply_displacement, corrupt_views
-from .failures import colour_shift, hallucinate, shift_views
+from .failures import colour_shift, hallucinate, shift_cameras
 from .optimize import optimize
 from .synthetic import DegradeConfig, SyntheticCase, degrade_textures, evaluate
 from .textures import Textures
@@ -179,6 +179,17 @@ def suite_rates(case, **_):
     return rows
 
 
+def rendered_shift(case, px: float):
+    """The clean training views rendered `px` pixels off in a random direction per view (the
+    cameras' principal points moved, failures.shift_cameras): a sharp, misaligned target, as a
+    generative model's is, rather than a bilinear resample of the clean one. Until session 9 the
+    rigid rows resampled the clean render (failures.shift_views), which also blurred it.
+    Returns (targets, masks, displacements)."""
+    cameras, disp = shift_cameras(case.train, px)
+    images = case.renderer.render_numpy(cameras, case.true_textures)
+    return images[..., :3].copy(), images[..., 3].copy(), disp
+
+
 def suite_misalign(case, shifts=(2, 4, 8), **_):
     """Misalignment only: elastic warps and rigid shifts of 2, 4 and 8 px; uncertainty-only
     against multiphase, the share of the displacement the grids recovered, and the clean run."""
@@ -190,7 +201,7 @@ def suite_misalign(case, shifts=(2, 4, 8), **_):
                                   CorruptionConfig(seed=0, amplitude_px=px, amplitude_jitter=0.0, box_count_range=(0, 0)))
                 tgt, msk, disp = c.corrupted, c.masks, c.displacements
             else:
-                tgt, msk, disp = shift_views(case.clean_train[..., :3], case.clean_train[..., 3], px)
+                tgt, msk, disp = rendered_shift(case, px)
             for method in ("uncertainty", "multiphase"):
                 row = fit(case, method, tgt, msk, displacement=disp, label=f"{method}, {kind} {px} px")
                 row.update(kind=kind, shift_px=px)
@@ -299,10 +310,10 @@ def suite_starts(case, shifts=(2, 4), **_):
         after["start_train_psnr"] = before["train_psnr_masked"]
         after["start_train_ssim"] = before["train_ssim_masked"]
         rows += [before, after]
-    # Issue 10's point 6 with less resampling blur than the elastic warp: rigid shifts alone,
+    # Issue 10's point 6 without the elastic warp's resampling blur: rigid shifts alone, rendered,
     # from the true texture (what the optimizer does to a right start under misaligned targets).
     for px in shifts:
-        tgt, msk, d = shift_views(case.clean_train[..., :3], case.clean_train[..., 3], px)
+        tgt, msk, d = rendered_shift(case, px)
         rows.append(fit(case, "multiphase", tgt, msk, start=case.true_textures, displacement=d,
                         label=f"multiphase from asset, rigid {px} px only"))
     return rows

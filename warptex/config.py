@@ -18,7 +18,7 @@ from .errors import WarptexError
 ESTIMATORS = ("sampled", "texel")
 """The finite-difference estimators (warptex/estimator.py; `OptimizeConfig.estimator`)."""
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
-PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False,
+PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(),
              inlier_threshold=0.0,
              color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False)
 """The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
@@ -80,6 +80,24 @@ class OptimizeConfig:
     """Coarse-to-fine alignment levels (gauss_newton): the grid starts at grid_size / 2^(levels-1)
     nodes per side and doubles, each level with a wider FD baseline and step, so shifts of several
     pixels are within reach; 1 = the final grid only."""
+    grid_coarse_blur: float = 3.0
+    """At the coarse levels (gauss_newton), the grids align the rendering and the target blurred by
+    a Gaussian of this many times the level's FD baseline, both over black, so that the object's
+    outline pulls each view toward the target's silhouette (kernels/pyramid.py). Targets without
+    a mask or alpha have no outline and keep the sharp images. 0 = sharp images at every level.
+    Measured at 3 against 0 (quick size, CPU, multiphase from flat, recentring off, train PSNR;
+    docs/results/session9/): views rendered 4 px off 16.82 -> 32.75 (bundled), 23.09 -> 38.07
+    (Spot), 35.39 -> 50.85 (Suzanne); elastic 8 px +2.1 / +3.0 / +1.1 dB; clean targets equal,
+    the standard corruption within 0.1 dB. At 1 the bundled asset's 8 px stayed at 15.45."""
+    recentre_cameras: tuple[float, ...] = (0.4, 0.7)
+    """At these fractions of the steps (the end of the alignment and the middle of the refinement
+    with the default phases), each view's mean grid offset moves into its camera's principal
+    point and out of the grid. A target that sits a few pixels off its camera (a generative
+    view's usual error) is then met by a sharp render of the offset view, where the grid alone
+    resampled the target bilinearly, blurring it, by the whole shift. Only views whose grid is
+    nearly one shift move (optimize.RECENTRE_MAX_SPREAD). Measured on top of grid_coarse_blur
+    (quick size, CPU, multiphase from flat, train PSNR): views rendered 4 px off 32.75 -> 38.10
+    (bundled), 38.07 -> 41.49 (Spot), 50.85 -> 52.88 (Suzanne). () = off (the paper)."""
     grid_smoothing: float = 0.5
     """Smoothness of the Gauss-Newton grids: the fraction of a full relaxation step of the
     Laplacian term per step, in [0, 1] (scale-free; `smoothness` is the Adam path's lambda_reg)."""
@@ -251,6 +269,10 @@ class OptimizeConfig:
             raise WarptexError(f"grid_solver must be 'gauss_newton' or 'adam', got {self.grid_solver!r}")
         if self.grid_levels < 1:
             raise WarptexError(f"grid_levels must be >= 1, got {self.grid_levels}")
+        if any(not 0.0 < f < 1.0 for f in self.recentre_cameras):
+            raise WarptexError(f"recentre_cameras must be fractions of the steps in (0, 1), got {self.recentre_cameras}")
+        if not self.grid_coarse_blur >= 0:
+            raise WarptexError(f"grid_coarse_blur must be >= 0, got {self.grid_coarse_blur}")
         if len(self.phase_split) != 3 or min(self.phase_split) < 0 or sum(self.phase_split) <= 0:
             raise WarptexError(f"phase_split must be three non-negative fractions, got {self.phase_split}")
 

@@ -6,7 +6,33 @@ import numpy as np
 import warp as wp
 
 from .kernels import deformation as kernels
+from .kernels import pyramid as pyramid_kernels
 from .kernels.elementwise import check_finite, multiply, split_rgba
+
+
+def _axis_weights(size: int, g: int) -> np.ndarray:
+    """[size, g] the bilinear weight of each node on each pixel along one axis ('align corners',
+    as kernels/deformation.node_weight_1d)."""
+    t = np.arange(size) * (g - 1) / max(size - 1, 1) if g > 1 else np.zeros(size)
+    n0 = np.clip(np.floor(t).astype(int), 0, g - 1)
+    n1 = np.minimum(n0 + 1, g - 1)
+    f = t - n0
+    w = np.zeros((size, g))
+    np.add.at(w, (np.arange(size), n0), 1 - f)
+    np.add.at(w, (np.arange(size), n1), f)
+    return w
+
+
+def gaussian_taps(sigma: float) -> np.ndarray:
+    """The 2r+1 normalized weights of a Gaussian of `sigma` pixels, r = ceil(3 sigma)."""
+    radius = max(int(np.ceil(3.0 * sigma)), 1)
+    k = np.arange(-radius, radius + 1, dtype=np.float64)
+    w = np.exp(-0.5 * (k / sigma) ** 2)
+    return (w / w.sum()).astype(np.float32)
+
+
+COARSE_SUPPORT = 1e-3
+"""Blurred coverage above which a pixel counts in a coarse level's grid fit (weight 1)."""
 
 
 class DeformationGrids:
@@ -22,6 +48,9 @@ class DeformationGrids:
         V, H, W, C = targets.shape
         self.V, self.H, self.W, self.g = V, H, W, int(grid_size)
         self.device = device
+        # With a mask (or alpha) the target has an outline to align on at the coarse levels.
+        self.has_silhouette = C == 4 or masks is not None
+        self._coarse = None  # the blurred images of the current coarse level (coarse_images)
         P = V * H * W
         self.nonfinite = wp.zeros(2, dtype=wp.int32, device=device)
         if C == 4:
@@ -94,22 +123,60 @@ class DeformationGrids:
                   inputs=[self.offsets, self.g, float(smoothness), 0], outputs=[self._gradient, self.smoothness_loss])
         self._dirty = True  # the caller's Adam step moves the offsets next
 
+    def coarse_images(self, image, sigma: float):
+        """(rendering, target, mask) for a grid step at a coarse level: both images blurred by a
+        Gaussian of `sigma` pixels over black (kernels/pyramid.py), the rendering's .w the pixel
+        weight (1 wherever the blurred object reaches), the mask all ones: the blurred outline
+        is the evidence, so pixels outside either silhouette count. The blurred target is kept
+        while sigma stays the same (one level); the arrays go with the finest level."""
+        P = self.V * self.H * self.W
+        d = self.device
+        c = self._coarse
+        if c is None or c["sigma"] != sigma:
+            taps = wp.array(gaussian_taps(sigma), dtype=float, device=d)
+            r = (taps.shape[0] - 1) // 2
+            if c is None:
+                c = self._coarse = {"image": wp.empty(P, dtype=wp.vec4, device=d),
+                                    "scratch": wp.empty(P, dtype=wp.vec4, device=d),
+                                    "target": wp.empty(P, dtype=wp.vec3, device=d),
+                                    "ones": wp.full(P, 1.0, dtype=float, device=d)}
+            c.update(sigma=sigma, taps=taps, radius=r)
+            half = wp.empty(P, dtype=wp.vec3, device=d)
+            wp.launch(pyramid_kernels.blur_axis_rgb, dim=P, device=d,
+                      inputs=[self.target, self.mask, 1, taps, r, self.H, self.W, 0], outputs=[half])
+            wp.launch(pyramid_kernels.blur_axis_rgb, dim=P, device=d,
+                      inputs=[half, self.mask, 0, taps, r, self.H, self.W, 1], outputs=[c["target"]])
+        wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
+                  inputs=[image, c["taps"], c["radius"], self.H, self.W, 0, 0.0], outputs=[c["scratch"]])
+        wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
+                  inputs=[c["scratch"], c["taps"], c["radius"], self.H, self.W, 1, COARSE_SUPPORT], outputs=[c["image"]])
+        return c["image"], c["target"], c["ones"]
+
     def gauss_newton_step(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta,
-                          smoothing, damping, min_explained, max_step, decay=0.0, noise_floor=0.0, gain=False):
+                          smoothing, damping, min_explained, max_step, decay=0.0, noise_floor=0.0, gain=False,
+                          blur_sigma=0.0):
         """One damped Gauss-Newton step of every node (kernels/deformation.grid_gauss_newton_step):
         the per-pixel normal equations of the robust loss, averaged over each node's support like
         the gradient, solved per node. Unlike Adam's step, its size follows the evidence: nodes
         whose residual a shift does not explain (textureless, or a texture still wrong) stay put.
         Three launches: the normal equations reduced down each band of pixel rows as they are
         computed (grid_row_normal_equations), the smoothness curvature, then across each node's
-        columns and the step (grid_node_gauss_newton_step)."""
+        columns and the step (grid_node_gauss_newton_step).
+
+        blur_sigma > 0 (a coarse level, targets with a silhouette): the normal equations are
+        those of the blurred images of `coarse_images`; 0 frees them."""
         n = self.V * self.g * self.g
+        target, mask = self.target, self.mask
+        if blur_sigma > 0 and self.has_silhouette:
+            image, target, mask = self.coarse_images(image, float(blur_sigma))
+        else:
+            self._coarse = None
         if self._band_upper is None:  # per grid size (resample drops them)
             self._band_upper = wp.empty(self.V * self.g * self.W, dtype=kernels.vec10, device=self.device)
             self._band_lower = wp.empty(self.V * self.g * self.W, dtype=kernels.vec10, device=self.device)
             self._smooth_gradient = wp.zeros(n, dtype=wp.vec2, device=self.device)
         wp.launch(kernels.grid_row_normal_equations, dim=self._band_upper.shape[0], device=self.device,
-                  inputs=[image, self.target, self.mask, log_variance, self.offsets, self.g, self.H, self.W,
+                  inputs=[image, target, mask, log_variance, self.offsets, self.g, self.H, self.W,
                           color_weights, int(ycocg), int(use_uncertainty), float(eps_stab), float(delta),
                           self.colour.transforms if self.colour is not None else self._no_colour,
                           int(self.colour is not None)],
@@ -158,6 +225,26 @@ class DeformationGrids:
         """Free the grid step's buffers once the grids stop moving."""
         self._pixel_gradient = None
         self._band_upper = self._band_lower = self._smooth_gradient = None
+        self._coarse = None
+
+    def offset_moments(self, coverage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(mean [V,2], spread [V]) of each view's offset field over its pixels with weights
+        `coverage` [V,H,W], the spread the RMS distance from the mean. Taken over the nodes,
+        each weighted by the coverage its bilinear weights gather (the field is bilinear in
+        them, so the mean is exact)."""
+        ay, ax = _axis_weights(self.H, self.g), _axis_weights(self.W, self.g)
+        w = np.einsum("hi,vhw,wj->vij", ay, np.asarray(coverage, np.float64), ax, optimize=True)
+        total = np.maximum(w.sum((1, 2)), 1e-12)
+        offsets = self.offsets_numpy().astype(np.float64)
+        mean = (offsets * w[..., None]).sum((1, 2)) / total[:, None]
+        spread = np.sqrt((((offsets - mean[:, None, None]) ** 2).sum(-1) * w).sum((1, 2)) / total)
+        return mean, spread
+
+    def shift_offsets(self, delta: np.ndarray) -> None:
+        """Add `delta` [V,2] (target pixels) to every node of each view."""
+        moved = self.offsets_numpy() + np.asarray(delta, np.float32)[:, None, None, :]
+        self.offsets.assign(np.ascontiguousarray(moved.reshape(-1, 2), np.float32))
+        self._dirty = True
 
     def offsets_numpy(self) -> np.ndarray:
         """[V,g,g,2] float32 offsets in target pixels."""

@@ -36,6 +36,19 @@ def shift_views(images: np.ndarray, masks: np.ndarray, shift_px: float, seed: in
     return out, out_masks, disp
 
 
+def shift_cameras(cameras, shift_px: float, seed: int = 0):
+    """The same rigid shifts as `shift_views` (same draws), made by moving each camera's principal
+    point instead of resampling its image: a render through the returned cameras is the view
+    offset by u with no resampling blur (a generative target that is off by a few pixels is a
+    sharp image, not a bilinear resample of one). Returns (cameras, displacements [V,H,W,2])."""
+    from dataclasses import replace
+
+    H, W = cameras.height, cameras.width
+    disp = np.stack([rigid_shift(H, W, shift_px, np.random.default_rng([seed, v, 7])) for v in range(len(cameras))])
+    u = disp[:, 0, 0].astype(np.float64)  # content moves by +u: the principal point moves with it
+    return replace(cameras, cx=cameras.cx + u[:, 0], cy=cameras.cy + u[:, 1]), disp
+
+
 def hallucinate(image: np.ndarray, mask: np.ndarray, fraction: float, mode: str, rng: np.random.Generator,
                 size_range: tuple[float, float] = (0.08, 0.2)):
     """Cover about `fraction` of the object's pixels (mask > 0.5) of one view [H,W,3] with
@@ -90,4 +103,4 @@ def colour_shift(image: np.ndarray, kind: str, rng: np.random.Generator) -> tupl
     return np.clip(np.einsum("rc,hwc->hwr", m, image), 0.0, None).astype(np.float32), m.astype(np.float32)
 
 
-__all__ = ["HALLUCINATIONS", "COLOUR_SHIFTS", "rigid_shift", "shift_views", "hallucinate", "colour_shift"]
+__all__ = ["HALLUCINATIONS", "COLOUR_SHIFTS", "rigid_shift", "shift_views", "shift_cameras", "hallucinate", "colour_shift"]

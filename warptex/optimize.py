@@ -47,6 +47,9 @@ class OptimizeResult:
     """Seconds spent per stage (render, loss, grid, scatter, adam), synchronized per stage."""
     colour_transforms: np.ndarray | None = None
     """[V,3,4] float32 per-view colour maps [A | c] of the targets (identity where off)."""
+    camera_shifts: np.ndarray | None = None
+    """[V,2] float32 pixels (x right, y down) by which each target sat off its camera, as far as
+    recentre_cameras moved it into the camera; `grids` include it."""
     _device_state: object = field(default=None, repr=False)
     _arrays: dict | None = field(default=None, repr=False)
 
@@ -149,6 +152,49 @@ class _ViewBatch:
                                                      config.colour_offset, config.colour_cross_shrinkage,
                                                      config.colour_min_cross_gain)
         self.image = None
+        self.camera_shift = np.zeros((V, 2))  # pixels the principal points moved (recentre)
+        self.estimator_kind = config.estimator
+
+    def recentre(self, engine, layouts, device) -> bool:
+        """Move the mean grid offset of each view that is off as a whole into its camera
+        (config.recentre_cameras); True if any camera moved."""
+        V, H, W = len(self.cameras), self.cameras.height, self.cameras.width
+        mean, spread = self.grids.offset_moments(self.coverage.numpy().reshape(V, H, W))
+        size = np.linalg.norm(mean, axis=1)
+        # Relative to all the camera carries: a view recentred before takes its residual too.
+        carried = np.linalg.norm(self.camera_shift + mean, axis=1)
+        move = (size >= RECENTRE_MIN_PX) & (spread <= RECENTRE_MAX_SPREAD * carried)
+        if not move.any():
+            return False
+        self.move_cameras(engine, np.where(move[:, None], mean, 0.0), layouts, device)
+        return True
+
+    def move_cameras(self, engine, shift, layouts, device, estimator: bool = True) -> None:
+        """Move each view's principal point by `shift` [V,2] pixels, so that its rendering's
+        content moves by +shift, and take the shift out of the grids and the uncertainty maps:
+        the pair (camera, grid) aligns the target as before, but the part the camera carries is
+        rendered sharp instead of resampled from the target. The uv map (and with `estimator`
+        the estimator built on it) follows the new cameras."""
+        from dataclasses import replace
+
+        from scipy import ndimage
+
+        V, H, W = len(self.cameras), self.cameras.height, self.cameras.width
+        c = self.cameras
+        self.cameras = replace(c, cx=c.cx + shift[:, 0], cy=c.cy + shift[:, 1])
+        self.camera_shift = self.camera_shift + shift
+        self.grids.shift_offsets(-shift)
+        # The uncertainty belongs to the content at a pixel, which moved with the rendering.
+        s = self.s.numpy().reshape(V, H, W)
+        moved = np.stack([ndimage.shift(s[v], (shift[v, 1], shift[v, 0]), order=1, mode="nearest") for v in range(V)])
+        self.s.assign(np.ascontiguousarray(moved.reshape(-1), np.float32))
+        uvm = engine.uv_map(self.cameras)
+        self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
+        self.grids.mark_dirty()
+        if estimator:
+            response = self.estimator.channel_response
+            self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device, estimator=self.estimator_kind)
+            self.estimator.channel_response = dict(response)
 
 
 def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None = None,
@@ -259,6 +305,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
             for n in names:
                 batch.estimator.channel_response[n] = 1 if separate[n] else 2
     phases = config.phases()
+    recentre_steps = {int(round(f * config.steps)) for f in config.recentre_cameras} if config.use_deformation else set()
     history = {"step": [], "phase": [], "loss": [], "objective": [], "seconds": []}
     t_start = time.perf_counter()
     steps_done, interrupted = 0, False
@@ -274,6 +321,10 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                 for b in batches:
                     b.grids.release_scratch()  # keeps the texture phases' peak memory lower
             for step in range(phase.start, phase.stop):
+                if step in recentre_steps:
+                    for b in batches:
+                        if b.recentre(engine, layouts, device) and len(batches) == 1:
+                            b.image = timed("render", renderer_for(b), params)
                 batch = batches[step % len(batches)]
                 render = renderer_for(batch)
                 if len(batches) > 1:  # the maps moved since this batch's last render
@@ -332,6 +383,11 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     # Only the arrays the result needs stay referenced (not the batches' other buffers).
     for batch in batches:  # a run stopped early (or a coarse-to-fine schedule) may end on a coarser grid
         batch.grids.resample(g)
+    camera_shifts = np.zeros((V, 2), np.float32)
+    for batch in batches:  # grids, uncertainty and warped targets in the caller's cameras again
+        camera_shifts[batch.index] = batch.camera_shift
+        if batch.camera_shift.any():
+            batch.move_cameras(engine, -batch.camera_shift, layouts, device, estimator=False)
     kept = [(batch.index, batch.s, batch.grids.offsets_flat, batch.grids.warp(batch.coverage)[0]) for batch in batches]
     colour = np.repeat(np.eye(3, 4, dtype=np.float32)[None], V, 0)
     for batch in batches:
@@ -355,10 +411,21 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         interrupted=interrupted,
         timings=timings,
         colour_transforms=colour,
+        camera_shifts=camera_shifts,
         _device_state=device_state,
     )
 
 
+RECENTRE_MIN_PX = 1e-3
+"""A view's mean grid offset below this (pixels) leaves its camera where it is (aligned targets:
+the grids are exactly 0 there, and the run stays bit for bit what it was)."""
+RECENTRE_MAX_SPREAD = 0.5
+"""A view's camera takes its mean offset only where the grid varies about that mean by at most
+this fraction of the camera's whole shift (RMS over the view's pixels): a view off as a whole.
+At the first recentring (quick size) rigid shifts measured 0.02-0.09, the benchmark's elastic
+warps 0.64-6.1. On those warps (resampled from the clean render, so they keep its sampling
+phase) moving the cameras by their mean cost Spot 1.4-1.6 dB, and so did moving them by any
+amount in either direction (docs/results/session9/experiments/README.md)."""
 PROBE_STEP = 0.05
 """The probe's uniform step on channel 0 (texture units): large enough that float rounding of
 the renders (1e-7 of their values) stays far below the leak threshold."""
@@ -417,11 +484,12 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
             # Coarser levels look further: the FD baseline and the step grow with the node spacing.
             widen = 2.0 ** (config.grid_levels - 1 - _grid_level(config, phase, step))
             delta = min(config.grid_delta * widen, max(config.grid_delta, 0.02 * max(grids.H, grids.W)))
+            blur = config.grid_coarse_blur * delta if widen > 1 else 0.0
             timed("grid", grids.gauss_newton_step, image, s, w, ycc,
                   int(config.use_uncertainty and config.grid_uncertainty), config.eps_stab,
                   delta, config.grid_smoothing, config.grid_damping, config.grid_min_explained,
                   config.grid_max_step * widen, config.grid_decay, config.grid_noise_floor,
-                  config.grid_gain)
+                  config.grid_gain, blur)
     warped, weight = grids.warp(coverage)
     if not phase.texture:
         # Alignment changes no map: the loss is evaluated only on logged steps, for the history.
