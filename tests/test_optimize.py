@@ -321,3 +321,34 @@ def replace_config(config, **changes):
     from dataclasses import replace
 
     return replace(config, **changes)
+
+
+def test_only_the_alignment_phase_blurs(renderer, monkeypatch):
+    """The coarse levels align blurred images in multiphase's alignment phase only. The presets
+    that move the grids from the first step (one joint phase) align sharp images: blurred, the
+    flat start's albedo along the outline read as shifts (Suzanne, clean targets, quick size:
+    `deformation` 104.64 -> 65.84 dB, grids 0.08 px, when the blur reached them)."""
+    from warptex.deformation import DeformationGrids
+
+    import inspect
+
+    seen = []
+    original = DeformationGrids.gauss_newton_step
+    signature = inspect.signature(original)
+
+    def spy(self, *args, **kwargs):
+        bound = signature.bind(self, *args, **kwargs)
+        bound.apply_defaults()
+        seen.append(bound.arguments["blur_sigma"])
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(DeformationGrids, "gauss_newton_step", spy)
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 2, 32, 32)
+    clean = renderer.render_numpy(cams, renderer.textures)
+    for name in ("deformation", "single_phase", "multiphase"):
+        seen.clear()
+        optimize(renderer, cams, clean[..., :3], clean[..., 3], preset(name, steps=40, maps=("base_color",)))
+        if name == "multiphase":  # alignment: one step per level, the 3 coarse ones blurred
+            assert len(seen) == 4 + 24 and all(b > 0 for b in seen[:3]) and not any(seen[3:]), seen
+        else:
+            assert len(seen) == 40 and not any(seen), (name, max(seen))

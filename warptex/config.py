@@ -83,8 +83,10 @@ class OptimizeConfig:
     grid_coarse_blur: float = 3.0
     """At the coarse levels (gauss_newton), the grids align the rendering and the target blurred by
     a Gaussian of this many times the level's FD baseline, both over black, so that the object's
-    outline pulls each view toward the target's silhouette (kernels/pyramid.py). Targets without
-    a mask or alpha have no outline and keep the sharp images. 0 = sharp images at every level.
+    outline pulls each view toward the target's silhouette (kernels/pyramid.py). Only in the
+    alignment phase (multiphase), which starts from the warm-up's texture: joint phases align
+    from the flat start, whose albedo the blurred outline read as shifts. Targets without a mask
+    or alpha have no outline and keep the sharp images. 0 = sharp images at every level.
     Measured at 3 against 0 (quick size, CPU, multiphase from flat, recentring off, train PSNR;
     docs/results/session9/): views rendered 4 px off 16.82 -> 32.75 (bundled), 23.09 -> 38.07
     (Spot), 35.39 -> 50.85 (Suzanne); elastic 8 px +2.1 / +3.0 / +1.1 dB; clean targets equal,

@@ -128,7 +128,9 @@ class DeformationGrids:
         Gaussian of `sigma` pixels over black (kernels/pyramid.py), the rendering's .w the pixel
         weight (1 wherever the blurred object reaches), the mask all ones: the blurred outline
         is the evidence, so pixels outside either silhouette count. The blurred target is kept
-        while sigma stays the same (one level); the arrays go with the finest level."""
+        while sigma stays the same (one level); the arrays go with the finest level. The
+        warped target and the pixel weight serve as scratch (the grid step makes them stale,
+        `warp` recomputes them): 600 MB less at 36 x 1024^2."""
         P = self.V * self.H * self.W
         d = self.device
         c = self._coarse
@@ -138,19 +140,19 @@ class DeformationGrids:
             if c is None:
                 c = self._coarse = {"image": wp.empty(P, dtype=wp.vec4, device=d),
                                     "scratch": wp.empty(P, dtype=wp.vec4, device=d),
-                                    "target": wp.empty(P, dtype=wp.vec3, device=d),
-                                    "ones": wp.full(P, 1.0, dtype=float, device=d)}
+                                    "target": wp.empty(P, dtype=wp.vec3, device=d)}
             c.update(sigma=sigma, taps=taps, radius=r)
-            half = wp.empty(P, dtype=wp.vec3, device=d)
             wp.launch(pyramid_kernels.blur_axis_rgb, dim=P, device=d,
-                      inputs=[self.target, self.mask, 1, taps, r, self.H, self.W, 0], outputs=[half])
+                      inputs=[self.target, self.mask, 1, taps, r, self.H, self.W, 0], outputs=[self.warped])
             wp.launch(pyramid_kernels.blur_axis_rgb, dim=P, device=d,
-                      inputs=[half, self.mask, 0, taps, r, self.H, self.W, 1], outputs=[c["target"]])
+                      inputs=[self.warped, self.mask, 0, taps, r, self.H, self.W, 1], outputs=[c["target"]])
         wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
                   inputs=[image, c["taps"], c["radius"], self.H, self.W, 0, 0.0], outputs=[c["scratch"]])
         wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
                   inputs=[c["scratch"], c["taps"], c["radius"], self.H, self.W, 1, COARSE_SUPPORT], outputs=[c["image"]])
-        return c["image"], c["target"], c["ones"]
+        self.weight.fill_(1.0)
+        self._dirty = True
+        return c["image"], c["target"], self.weight
 
     def gauss_newton_step(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta,
                           smoothing, damping, min_explained, max_step, decay=0.0, noise_floor=0.0, gain=False,

@@ -484,7 +484,10 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
             # Coarser levels look further: the FD baseline and the step grow with the node spacing.
             widen = 2.0 ** (config.grid_levels - 1 - _grid_level(config, phase, step))
             delta = min(config.grid_delta * widen, max(config.grid_delta, 0.02 * max(grids.H, grids.W)))
-            blur = config.grid_coarse_blur * delta if widen > 1 else 0.0
+            # Only the alignment phase aligns blurred images: it starts from the warm-up's texture.
+            # A joint phase aligns from the flat start, whose albedo the blurred outline then
+            # "explained" by shifts (Suzanne, clean targets, `deformation`: 104.64 -> 65.84 dB).
+            blur = config.grid_coarse_blur * delta if widen > 1 and phase.name == "alignment" else 0.0
             timed("grid", grids.gauss_newton_step, image, s, w, ycc,
                   int(config.use_uncertainty and config.grid_uncertainty), config.eps_stab,
                   delta, config.grid_smoothing, config.grid_damping, config.grid_min_explained,
