@@ -291,7 +291,9 @@ def test_recentre_moves_rigid_shifts_into_the_cameras(renderer):
     from warptex.synthetic import degrade_textures
 
     flat = degrade_textures(truth, start)
-    config = preset("multiphase", steps=300, maps=("base_color",))
+    # The coarse gate at the grids' own 0.2: at 64 px with 4 nodes a side, the default 0.5 leaves
+    # one view of six unmoved (the benchmark measures the defaults at 128 px).
+    config = preset("multiphase", steps=300, maps=("base_color",), grid_coarse_min_explained=0.2)
     res = optimize(renderer, cams, targets[..., :3], targets[..., 3], config, textures=flat)
     u = disp[:, 0, 0]
     # Measured: at most 0.40 px off in any view at 64 px (the grids' own mean: 0.39 px).
@@ -332,7 +334,7 @@ def test_only_the_alignment_phase_blurs(renderer, monkeypatch):
 
     import inspect
 
-    seen = []
+    seen, gates = [], []
     original = DeformationGrids.gauss_newton_step
     signature = inspect.signature(original)
 
@@ -340,6 +342,7 @@ def test_only_the_alignment_phase_blurs(renderer, monkeypatch):
         bound = signature.bind(self, *args, **kwargs)
         bound.apply_defaults()
         seen.append(bound.arguments["blur_sigma"])
+        gates.append(bound.arguments["min_explained"])
         return original(self, *args, **kwargs)
 
     monkeypatch.setattr(DeformationGrids, "gauss_newton_step", spy)
@@ -347,8 +350,11 @@ def test_only_the_alignment_phase_blurs(renderer, monkeypatch):
     clean = renderer.render_numpy(cams, renderer.textures)
     for name in ("deformation", "single_phase", "multiphase"):
         seen.clear()
+        gates.clear()
         optimize(renderer, cams, clean[..., :3], clean[..., 3], preset(name, steps=40, maps=("base_color",)))
         if name == "multiphase":  # alignment: one step per level, the 3 coarse ones blurred
             assert len(seen) == 4 + 24 and all(b > 0 for b in seen[:3]) and not any(seen[3:]), seen
+            # Blurred, a shift must explain more of a node's residual before the node moves.
+            assert gates[:3] == [0.5] * 3 and set(gates[3:]) == {0.2}, gates
         else:
             assert len(seen) == 40 and not any(seen), (name, max(seen))

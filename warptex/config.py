@@ -87,10 +87,10 @@ class OptimizeConfig:
     alignment phase (multiphase), which starts from the warm-up's texture: joint phases align
     from the flat start, whose albedo the blurred outline read as shifts. Targets without a mask
     or alpha have no outline and keep the sharp images. 0 = sharp images at every level.
-    Measured at 3 against 0 (quick size, CPU, multiphase from flat, recentring off, train PSNR;
-    docs/results/session9/): views rendered 4 px off 16.82 -> 32.75 (bundled), 23.09 -> 38.07
-    (Spot), 35.39 -> 50.85 (Suzanne); elastic 8 px +2.1 / +3.0 / +1.1 dB; clean targets equal,
-    the standard corruption within 0.1 dB. At 1 the bundled asset's 8 px stayed at 15.45."""
+    Measured at 3 against 0 (quick size, CPU, multiphase from flat, recentring off, coarse gate
+    0.2, train PSNR; docs/results/session9/experiments/): views rendered 4 px off 16.82 -> 32.75
+    (bundled), 23.09 -> 38.07 (Spot), 35.39 -> 50.85 (Suzanne); elastic 8 px +2.1 / +3.0 / +1.1
+    dB; clean targets equal. The defaults' rows are in the README's misalignment table."""
     recentre_cameras: tuple[float, ...] = (0.4, 0.7)
     """At these fractions of the steps (the end of the alignment and the middle of the refinement
     with the default phases), each view's mean grid offset moves into its camera's principal
@@ -98,8 +98,16 @@ class OptimizeConfig:
     view's usual error) is then met by a sharp render of the offset view, where the grid alone
     resampled the target bilinearly, blurring it, by the whole shift. Only views whose grid is
     nearly one shift move (optimize.RECENTRE_MAX_SPREAD). Measured on top of grid_coarse_blur
-    (quick size, CPU, multiphase from flat, train PSNR): views rendered 4 px off 32.75 -> 38.10
-    (bundled), 38.07 -> 41.49 (Spot), 50.85 -> 52.88 (Suzanne). () = off (the paper)."""
+    (quick size, CPU, multiphase from flat, coarse gate 0.2, train PSNR): views rendered 4 px
+    off 32.75 -> 38.10 (bundled), 38.07 -> 41.49 (Spot), 50.85 -> 52.88 (Suzanne). () = off (the
+    paper)."""
+    grid_coarse_min_explained: float = 0.5
+    """grid_min_explained at the blurred coarse levels. Blurred, a hallucinated box is a wide
+    blob a shift explains a part of. Measured at 0.5 against 0.2 (quick size, CPU, multiphase,
+    train PSNR, docs/results/session9/experiments/): Suzanne 30% boxes 16.14 -> 17.15 (17.24
+    without the blur), Suzanne standard corruption from the true texture 41.29 -> 42.21 (42.58);
+    views rendered 8 px off 35.04 -> 28.90 (bundled), 40.02 -> 38.19 (Spot), which were 14.81 and
+    14.43 before the blur."""
     grid_smoothing: float = 0.5
     """Smoothness of the Gauss-Newton grids: the fraction of a full relaxation step of the
     Laplacian term per step, in [0, 1] (scale-free; `smoothness` is the Adam path's lambda_reg)."""
@@ -273,6 +281,8 @@ class OptimizeConfig:
             raise WarptexError(f"grid_levels must be >= 1, got {self.grid_levels}")
         if any(not 0.0 < f < 1.0 for f in self.recentre_cameras):
             raise WarptexError(f"recentre_cameras must be fractions of the steps in (0, 1), got {self.recentre_cameras}")
+        if not 0.0 <= self.grid_coarse_min_explained < 1.0:
+            raise WarptexError(f"grid_coarse_min_explained must be in [0, 1), got {self.grid_coarse_min_explained}")
         if not self.grid_coarse_blur >= 0:
             raise WarptexError(f"grid_coarse_blur must be >= 0, got {self.grid_coarse_blur}")
         if len(self.phase_split) != 3 or min(self.phase_split) < 0 or sum(self.phase_split) <= 0:

@@ -488,9 +488,14 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
             # A joint phase aligns from the flat start, whose albedo the blurred outline then
             # "explained" by shifts (Suzanne, clean targets, `deformation`: 104.64 -> 65.84 dB).
             blur = config.grid_coarse_blur * delta if widen > 1 and phase.name == "alignment" else 0.0
+            # Blurred, a hallucinated region is a wide blob a shift explains a part of: the
+            # coarse levels ask a shift to explain more before a node moves.
+            min_explained = config.grid_min_explained
+            if blur > 0:
+                min_explained = max(min_explained, config.grid_coarse_min_explained)
             timed("grid", grids.gauss_newton_step, image, s, w, ycc,
                   int(config.use_uncertainty and config.grid_uncertainty), config.eps_stab,
-                  delta, config.grid_smoothing, config.grid_damping, config.grid_min_explained,
+                  delta, config.grid_smoothing, config.grid_damping, min_explained,
                   config.grid_max_step * widen, config.grid_decay, config.grid_noise_floor,
                   config.grid_gain, blur)
     warped, weight = grids.warp(coverage)
