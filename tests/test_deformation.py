@@ -318,3 +318,25 @@ def test_grids_upload_rgba_targets_and_masks(rng, device):
     bad[0, 1, 2, 1] = np.nan
     bad[1, 0, 0, 3] = np.inf
     assert DeformationGrids(bad, masks, 4, device).nonfinite.numpy().tolist() == [1, 1]
+
+
+def test_offset_moments_and_shift(rng, device):
+    """The per-view mean of the upsampled field over covered pixels (what recentring moves into
+    the camera) equals the dense field's coverage-weighted mean; a constant field has no spread;
+    shift_offsets moves every node."""
+    from warptex.deformation import DeformationGrids
+
+    V, H, W, g = 2, 20, 28, 4
+    grids = DeformationGrids(rng.random((V, H, W, 3)).astype(np.float32), None, g, device)
+    nodes = rng.normal(0.0, 1.5, (V, g, g, 2)).astype(np.float32)
+    grids.offsets.assign(nodes.reshape(-1, 2))
+    coverage = (rng.random((V, H, W)) > 0.4).astype(np.float64)
+    mean, spread = grids.offset_moments(coverage)
+    dense = R.upsample_grid_dense(nodes, H, W)
+    expected = (dense * coverage[..., None]).sum((1, 2)) / coverage.sum((1, 2))[:, None]
+    assert np.allclose(mean, expected, atol=1e-5) and (spread > 0.5).all()
+    grids.shift_offsets(-mean)
+    assert np.allclose(grids.offset_moments(coverage)[0], 0.0, atol=1e-5)
+    grids.offsets.assign(np.tile(np.float32([1.25, -0.5]), (V * g * g, 1)))
+    mean, spread = grids.offset_moments(coverage)
+    assert np.allclose(mean, [[1.25, -0.5]] * V, atol=1e-6) and np.allclose(spread, 0.0, atol=1e-6)
