@@ -56,24 +56,27 @@ def _device_name(device: str) -> str:
 
 
 def run(case, name: str, size: BenchSize, device: str, engine=None, evaluate_in=None, targets=None,
-        progress=False, with_flip=True, keep_result=False, profile=True, start=None, **overrides) -> dict:
+        progress=False, with_flip=True, keep_result=False, profile=True, start=None, masks=None,
+        **overrides) -> dict:
     """Optimize one preset on a case; metrics, timings and peak memory.
 
     engine: the engine optimized through (default the case's); evaluate_in: the engine the result
-    is judged in (default the case's); targets: [V,H,W,3] (default the corrupted ones);
-    start: the starting Textures (default the case's degraded start)."""
+    is judged in (default the case's); targets: [V,H,W,3] (default the corrupted ones), masks
+    [V,H,W] (default the corrupted ones); start: the starting Textures (default the case's
+    degraded start)."""
     config = preset(name, steps=size.steps, texture_lr=size.texture_lr, grid_lr=size.grid_lr,
                     uncertainty_lr=size.uncertainty_lr, grid_size=size.grid_size, lr_decay=size.lr_decay,
                     maps=("base_color",), log_every=10, **overrides)
     engine = engine or case.renderer
     targets = case.targets if targets is None else targets
+    masks = case.masks if masks is None else masks
     start = case.start_textures if start is None else start
     # Warm-up: compile every kernel and cache the G-buffer outside the timed region.
-    optimize(engine, case.train, targets, case.masks, replace(config, steps=2), textures=start)
+    optimize(engine, case.train, targets, masks, replace(config, steps=2), textures=start)
     is_cuda = wp.get_device(device).is_cuda
     wp.synchronize_device(device)
     t0 = time.perf_counter()
-    result = optimize(engine, case.train, targets, case.masks, config, textures=start,
+    result = optimize(engine, case.train, targets, masks, config, textures=start,
                       progress=progress, profile=profile)
     wp.synchronize_device(device)
     wall = time.perf_counter() - t0
@@ -109,8 +112,11 @@ def suite_table1(size, device, asset=None, progress=False, with_flip=True, engin
     rows = [{"method": "start (degraded)", **evaluate(case, case.start_textures, with_flip=with_flip)}]
     for name in TABLE1:
         rows.append(run(case, name, size, device, progress=progress, with_flip=with_flip))
-    oracle = run(case, "multiphase", size, device, targets=case.clean_train[..., :3], progress=progress,
-                 with_flip=with_flip)
+    # Clean targets with their own masks: the corrupted masks are warped with the views, and
+    # since session 9 the coarse alignment follows a target's outline (85.49 -> 51.72 dB with
+    # the warped masks on clean colours).
+    oracle = run(case, "multiphase", size, device, targets=case.clean_train[..., :3], masks=case.clean_train[..., 3],
+                 progress=progress, with_flip=with_flip)
     oracle["method"] = "multiphase, clean targets (oracle)"
     rows.append(oracle)
     return rows, case.corruption
