@@ -162,6 +162,34 @@ def warp_targets(
     warped_weight[p] = sample_target_mask(target_mask, view, height, width, sx, sy) * coverage[p]
 
 
+@wp.kernel(enable_backward=False)
+def shift_field(
+    field: wp.array(dtype=float),  # [P] a per-pixel scalar field (the uncertainty's log-variance)
+    shifts: wp.array(dtype=wp.vec2),  # [V] (dx, dy) pixels its content moves by, per view
+    height: int,
+    width: int,
+    out: wp.array(dtype=float),  # [P] out: field(p - shift), bilinear, clamp to edge
+):
+    """dim = P. Moves each view's field with its rendering when a camera is recentred."""
+    p = wp.tid()
+    view = p / (width * height)
+    sx = float(p % width) - shifts[view][0]
+    sy = float((p / width) % height) - shifts[view][1]
+    x0f = wp.floor(sx)
+    y0f = wp.floor(sy)
+    fx = sx - x0f
+    fy = sy - y0f
+    x0 = wp.clamp(int(x0f), 0, width - 1)
+    x1 = wp.clamp(int(x0f) + 1, 0, width - 1)
+    y0 = wp.clamp(int(y0f), 0, height - 1)
+    y1 = wp.clamp(int(y0f) + 1, 0, height - 1)
+    row0 = (view * height + y0) * width
+    row1 = (view * height + y1) * width
+    top = field[row0 + x0] * (1.0 - fx) + field[row0 + x1] * fx
+    bottom = field[row1 + x0] * (1.0 - fx) + field[row1 + x1] * fx
+    out[p] = top * (1.0 - fy) + bottom * fy
+
+
 @wp.func
 def shifted_loss(
     rendered: wp.vec3,

@@ -71,7 +71,6 @@ def test_rendered_shift_moves_the_view_sharply(case):
     shift, so a point's pixel moves by exactly u and the image is not resampled (an integer
     shift of the camera reproduces the clean render shifted by whole pixels)."""
     import numpy as np
-    from dataclasses import replace
 
     from warptex.failures import shift_cameras
 
@@ -83,6 +82,6 @@ def test_rendered_shift_moves_the_view_sharply(case):
     assert np.allclose(after - before, u[:, None], atol=1e-4)
     tgt, msk, d = bq.rendered_shift(case, 2.0)
     assert np.array_equal(d, disp) and tgt.shape == case.clean_train[..., :3].shape
-    whole = replace(case.train, cx=case.train.cx + 3.0)  # 3 px right: the clean render moved, exactly
+    whole = case.train.shifted(np.tile([3.0, 0.0], (len(case.train), 1)))  # 3 px right: moved exactly
     moved = case.renderer.render_numpy(whole, case.true_textures)
     assert np.allclose(moved[:, :, 3:], case.clean_train[:, :, :-3], atol=1e-5)

@@ -340,3 +340,15 @@ def test_offset_moments_and_shift(rng, device):
     grids.offsets.assign(np.tile(np.float32([1.25, -0.5]), (V * g * g, 1)))
     mean, spread = grids.offset_moments(coverage)
     assert np.allclose(mean, [[1.25, -0.5]] * V, atol=1e-6) and np.allclose(spread, 0.0, atol=1e-6)
+
+
+def test_shift_field_matches_reference(rng, device):
+    V, H, W = 3, 9, 14
+    field = rng.normal(size=(V, H, W))
+    shifts = np.array([[1.3, -0.4], [-2.75, 2.2], [0.0, 0.0]])
+    out = wp.empty(V * H * W, dtype=float, device=device)
+    wp.launch(K.shift_field, dim=V * H * W, device=device,
+              inputs=[_arr(field, float, device), _arr(shifts, wp.vec2, device), H, W], outputs=[out])
+    got = out.numpy().reshape(V, H, W)
+    assert np.allclose(got, R.shift_field(field, shifts), atol=1e-5)
+    assert np.allclose(got[2], field[2], atol=1e-6)

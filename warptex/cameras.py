@@ -154,6 +154,13 @@ class Cameras:
         w2c = np.linalg.inv(self.camera_to_world.astype(np.float64))
         return (self.projection_matrices().astype(np.float64) @ w2c).astype(np.float32)
 
+    def shifted(self, shift) -> Cameras:
+        """Same views with each principal point moved by `shift` [V,2] pixels (x right, y down):
+        every view's image content moves by exactly that, with no resampling."""
+        shift = np.asarray(shift, np.float64)
+        return Cameras(self.camera_to_world.copy(), self.fx, self.fy, self.cx + shift[:, 0], self.cy + shift[:, 1],
+                       self.width, self.height, self.near, self.far)
+
     def scaled(self, factor: float) -> Cameras:
         """Same views at `factor` times the resolution (2 for 2x2 supersampling).
 

@@ -41,12 +41,9 @@ def shift_cameras(cameras, shift_px: float, seed: int = 0):
     point instead of resampling its image: a render through the returned cameras is the view
     offset by u with no resampling blur (a generative target that is off by a few pixels is a
     sharp image, not a bilinear resample of one). Returns (cameras, displacements [V,H,W,2])."""
-    from dataclasses import replace
-
     H, W = cameras.height, cameras.width
     disp = np.stack([rigid_shift(H, W, shift_px, np.random.default_rng([seed, v, 7])) for v in range(len(cameras))])
-    u = disp[:, 0, 0].astype(np.float64)  # content moves by +u: the principal point moves with it
-    return replace(cameras, cx=cameras.cx + u[:, 0], cy=cameras.cy + u[:, 1]), disp
+    return cameras.shifted(disp[:, 0, 0]), disp  # content moves by +u: the principal point with it
 
 
 def hallucinate(image: np.ndarray, mask: np.ndarray, fraction: float, mode: str, rng: np.random.Generator,

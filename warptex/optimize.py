@@ -23,6 +23,7 @@ from .estimator import FiniteDifferenceEstimator, PixelLoss
 from .adam import Adam
 from .colour import ViewColourTransforms
 from .deformation import DeformationGrids
+from .kernels.deformation import shift_field
 from .kernels.elementwise import channel_leak, fill_per_view
 from .kernels.loss import pixel_log_variance
 from .textures import MAP_NAMES, MAP_RANGE, Textures
@@ -153,7 +154,6 @@ class _ViewBatch:
                                                      config.colour_min_cross_gain)
         self.image = None
         self.camera_shift = np.zeros((V, 2))  # pixels the principal points moved (recentre)
-        self.estimator_kind = config.estimator
 
     def recentre(self, engine, layouts, device) -> bool:
         """Move the mean grid offset of each view that is off as a whole into its camera
@@ -175,25 +175,23 @@ class _ViewBatch:
         the pair (camera, grid) aligns the target as before, but the part the camera carries is
         rendered sharp instead of resampled from the target. The uv map (and with `estimator`
         the estimator built on it) follows the new cameras."""
-        from dataclasses import replace
-
-        from scipy import ndimage
-
-        V, H, W = len(self.cameras), self.cameras.height, self.cameras.width
-        c = self.cameras
-        self.cameras = replace(c, cx=c.cx + shift[:, 0], cy=c.cy + shift[:, 1])
+        H, W = self.cameras.height, self.cameras.width
+        self.cameras = self.cameras.shifted(shift)
         self.camera_shift = self.camera_shift + shift
         self.grids.shift_offsets(-shift)
         # The uncertainty belongs to the content at a pixel, which moved with the rendering.
-        s = self.s.numpy().reshape(V, H, W)
-        moved = np.stack([ndimage.shift(s[v], (shift[v, 1], shift[v, 0]), order=1, mode="nearest") for v in range(V)])
-        self.s.assign(np.ascontiguousarray(moved.reshape(-1), np.float32))
+        moved = wp.empty_like(self.s)
+        wp.launch(shift_field, dim=self.P, device=device,
+                  inputs=[self.s, wp.array(np.asarray(shift, np.float32), dtype=wp.vec2, device=device), H, W],
+                  outputs=[moved])
+        wp.copy(self.s, moved)  # in place: the uncertainty's Adam holds this array
         uvm = engine.uv_map(self.cameras)
         self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
         self.grids.mark_dirty()
         if estimator:
             response = self.estimator.channel_response
-            self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device, estimator=self.estimator_kind)
+            kind = "sampled" if self.estimator.sampled else "texel"
+            self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device, estimator=kind)
             self.estimator.channel_response = dict(response)
 
 

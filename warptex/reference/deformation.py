@@ -239,3 +239,12 @@ def blur_views(images, taps, mask=None, support=0.0):
     if support > 0:
         out[..., 3] = np.where(out[..., 3] > support, 1.0, 0.0)
     return out
+
+
+def shift_field(field, shifts):
+    """Reference of kernels/deformation.shift_field: each view of `field` [V,H,W] with its content
+    moved by shifts[v] = (dx, dy) pixels, bilinear, clamp to edge."""
+    from scipy.ndimage import shift
+
+    return np.stack([shift(np.asarray(f, np.float64), (s[1], s[0]), order=1, mode="nearest")
+                     for f, s in zip(field, np.asarray(shifts, np.float64))])
