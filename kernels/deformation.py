@@ -73,21 +73,28 @@ def upsample_grid(grids: wp.array(dtype=wp.vec2), view: int, g: int, height: int
 
 
 @wp.func
+def clamped_corners(view: int, height: int, width: int, sx: float, sy: float) -> wp.vec4i:
+    """Flat indices (top-left, top-right, bottom-left, bottom-right) of the 4 pixels around the
+    continuous pixel coordinate (sx, sy) of `view`, clamped to the image (texel centres at
+    integers); the bilinear weights are the fractional parts of sx and sy."""
+    x0f = wp.floor(sx)
+    y0f = wp.floor(sy)
+    x0 = wp.clamp(int(x0f), 0, width - 1)
+    x1 = wp.clamp(int(x0f) + 1, 0, width - 1)
+    row0 = (view * height + wp.clamp(int(y0f), 0, height - 1)) * width
+    row1 = (view * height + wp.clamp(int(y0f) + 1, 0, height - 1)) * width
+    return wp.vec4i(row0 + x0, row0 + x1, row1 + x0, row1 + x1)
+
+
+@wp.func
 def sample_target_rgb(target_rgb: wp.array(dtype=wp.vec3), view: int, height: int, width: int, sx: float, sy: float) -> wp.vec3:
     """Bilinear, clamp-to-edge sample of the target at continuous pixel coordinate (sx, sy), texel
     centres at integers (i.e. sx = x + dx for pixel x shifted by dx)."""
-    x0f = wp.floor(sx)
-    y0f = wp.floor(sy)
-    fx = sx - x0f
-    fy = sy - y0f
-    x0 = wp.clamp(int(x0f), 0, width - 1)
-    x1 = wp.clamp(int(x0f) + 1, 0, width - 1)
-    y0 = wp.clamp(int(y0f), 0, height - 1)
-    y1 = wp.clamp(int(y0f) + 1, 0, height - 1)
-    row0 = (view * height + y0) * width
-    row1 = (view * height + y1) * width
-    top = target_rgb[row0 + x0] * (1.0 - fx) + target_rgb[row0 + x1] * fx
-    bottom = target_rgb[row1 + x0] * (1.0 - fx) + target_rgb[row1 + x1] * fx
+    c = clamped_corners(view, height, width, sx, sy)
+    fx = sx - wp.floor(sx)
+    fy = sy - wp.floor(sy)
+    top = target_rgb[c[0]] * (1.0 - fx) + target_rgb[c[1]] * fx
+    bottom = target_rgb[c[2]] * (1.0 - fx) + target_rgb[c[3]] * fx
     return top * (1.0 - fy) + bottom * fy
 
 
@@ -175,18 +182,11 @@ def shift_field(
     view = p / (width * height)
     sx = float(p % width) - shifts[view][0]
     sy = float((p / width) % height) - shifts[view][1]
-    x0f = wp.floor(sx)
-    y0f = wp.floor(sy)
-    fx = sx - x0f
-    fy = sy - y0f
-    x0 = wp.clamp(int(x0f), 0, width - 1)
-    x1 = wp.clamp(int(x0f) + 1, 0, width - 1)
-    y0 = wp.clamp(int(y0f), 0, height - 1)
-    y1 = wp.clamp(int(y0f) + 1, 0, height - 1)
-    row0 = (view * height + y0) * width
-    row1 = (view * height + y1) * width
-    top = field[row0 + x0] * (1.0 - fx) + field[row0 + x1] * fx
-    bottom = field[row1 + x0] * (1.0 - fx) + field[row1 + x1] * fx
+    c = clamped_corners(view, height, width, sx, sy)
+    fx = sx - wp.floor(sx)
+    fy = sy - wp.floor(sy)
+    top = field[c[0]] * (1.0 - fx) + field[c[1]] * fx
+    bottom = field[c[2]] * (1.0 - fx) + field[c[3]] * fx
     out[p] = top * (1.0 - fy) + bottom * fy
 
 
