@@ -116,9 +116,10 @@ def test_stage_names_and_byte_model():
     import warptex.kernels.deformation as D
     import warptex.kernels.footprint as F
     import warptex.kernels.perturb as PT
+    import warptex.kernels.pyramid as PY
     import warptex.kernels.sampled as SA
     import warptex.kernels.scatter as S
-    for module in (F, S, SA, PT, D, C):
+    for module in (F, S, SA, PT, D, C, PY):
         for name in dir(module):
             obj = getattr(module, name)
             if isinstance(obj, wp.Kernel) and name not in ("footprint_count", "footprint_fill", "footprint_lod"):
