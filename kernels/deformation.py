@@ -170,18 +170,21 @@ def warp_targets(
 
 
 @wp.kernel(enable_backward=False)
-def shift_field(
+def move_field(
     field: wp.array(dtype=float),  # [P] a per-pixel scalar field (the uncertainty's log-variance)
-    shifts: wp.array(dtype=wp.vec2),  # [V] (dx, dy) pixels its content moves by, per view
+    linear: wp.array(dtype=wp.mat22),  # [V] with `offset`: where the content now at pixel q was,
+    offset: wp.array(dtype=wp.vec2),  # [V]   linear q + offset (pixel indices, x right, y down)
     height: int,
     width: int,
-    out: wp.array(dtype=float),  # [P] out: field(p - shift), bilinear, clamp to edge
+    out: wp.array(dtype=float),  # [P] out: field(linear q + offset), bilinear, clamp to edge
 ):
-    """dim = P. Moves each view's field with its rendering when a camera is recentred."""
+    """dim = P. Carries each view's field with its rendering when its camera is reframed."""
     p = wp.tid()
     view = p / (width * height)
-    sx = float(p % width) - shifts[view][0]
-    sy = float((p / width) % height) - shifts[view][1]
+    q = wp.vec2(float(p % width), float((p / width) % height))
+    source = wp.mul(linear[view], q) + offset[view]
+    sx = source[0]
+    sy = source[1]
     c = clamped_corners(view, height, width, sx, sy)
     fx = sx - wp.floor(sx)
     fy = sy - wp.floor(sy)

@@ -85,3 +85,30 @@ def test_rendered_shift_moves_the_view_sharply(case):
     whole = case.train.shifted(np.tile([3.0, 0.0], (len(case.train), 1)))  # 3 px right: moved exactly
     moved = case.renderer.render_numpy(whole, case.true_textures)
     assert np.allclose(moved[:, :, 3:], case.clean_train[:, :, :-3], atol=1e-5)
+
+
+@pytest.mark.parametrize("kind", ["zoom", "roll"])
+def test_framed_views_move_the_outline_by_the_asked_pixels(case, kind):
+    """The zoom and roll rows' targets: each view rendered through a reframed camera, its
+    displacement the similarity about the principal point, reaching `px` at the object's
+    farthest pixel; points of the asset land where the displacement says."""
+    import numpy as np
+
+    from warptex.failures import frame_cameras
+
+    masks = case.clean_train[..., 3]
+    cams, disp = frame_cameras(case.train, masks, kind, 3.0)
+    on = masks > 0.5
+    for v in range(len(cams)):
+        assert abs(np.linalg.norm(disp[v][on[v]], axis=-1).max() - 3.0) < 1e-3
+    points = case.renderer.scene.positions[:5]
+    before, after = case.train.project(points)[0], cams.project(points)[0]
+    A = case.train.image_map(cams)
+    mapped = np.einsum("vij,vnj->vni", A[:, :, :2], before - 0.5) + A[:, None, :, 2] + 0.5
+    assert np.allclose(mapped, after, atol=1e-3)
+    tgt, msk, d = bq.rendered_framing(case, kind, 3.0)
+    assert np.array_equal(d, disp) and tgt.shape == case.clean_train[..., :3].shape
+    if kind == "zoom":
+        assert not np.allclose(cams.fx, case.train.fx)
+    else:
+        assert np.allclose(cams.fx, case.train.fx) and not np.allclose(cams.camera_to_world, case.train.camera_to_world)

@@ -108,6 +108,29 @@ def test_scaled_keeps_the_image_content(rng):
     assert (half.width, half.height) == (32, 24)
 
 
+def test_reframed_moves_content_by_a_similarity_about_the_principal_point(rng):
+    """A point at pixel x lands at c + shift + zoom R(roll) (x - c) (y down, roll clockwise on
+    screen), and image_map is that affine map, with pixel centres at integers."""
+    cameras = random_batch(rng)
+    cameras.fy[:] = cameras.fx  # the similarity is a rotation on screen for square pixels
+    V = len(cameras)
+    shift, zoom, roll = rng.normal(size=(V, 2)), 1 + 0.05 * rng.normal(size=V), 0.1 * rng.normal(size=V)
+    moved = cameras.reframed(shift, zoom, roll)
+    np.testing.assert_allclose(moved.centers(), cameras.centers(), atol=1e-6)
+    points = rng.normal(size=(40, 3))
+    before, after = cameras.project(points)[0].astype(np.float64), moved.project(points)[0].astype(np.float64)
+    c = np.stack([cameras.cx, cameras.cy], 1)[:, None].astype(np.float64)
+    turn = np.stack([np.stack([np.cos(roll), -np.sin(roll)], -1), np.stack([np.sin(roll), np.cos(roll)], -1)], 1)
+    expected = c + shift[:, None] + zoom[:, None, None] * np.einsum("vij,vnj->vni", turn, before - c)
+    np.testing.assert_allclose(after, expected, atol=2e-3)
+    m = cameras.image_map(moved)
+    mapped = np.einsum("vij,vnj->vni", m[:, :, :2], before - 0.5) + m[:, None, :, 2] + 0.5
+    np.testing.assert_allclose(mapped, after, atol=2e-3)
+    np.testing.assert_allclose(cameras.image_map(cameras), np.broadcast_to(np.eye(2, 3), (V, 2, 3)), atol=1e-9)
+    with pytest.raises(WarptexError, match="zoom"):
+        cameras.reframed(zoom=0.0)
+
+
 @pytest.mark.parametrize("change, message", [
     (dict(camera_to_world=np.zeros((2, 3, 4))), "shape"),
     (dict(camera_to_world=np.full((1, 4, 4), np.nan)), "NaN"),

@@ -187,6 +187,7 @@ def test_optimize_writes_every_output(dataset, tmp_path, capsys):
         assert npz["grids"].shape[0] == VIEWS and npz["grids"].shape[-1] == 2
         assert npz["uncertainty"].shape == (VIEWS, SIZE, SIZE)
         assert npz["camera_shifts"].shape == (VIEWS, 2)
+        assert npz["camera_zooms"].shape == (VIEWS,) and npz["camera_rolls"].shape == (VIEWS,)
     assert optimized.dtype == np.float32 and optimized.shape == (256, 256, 3)
     assert not np.array_equal(optimized, default_scene().materials[0].base_color)
     report = (out / "report.html").read_text()
@@ -435,5 +436,7 @@ def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
         return real(*args, **kwargs)
 
     monkeypatch.setattr(opt, "optimize", spy)
-    assert main(optimize_argv(dataset / "transforms.json", tmp_path / "out", "--inlier-quantile", "0.25", steps=1)) == 0
+    assert main(optimize_argv(dataset / "transforms.json", tmp_path / "out", "--inlier-quantile", "0.25",
+                              "--reframe", "similarity", steps=1)) == 0
     assert seen["config"].inlier_quantile == 0.25 and seen["config"].colour_robust_quantile == 0.25
+    assert seen["config"].reframe_silhouettes == "similarity"

@@ -320,35 +320,19 @@ def test_grids_upload_rgba_targets_and_masks(rng, device):
     assert DeformationGrids(bad, masks, 4, device).nonfinite.numpy().tolist() == [1, 1]
 
 
-def test_offset_moments_and_shift(rng, device):
-    """The per-view mean of the upsampled field over covered pixels (what recentring moves into
-    the camera) equals the dense field's coverage-weighted mean; a constant field has no spread;
-    shift_offsets moves every node."""
-    from warptex.deformation import DeformationGrids
-
-    V, H, W, g = 2, 20, 28, 4
-    grids = DeformationGrids(rng.random((V, H, W, 3)).astype(np.float32), None, g, device)
-    nodes = rng.normal(0.0, 1.5, (V, g, g, 2)).astype(np.float32)
-    grids.offsets.assign(nodes.reshape(-1, 2))
-    coverage = (rng.random((V, H, W)) > 0.4).astype(np.float64)
-    mean, spread = grids.offset_moments(coverage)
-    dense = R.upsample_grid_dense(nodes, H, W)
-    expected = (dense * coverage[..., None]).sum((1, 2)) / coverage.sum((1, 2))[:, None]
-    assert np.allclose(mean, expected, atol=1e-5) and (spread > 0.5).all()
-    grids.shift_offsets(-mean)
-    assert np.allclose(grids.offset_moments(coverage)[0], 0.0, atol=1e-5)
-    grids.offsets.assign(np.tile(np.float32([1.25, -0.5]), (V * g * g, 1)))
-    mean, spread = grids.offset_moments(coverage)
-    assert np.allclose(mean, [[1.25, -0.5]] * V, atol=1e-6) and np.allclose(spread, 0.0, atol=1e-6)
-
-
-def test_shift_field_matches_reference(rng, device):
-    V, H, W = 3, 9, 14
+def test_move_field_matches_reference(rng, device):
+    """The uncertainty's move when a camera is reframed: shifts, a zoom and a turn about a point,
+    and the identity (exact)."""
+    V, H, W = 4, 9, 14
     field = rng.normal(size=(V, H, W))
-    shifts = np.array([[1.3, -0.4], [-2.75, 2.2], [0.0, 0.0]])
+    turn = 0.2
+    maps = np.array([[[1, 0, -1.3], [0, 1, 0.4]], [[1, 0, 2.75], [0, 1, -2.2]],
+                     [[1.1 * np.cos(turn), -1.1 * np.sin(turn), 0.5], [1.1 * np.sin(turn), 1.1 * np.cos(turn), -1.0]],
+                     [[1, 0, 0], [0, 1, 0]]], np.float64)
     out = wp.empty(V * H * W, dtype=float, device=device)
-    wp.launch(K.shift_field, dim=V * H * W, device=device,
-              inputs=[_arr(field, float, device), _arr(shifts, wp.vec2, device), H, W], outputs=[out])
+    wp.launch(K.move_field, dim=V * H * W, device=device,
+              inputs=[_arr(field, float, device), _arr(maps[:, :, :2], wp.mat22, device),
+                      _arr(maps[:, :, 2], wp.vec2, device), H, W], outputs=[out])
     got = out.numpy().reshape(V, H, W)
-    assert np.allclose(got, R.shift_field(field, shifts), atol=1e-5)
-    assert np.allclose(got[2], field[2], atol=1e-6)
+    assert np.allclose(got, R.move_field(field, maps), atol=1e-5)
+    assert np.array_equal(got[3], field[3].astype(np.float32))

@@ -293,7 +293,9 @@ def test_recentre_moves_rigid_shifts_into_the_cameras(renderer):
     flat = degrade_textures(truth, start)
     # The coarse gate at the grids' own 0.2: at 64 px with 4 nodes a side, the default 0.5 leaves
     # one view of six unmoved (the benchmark measures the defaults at 128 px).
-    config = preset("multiphase", steps=300, maps=("base_color",), grid_coarse_min_explained=0.2)
+    # The silhouettes off: they would take the shift before the first step (the next test).
+    config = preset("multiphase", steps=300, maps=("base_color",), grid_coarse_min_explained=0.2,
+                    reframe_silhouettes="off")
     res = optimize(renderer, cams, targets[..., :3], targets[..., 3], config, textures=flat)
     u = disp[:, 0, 0]
     # Measured: at most 0.40 px off in any view at 64 px (the grids' own mean: 0.39 px).
@@ -314,9 +316,44 @@ def test_recentre_moves_rigid_shifts_into_the_cameras(renderer):
     a = optimize(renderer, cams, clean[..., :3], clean[..., 3], preset("multiphase", steps=30, maps=("base_color",)),
                  textures=flat)
     b = optimize(renderer, cams, clean[..., :3], clean[..., 3],
-                 preset("multiphase", steps=30, maps=("base_color",), recentre_cameras=()), textures=flat)
-    assert not a.camera_shifts.any()
+                 preset("multiphase", steps=30, maps=("base_color",), recentre_cameras=(), reframe_silhouettes="off"),
+                 textures=flat)
+    assert not a.camera_shifts.any() and (a.camera_zooms == 1).all() and not a.camera_rolls.any()
     np.testing.assert_array_equal(a.textures["base_color"], b.textures["base_color"])
+
+
+@pytest.mark.parametrize("kind", ["shift", "zoom"])
+def test_silhouettes_reframe_views_drawn_off_their_cameras(renderer, kind):
+    """Targets drawn 3 px off their cameras (a shift with the default reframing, or a zoom that
+    moves the outline's farthest pixel by 3 px with "similarity"), sharp: before the first step
+    each camera takes the reframing that matches the silhouettes, so the texture fits aligned
+    renders throughout; the result reports it. Measured (64 px, 300 steps): shift 46.2 dB
+    against 33.2 with recentring alone; zoom 48.4 against 17.9."""
+    from warptex.failures import frame_cameras, shift_cameras
+    from warptex.synthetic import degrade_textures
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 6, 64, 64)
+    truth = renderer.textures
+    if kind == "shift":
+        moved, _ = shift_cameras(cams, 3.0)
+    else:
+        moved, _ = frame_cameras(cams, renderer.render_numpy(cams, truth)[..., 3], "zoom", 3.0)
+    targets = renderer.render_numpy(moved, truth)
+    flat = degrade_textures(truth, DegradeConfig(maps=("base_color",), flat=True))
+    config = preset("multiphase", steps=300, maps=("base_color",),
+                    reframe_silhouettes="shift" if kind == "shift" else "similarity")
+    res = optimize(renderer, cams, targets[..., :3], targets[..., 3], config, textures=flat)
+    off = optimize(renderer, cams, targets[..., :3], targets[..., 3], replace_config(config, reframe_silhouettes="off"),
+                   textures=flat)
+
+    def train_psnr(textures):
+        img = renderer.render_numpy(moved, textures)
+        return psnr(img[..., :3], targets[..., :3], targets[..., 3])
+
+    assert train_psnr(res.textures) > max(train_psnr(off.textures) + 8.0, 40.0)
+    true_shift = np.stack([moved.cx - cams.cx, moved.cy - cams.cy], 1)
+    assert np.abs(res.camera_shifts - true_shift).max() < 0.3, (res.camera_shifts, true_shift)
+    assert np.abs(res.camera_zooms - moved.fx / cams.fx).max() < 0.005, (res.camera_zooms, moved.fx / cams.fx)
 
 
 def replace_config(config, **changes):

@@ -16,7 +16,7 @@ import numpy as np
 
 from .config import inlier_quantiles, preset
 from .corrupt import CorruptionConfig, apply_displacement, corrupt_views
-from .failures import colour_shift, hallucinate, shift_cameras
+from .failures import frame_cameras, colour_shift, hallucinate, shift_cameras
 from .optimize import optimize
 from .synthetic import DegradeConfig, SyntheticCase, degrade_textures, evaluate
 from .textures import Textures
@@ -190,18 +190,33 @@ def rendered_shift(case, px: float):
     return images[..., :3].copy(), images[..., 3].copy(), disp
 
 
-def suite_misalign(case, shifts=(2, 4, 8), **_):
-    """Misalignment only: elastic warps and rigid shifts of 2, 4 and 8 px; uncertainty-only
-    against multiphase, the share of the displacement the grids recovered, and the clean run."""
+def rendered_framing(case, kind: str, px: float):
+    """The clean training views rendered zoomed or turned about their principal points
+    (failures.frame_cameras), sharp, the object's farthest pixel `px` pixels off. Returns
+    (targets, masks, displacements)."""
+    cameras, disp = frame_cameras(case.train, case.clean_train[..., 3], kind, px)
+    images = case.renderer.render_numpy(cameras, case.true_textures)
+    return images[..., :3].copy(), images[..., 3].copy(), disp
+
+
+MISALIGNMENTS = ("elastic", "rigid", "zoom", "roll")
+
+
+def suite_misalign(case, shifts=(2, 4, 8), kinds=MISALIGNMENTS, **_):
+    """Misalignment only: elastic warps, and views drawn off their cameras (rendered sharp:
+    shifted, zoomed or turned), 2, 4 and 8 px; uncertainty-only against multiphase, the share of
+    the displacement the grids and cameras recovered, and the clean run."""
     rows = [fit(case, "multiphase", label="multiphase, clean targets")]
-    for kind in ("elastic", "rigid"):
+    for kind in kinds:
         for px in shifts:
             if kind == "elastic":
                 c = corrupt_views(case.clean_train[..., :3], case.clean_train[..., 3],
                                   CorruptionConfig(seed=0, amplitude_px=px, amplitude_jitter=0.0, box_count_range=(0, 0)))
                 tgt, msk, disp = c.corrupted, c.masks, c.displacements
-            else:
+            elif kind == "rigid":
                 tgt, msk, disp = rendered_shift(case, px)
+            else:
+                tgt, msk, disp = rendered_framing(case, kind, px)
             for method in ("uncertainty", "multiphase"):
                 row = fit(case, method, tgt, msk, displacement=disp, label=f"{method}, {kind} {px} px")
                 row.update(kind=kind, shift_px=px)

@@ -161,6 +161,51 @@ class Cameras:
         return Cameras(self.camera_to_world.copy(), self.fx, self.fy, self.cx + shift[:, 0], self.cy + shift[:, 1],
                        self.width, self.height, self.near, self.far)
 
+    def reframed(self, shift=None, zoom=None, roll=None) -> Cameras:
+        """Same camera centres, each view's image moved by a similarity about its principal
+        point: content at pixel x lands at c + shift + zoom * R(roll) (x - c) (for fx = fy; c the
+        principal point). `shift` [V,2] pixels moves the principal point, `zoom` [V] multiplies
+        both focal lengths, `roll` [V] radians turns the camera about its viewing axis (positive
+        turns the content clockwise on screen, y down). No resampling: a render through the
+        result is the view reframed sharp, as a generative model that framed the object a little
+        differently draws it."""
+        V = len(self)
+        shift = np.zeros((V, 2)) if shift is None else np.asarray(shift, np.float64).reshape(V, 2)
+        zoom = np.ones(V) if zoom is None else np.broadcast_to(np.asarray(zoom, np.float64), (V,))
+        roll = np.zeros(V) if roll is None else np.broadcast_to(np.asarray(roll, np.float64), (V,))
+        if not (np.all(np.isfinite(zoom)) and np.all(zoom > 0)):
+            raise WarptexError(f"zoom must be positive and finite, got {zoom.min():g}")
+        turn = np.repeat(np.eye(4)[None], V, 0)
+        # The camera turned by +roll about its z axis (counter-clockwise, y up in camera space)
+        # sees the content turned the other way: clockwise on screen, where y points down.
+        c, s = np.cos(roll), np.sin(roll)
+        turn[:, 0, 0], turn[:, 0, 1], turn[:, 1, 0], turn[:, 1, 1] = c, -s, s, c
+        matrices = self.camera_to_world.astype(np.float64) @ turn
+        return Cameras(matrices, self.fx * zoom, self.fy * zoom, self.cx + shift[:, 0], self.cy + shift[:, 1],
+                       self.width, self.height, self.near, self.far)
+
+    def image_map(self, other: Cameras) -> np.ndarray:
+        """[V,2,3] float64: where content at pixel index x (pixel centres at integers) under these
+        cameras lands under `other`, x' = A x + b, exact when the two share camera centres (the
+        cameras differ by intrinsics and a rotation, as `reframed` makes them)."""
+        if len(other) != len(self):
+            raise WarptexError(f"image_map needs as many views: {len(self)} against {len(other)}")
+        corners = np.array([[0.0, 0.0], [self.width, 0.0], [0.0, self.height]])
+        # Rays through the three pixels in this camera's space, then in the other's.
+        rays = np.stack([(corners[None, :, 0] + 0.5 - self.cx[:, None].astype(np.float64)) / self.fx[:, None],
+                         -(corners[None, :, 1] + 0.5 - self.cy[:, None].astype(np.float64)) / self.fy[:, None],
+                         -np.ones((len(self), 3))], axis=-1)
+        relative = np.linalg.inv(other.camera_to_world[:, :3, :3].astype(np.float64)) @ \
+            self.camera_to_world[:, :3, :3].astype(np.float64)
+        seen = np.einsum("vij,vnj->vni", relative, rays)
+        depth = -seen[..., 2]
+        px = other.cx[:, None] + other.fx[:, None] * seen[..., 0] / depth - 0.5
+        py = other.cy[:, None] - other.fy[:, None] * seen[..., 1] / depth - 0.5
+        # Solve [x y 1] for the three correspondences.
+        basis = np.concatenate([corners, np.ones((3, 1))], axis=1)
+        solve = np.linalg.inv(basis)
+        return np.stack([solve @ px[..., None], solve @ py[..., None]], axis=1)[..., 0]
+
     def scaled(self, factor: float) -> Cameras:
         """Same views at `factor` times the resolution (2 for 2x2 supersampling).
 

@@ -18,7 +18,7 @@ from .errors import WarptexError
 ESTIMATORS = ("sampled", "texel")
 """The finite-difference estimators (warptex/estimator.py; `OptimizeConfig.estimator`)."""
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
-PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(),
+PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(), reframe_silhouettes="off",
              inlier_threshold=0.0,
              color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False)
 """The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
@@ -101,6 +101,15 @@ class OptimizeConfig:
     (quick size, CPU, multiphase from flat, coarse gate 0.2, train PSNR): views rendered 4 px
     off 32.75 -> 38.10 (bundled), 38.07 -> 41.49 (Spot), 50.85 -> 52.88 (Suzanne). () = off (the
     paper)."""
+    reframe_silhouettes: str = "shift"
+    """Before the first step, each view whose target silhouette (mask or alpha) is the rendered
+    one moved as a whole gets that move in its camera (warptex/reframe.fit_silhouettes: the
+    silhouettes' moments, a few rounds). "shift": the principal point takes the centroids'
+    offset; "similarity": a zoom and a roll about the principal point too, for exact masks only
+    (an eroded matte reads as a zoom); "off". The texture then fits sharp, aligned renders from
+    the first step, and the grids only refine. Views whose mismatch the move does not clearly
+    explain (an elastic warp, another shape) stay. Deformation presets only; off in the paper
+    preset."""
     grid_coarse_min_explained: float = 0.5
     """grid_min_explained at the blurred coarse levels. Blurred, a hallucinated box is a wide
     blob a shift explains a part of. Measured at 0.5 against 0.2 (quick size, CPU, multiphase,
@@ -279,6 +288,8 @@ class OptimizeConfig:
             raise WarptexError(f"grid_solver must be 'gauss_newton' or 'adam', got {self.grid_solver!r}")
         if self.grid_levels < 1:
             raise WarptexError(f"grid_levels must be >= 1, got {self.grid_levels}")
+        if self.reframe_silhouettes not in ("shift", "similarity", "off"):
+            raise WarptexError(f"reframe_silhouettes must be shift, similarity or off, got {self.reframe_silhouettes!r}")
         if any(not 0.0 < f < 1.0 for f in self.recentre_cameras):
             raise WarptexError(f"recentre_cameras must be fractions of the steps in (0, 1), got {self.recentre_cameras}")
         if not 0.0 <= self.grid_coarse_min_explained < 1.0:

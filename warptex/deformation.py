@@ -229,23 +229,9 @@ class DeformationGrids:
         self._band_upper = self._band_lower = self._smooth_gradient = None
         self._coarse = None
 
-    def offset_moments(self, coverage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(mean [V,2], spread [V]) of each view's offset field over its pixels with weights
-        `coverage` [V,H,W], the spread the RMS distance from the mean. Taken over the nodes,
-        each weighted by the coverage its bilinear weights gather (the field is bilinear in
-        them, so the mean is exact)."""
-        ay, ax = _axis_weights(self.H, self.g), _axis_weights(self.W, self.g)
-        w = np.einsum("hi,vhw,wj->vij", ay, np.asarray(coverage, np.float64), ax, optimize=True)
-        total = np.maximum(w.sum((1, 2)), 1e-12)
-        offsets = self.offsets_numpy().astype(np.float64)
-        mean = (offsets * w[..., None]).sum((1, 2)) / total[:, None]
-        spread = np.sqrt((((offsets - mean[:, None, None]) ** 2).sum(-1) * w).sum((1, 2)) / total)
-        return mean, spread
-
-    def shift_offsets(self, delta: np.ndarray) -> None:
-        """Add `delta` [V,2] (target pixels) to every node of each view."""
-        moved = self.offsets_numpy() + np.asarray(delta, np.float32)[:, None, None, :]
-        self.offsets.assign(np.ascontiguousarray(moved.reshape(-1, 2), np.float32))
+    def assign_offsets(self, offsets: np.ndarray) -> None:
+        """Set every node's offset from offsets [V,g,g,2] (target pixels)."""
+        self.offsets.assign(np.ascontiguousarray(np.asarray(offsets, np.float32).reshape(-1, 2)))
         self._dirty = True
 
     def offsets_numpy(self) -> np.ndarray:

@@ -1,5 +1,6 @@
 """What generative targets really do wrong, as seeded corruptions of clean renders (the quality
-benchmark's cases, `warptex bench --suite misalign|hallucinate|colour`): a rigid shift per view,
+benchmark's cases, `warptex bench --suite misalign|hallucinate|colour`): a rigid shift per view
+(resampled, or rendered through a moved camera), a view drawn zoomed or turned (rendered),
 hallucinated regions covering a chosen fraction of the object (opaque boxes, or plausible
 texture: another region of the same view pasted in), and whole-view colour casts (hue, exposure,
 white balance). warptex/corrupt.py has the paper's protocol (elastic warp + boxes).
@@ -44,6 +45,37 @@ def shift_cameras(cameras, shift_px: float, seed: int = 0):
     H, W = cameras.height, cameras.width
     disp = np.stack([rigid_shift(H, W, shift_px, np.random.default_rng([seed, v, 7])) for v in range(len(cameras))])
     return cameras.shifted(disp[:, 0, 0]), disp  # content moves by +u: the principal point with it
+
+
+FRAMINGS = ("zoom", "roll")
+
+
+def frame_cameras(cameras, masks: np.ndarray, kind: str, px: float, seed: int = 0):
+    """Each view drawn at another scale ('zoom') or turned in its image plane ('roll') about its
+    principal point, rendered sharp through reframed cameras (Cameras.reframed), as a generative
+    model that frames the object a little differently per view draws it. The object's farthest
+    pixel (masks [V,H,W] > 0.5) moves by `px`, zooming in or out, turning either way, drawn per
+    view. Returns (cameras, displacements [V,H,W,2], content moves by +u)."""
+    if kind not in FRAMINGS:
+        raise WarptexError(f"framing must be one of {', '.join(FRAMINGS)}, got {kind!r}")
+    V, H, W = len(cameras), cameras.height, cameras.width
+    ys, xs = np.mgrid[0:H, 0:W].astype(np.float64)
+    zoom, roll = np.ones(V), np.zeros(V)
+    for v in range(V):
+        on = np.asarray(masks[v]) > 0.5
+        if not on.any():
+            continue
+        radius = np.sqrt((xs[on] - (cameras.cx[v] - 0.5)) ** 2 + (ys[on] - (cameras.cy[v] - 0.5)) ** 2).max()
+        sign = 1.0 if np.random.default_rng([seed, v, 11]).uniform() < 0.5 else -1.0
+        step = min(px / max(radius, 1.0), 1.0)
+        if kind == "zoom":
+            zoom[v] = 1.0 + sign * step
+        else:
+            roll[v] = sign * 2.0 * np.arcsin(0.5 * step)
+    moved = cameras.reframed(zoom=zoom, roll=roll)
+    A = cameras.image_map(moved)
+    u = np.einsum("vij,hwj->vhwi", A[:, :, :2], np.stack([xs, ys], -1)) + A[:, None, None, :, 2]
+    return moved, (u - np.stack([xs, ys], -1)[None]).astype(np.float32)
 
 
 def hallucinate(image: np.ndarray, mask: np.ndarray, fraction: float, mode: str, rng: np.random.Generator,

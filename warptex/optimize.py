@@ -22,8 +22,10 @@ from .errors import WarptexError
 from .estimator import FiniteDifferenceEstimator, PixelLoss
 from .adam import Adam
 from .colour import ViewColourTransforms
+from .cameras import Cameras
 from .deformation import DeformationGrids
-from .kernels.deformation import shift_field
+from .reframe import _apply, carry_offsets, fit_reframing, fit_silhouettes, inverse_maps, node_positions, node_weights, reframing_of, weighted_rms
+from .kernels.deformation import move_field
 from .kernels.elementwise import channel_leak, fill_per_view
 from .kernels.loss import pixel_log_variance
 from .textures import MAP_NAMES, MAP_RANGE, Textures
@@ -50,7 +52,13 @@ class OptimizeResult:
     """[V,3,4] float32 per-view colour maps [A | c] of the targets (identity where off)."""
     camera_shifts: np.ndarray | None = None
     """[V,2] float32 pixels (x right, y down) by which each target sat off its camera, as far as
-    recentre_cameras moved it into the camera; `grids` include it."""
+    recentre_cameras moved it into the camera (Cameras.reframed's shift); `grids` include it."""
+    camera_zooms: np.ndarray | None = None
+    """[V] float32 the scale each target was drawn at (1: its camera's), as recentre_cameras
+    found it (Cameras.reframed's zoom)."""
+    camera_rolls: np.ndarray | None = None
+    """[V] float32 radians each target was turned by in its image plane (clockwise on screen), as
+    recentre_cameras found it (Cameras.reframed's roll)."""
     _device_state: object = field(default=None, repr=False)
     _arrays: dict | None = field(default=None, repr=False)
 
@@ -134,6 +142,12 @@ class _ViewBatch:
             raise WarptexError(f"targets contain NaN or infinite values ({bad_target} of them)")
         if bad_mask:
             raise WarptexError(f"{mask_name} contain NaN or infinite values ({bad_mask} of them)")
+        self.caller_cameras = cameras  # reframing moves self.cameras; results go back to these
+        if config.use_deformation and config.reframe_silhouettes != "off" and self.grids.has_silhouette:
+            coverage_of = lambda c: _as_pixels(engine.uv_map(c).coverage, device, wp.float32, self.P,
+                                               "coverage").numpy().reshape(V, H, W)
+            cameras = self.cameras = fit_silhouettes(coverage_of, cameras, self.grids.mask.numpy().reshape(V, H, W),
+                                                     config.reframe_silhouettes == "similarity")
         uvm = engine.uv_map(cameras)
         self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
         self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device, estimator=config.estimator)
@@ -153,36 +167,42 @@ class _ViewBatch:
                                                      config.colour_offset, config.colour_cross_shrinkage,
                                                      config.colour_min_cross_gain)
         self.image = None
-        self.camera_shift = np.zeros((V, 2))  # pixels the principal points moved (recentre)
 
     def recentre(self, engine, layouts, device) -> bool:
-        """Move the mean grid offset of each view that is off as a whole into its camera
-        (config.recentre_cameras); True if any camera moved."""
+        """Move the mean grid offset of each view that is off as a whole (its grid nearly one
+        shift) into its camera (config.recentre_cameras, warptex/reframe.py); True if any camera
+        moved."""
         V, H, W = len(self.cameras), self.cameras.height, self.cameras.width
-        mean, spread = self.grids.offset_moments(self.coverage.numpy().reshape(V, H, W))
-        size = np.linalg.norm(mean, axis=1)
-        # Relative to all the camera carries: a view recentred before takes its residual too.
-        carried = np.linalg.norm(self.camera_shift + mean, axis=1)
-        move = (size >= RECENTRE_MIN_PX) & (spread <= RECENTRE_MAX_SPREAD * carried)
+        weights = node_weights(self.coverage.numpy().reshape(V, H, W), self.grids.g)
+        proposal, _, moved, residual = fit_reframing(self.cameras, self.grids.offsets_numpy(), weights, free=2)
+        # Relative to all the camera would carry: a view recentred before takes its residual too.
+        x = node_positions(H, W, self.grids.g).reshape(-1, 2)
+        total = _apply(self.caller_cameras.image_map(proposal), x) - x[None]
+        carried = weighted_rms(total, weights.reshape(V, -1))
+        move = (moved >= RECENTRE_MIN_PX) & (residual <= RECENTRE_MAX_SPREAD * carried)
         if not move.any():
             return False
-        self.move_cameras(engine, np.where(move[:, None], mean, 0.0), layouts, device)
+        keep = ~move
+        self.move_cameras(engine, _select_views(proposal, self.cameras, keep), layouts, device)
         return True
 
-    def move_cameras(self, engine, shift, layouts, device, estimator: bool = True) -> None:
-        """Move each view's principal point by `shift` [V,2] pixels, so that its rendering's
-        content moves by +shift, and take the shift out of the grids and the uncertainty maps:
-        the pair (camera, grid) aligns the target as before, but the part the camera carries is
-        rendered sharp instead of resampled from the target. The uv map (and with `estimator`
-        the estimator built on it) follows the new cameras."""
+    def move_cameras(self, engine, cameras, layouts, device, estimator: bool = True) -> None:
+        """Render the views through `cameras` (the same centres, reframed) and take the motion
+        out of the grids and the uncertainty maps: the pair (camera, grid) aligns the target as
+        before, but the part the camera carries is rendered sharp instead of resampled from the
+        target. The uv map (and with `estimator` the estimator built on it) follows the new
+        cameras."""
         H, W = self.cameras.height, self.cameras.width
-        self.cameras = self.cameras.shifted(shift)
-        self.camera_shift = self.camera_shift + shift
-        self.grids.shift_offsets(-shift)
+        m = self.cameras.image_map(cameras)
+        m[_same_views(self.cameras, cameras)] = np.eye(2, 3)  # exactly: those views keep their state bit for bit
+        self.cameras = cameras
+        self.grids.assign_offsets(carry_offsets(self.grids.offsets_numpy(), m, H, W))
         # The uncertainty belongs to the content at a pixel, which moved with the rendering.
+        back = inverse_maps(m).astype(np.float32)
         moved = wp.empty_like(self.s)
-        wp.launch(shift_field, dim=self.P, device=device,
-                  inputs=[self.s, wp.array(np.asarray(shift, np.float32), dtype=wp.vec2, device=device), H, W],
+        wp.launch(move_field, dim=self.P, device=device,
+                  inputs=[self.s, wp.array(np.ascontiguousarray(back[:, :, :2]), dtype=wp.mat22, device=device),
+                          wp.array(np.ascontiguousarray(back[:, :, 2]), dtype=wp.vec2, device=device), H, W],
                   outputs=[moved])
         wp.copy(self.s, moved)  # in place: the uncertainty's Adam holds this array
         uvm = engine.uv_map(self.cameras)
@@ -193,6 +213,22 @@ class _ViewBatch:
             kind = "sampled" if self.estimator.sampled else "texel"
             self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device, estimator=kind)
             self.estimator.channel_response = dict(response)
+
+
+def _same_views(a: Cameras, b: Cameras) -> np.ndarray:
+    """[V] bool: the views whose cameras are identical."""
+    same = np.all(a.camera_to_world == b.camera_to_world, axis=(1, 2))
+    for name in ("fx", "fy", "cx", "cy"):
+        same &= getattr(a, name) == getattr(b, name)
+    return same
+
+
+def _select_views(chosen, others, keep) -> Cameras:
+    """Cameras with `others`' views where keep [V] is True and `chosen`'s elsewhere."""
+    pick = lambda a, b: np.where(keep.reshape((-1,) + (1,) * (np.ndim(a) - 1)), b, a)
+    return Cameras(pick(chosen.camera_to_world, others.camera_to_world), pick(chosen.fx, others.fx),
+                   pick(chosen.fy, others.fy), pick(chosen.cx, others.cx), pick(chosen.cy, others.cy),
+                   chosen.width, chosen.height, chosen.near, chosen.far)
 
 
 def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None = None,
@@ -381,11 +417,12 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     # Only the arrays the result needs stay referenced (not the batches' other buffers).
     for batch in batches:  # a run stopped early (or a coarse-to-fine schedule) may end on a coarser grid
         batch.grids.resample(g)
-    camera_shifts = np.zeros((V, 2), np.float32)
+    camera_shifts, camera_zooms, camera_rolls = np.zeros((V, 2), np.float32), np.ones(V, np.float32), np.zeros(V, np.float32)
     for batch in batches:  # grids, uncertainty and warped targets in the caller's cameras again
-        camera_shifts[batch.index] = batch.camera_shift
-        if batch.camera_shift.any():
-            batch.move_cameras(engine, -batch.camera_shift, layouts, device, estimator=False)
+        if batch.cameras is not batch.caller_cameras:
+            shift, zoom, roll = reframing_of(batch.caller_cameras, batch.cameras)
+            camera_shifts[batch.index], camera_zooms[batch.index], camera_rolls[batch.index] = shift, zoom, roll
+            batch.move_cameras(engine, batch.caller_cameras, layouts, device, estimator=False)
     kept = [(batch.index, batch.s, batch.grids.offsets_flat, batch.grids.warp(batch.coverage)[0]) for batch in batches]
     colour = np.repeat(np.eye(3, 4, dtype=np.float32)[None], V, 0)
     for batch in batches:
@@ -410,6 +447,8 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         timings=timings,
         colour_transforms=colour,
         camera_shifts=camera_shifts,
+        camera_zooms=camera_zooms,
+        camera_rolls=camera_rolls,
         _device_state=device_state,
     )
 

@@ -26,7 +26,7 @@ STAGE_OF = (
     ("view_error_histogram", "loss"), ("colour_moments", "loss"),  # the refits every colour_every steps
     ("perturb", "perturb"), ("adam_step", "adam"),
     ("grid_", "grid"), ("laplacian_smoothness", "grid"), ("warp_targets", "grid"), ("multiply", "grid"),
-    ("blur_axis", "grid"), ("shift_field", "grid"),  # the coarse levels' blur; recentring's uncertainty move
+    ("blur_axis", "grid"), ("move_field", "grid"),  # the coarse levels' blur; recentring's uncertainty move
 )
 STAGES = ("render", "loss", "scatter", "perturb", "adam", "grid", "setup")
 

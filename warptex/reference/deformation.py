@@ -241,10 +241,14 @@ def blur_views(images, taps, mask=None, support=0.0):
     return out
 
 
-def shift_field(field, shifts):
-    """Reference of kernels/deformation.shift_field: each view of `field` [V,H,W] with its content
-    moved by shifts[v] = (dx, dy) pixels, bilinear, clamp to edge."""
-    from scipy.ndimage import shift
+def move_field(field, maps):
+    """Reference of kernels/deformation.move_field: each view of `field` [V,H,W] sampled at
+    maps[v] @ (x, y, 1) (maps [V,2,3], pixel indices, x right, y down), bilinear, clamp to edge."""
+    from scipy.ndimage import affine_transform
 
-    return np.stack([shift(np.asarray(f, np.float64), (s[1], s[0]), order=1, mode="nearest")
-                     for f, s in zip(field, np.asarray(shifts, np.float64))])
+    out = []
+    for f, m in zip(field, np.asarray(maps, np.float64)):
+        # scipy's coordinates are (row, column): swap the axes of the map.
+        swap = np.array([[m[1, 1], m[1, 0]], [m[0, 1], m[0, 0]]])
+        out.append(affine_transform(np.asarray(f, np.float64), swap, (m[1, 2], m[0, 2]), order=1, mode="nearest"))
+    return np.stack(out)

@@ -1,0 +1,133 @@
+"""Recentring's host side (warptex/reframe.py): a view's grid that is one similarity is found
+as its camera's reframing, and the grids carried to the reframed camera keep the alignment."""
+import numpy as np
+import pytest
+
+from warptex.cameras import fibonacci_cameras
+from warptex.reference.deformation import upsample_grid_dense
+from warptex.reframe import carry_offsets, fit_reframing, inverse_maps, node_positions, reframing_of
+
+H, W, G = 48, 64, 6
+
+
+@pytest.fixture
+def cameras():
+    return fibonacci_cameras([0.0, 0.0, 0.0], 1.0, 4, W, H)
+
+
+def _similarity_grids(cameras, shift, zoom, roll):
+    """The grids [V,G,G,2] that align targets drawn through cameras.reframed(...): u = m(x) - x."""
+    m = cameras.image_map(cameras.reframed(shift, zoom, roll))
+    x = node_positions(H, W, G)
+    return np.einsum("vij,abj->vabi", m[:, :, :2], x) + m[:, None, None, :, 2] - x[None], m
+
+
+def test_fit_recovers_a_similarity_and_leaves_no_residual(cameras, rng):
+    V = len(cameras)
+    shift, zoom, roll = rng.normal(0, 2, (V, 2)), 1 + rng.normal(0, 0.04, V), rng.normal(0, 0.05, V)
+    offsets, _ = _similarity_grids(cameras, shift, zoom, roll)
+    weights = rng.uniform(0.2, 1.0, (V, G, G))
+    moved, m, carried, residual = fit_reframing(cameras, offsets, weights)
+    got_shift, got_zoom, got_roll = reframing_of(cameras, moved)
+    np.testing.assert_allclose(got_shift, shift, atol=2e-3)
+    np.testing.assert_allclose(got_zoom, zoom, atol=1e-5)
+    np.testing.assert_allclose(got_roll, roll, atol=1e-5)
+    assert (residual < 2e-3).all() and (carried > 0.5).all()
+    # Carried to the reframed cameras, the grids have nothing left to align.
+    np.testing.assert_allclose(carry_offsets(offsets, m, H, W), 0.0, atol=3e-3)
+
+
+def test_the_shift_is_the_fields_mean_over_covered_pixels(cameras, rng):
+    """Recentring's shift (free = 2) is the coverage-weighted mean of the upsampled field (the
+    field is bilinear in the nodes, so the node weights make it exact), and what it leaves is the
+    nodes' RMS about that mean."""
+    from warptex.reframe import node_weights
+
+    V = len(cameras)
+    nodes = rng.normal(0.0, 1.5, (V, G, G, 2)).astype(np.float32)
+    coverage = (rng.random((V, H, W)) > 0.4).astype(np.float64)
+    moved, m, carried, residual = fit_reframing(cameras, nodes, node_weights(coverage, G), free=2)
+    dense = upsample_grid_dense(nodes, H, W)
+    mean = (dense * coverage[..., None]).sum((1, 2)) / coverage.sum((1, 2))[:, None]
+    shift, zoom, roll = reframing_of(cameras, moved)
+    np.testing.assert_allclose(shift, mean, atol=1e-4)
+    assert (zoom == 1).all() and not roll.any()
+    spread = np.sqrt((((dense - mean[:, None, None]) ** 2).sum(-1) * coverage).sum((1, 2)) / coverage.sum((1, 2)))
+    # Over the nodes: at least the pixels' RMS (each pixel is a convex mix of its nodes).
+    assert (residual >= spread - 1e-9).all() and (residual < 2 * spread).all()
+    np.testing.assert_allclose(carried, np.linalg.norm(mean, axis=1), atol=1e-4)
+
+
+def test_a_warp_is_not_a_similarity(cameras, rng):
+    """An elastic field keeps most of itself as the residual."""
+    V = len(cameras)
+    offsets = rng.normal(0, 1.5, (V, G, G, 2))
+    _, _, carried, residual = fit_reframing(cameras, offsets, np.ones((V, G, G)))
+    assert (residual > 2 * carried).all()
+
+
+def test_carry_keeps_the_alignment(cameras, rng):
+    """A general grid carried through a reframing and back is the grid it was (to the bilinear
+    resampling of a smooth field), the dense warp it makes agrees with the composition, and a
+    view whose map is the identity keeps its offsets bit for bit."""
+    V = len(cameras)
+    smooth = np.cumsum(np.cumsum(rng.normal(0, 0.1, (V, G, G, 2)), 1), 2).astype(np.float32)
+    _, m = _similarity_grids(cameras, rng.normal(0, 1, (V, 2)), 1 + rng.normal(0, 0.02, V), rng.normal(0, 0.02, V))
+    m[3] = np.eye(2, 3)
+    there = carry_offsets(smooth, m, H, W)
+    assert np.array_equal(there[3], smooth[3])
+    # Pixel y under the new camera reads the target where pixel m^-1(y) read it before.
+    ys, xs = np.mgrid[8:40:5, 8:56:5].astype(np.float64)
+    y = np.stack([xs, ys], -1).reshape(-1, 2)
+    back = np.einsum("vij,nj->vni", inverse_maps(m)[:, :, :2], y) + inverse_maps(m)[:, None, :, 2]
+    dense_before, dense_after = upsample_grid_dense(smooth, H, W), upsample_grid_dense(there, H, W)
+    for v in range(V):
+        b = np.rint(back[v]).astype(int)
+        ok = (b[:, 0] >= 0) & (b[:, 0] < W) & (b[:, 1] >= 0) & (b[:, 1] < H)
+        before = b[ok] + dense_before[v, b[ok, 1], b[ok, 0]]
+        after = y[ok] + dense_after[v, y[ok, 1].astype(int), y[ok, 0].astype(int)]
+        # m^-1 lands off the pixel grid: the rounding moves the field by up to half a pixel's slope.
+        np.testing.assert_allclose(after - (back[v][ok] - b[ok]), before, atol=0.15)
+    home = carry_offsets(there, inverse_maps(m), H, W)
+    interior = np.s_[:, 1:-1, 1:-1]
+    np.testing.assert_allclose(home[interior], smooth[interior], atol=0.1)
+
+
+@pytest.fixture(scope="module")
+def engine():
+    from warptex.engine import Renderer
+    from warptex.lights import default_light_rig
+    from warptex.procedural import default_scene
+
+    return Renderer(default_scene(texture_size=48, stand=False), shader="lambert", device="cpu",
+                    lights=default_light_rig("none"))
+
+
+def test_silhouettes_find_the_reframing_and_leave_other_masks(engine):
+    """A target silhouette drawn through a reframed camera is found from the moments to a
+    fraction of a pixel: shifted 2 px by default, shifted and zoomed 6% with `similarity`. A
+    silhouette that is the rendered one, a mask of the whole frame, and the rendered one eroded
+    or dilated by a pixel (a matte's usual error, which reads as a zoom) move nothing."""
+    from scipy.ndimage import binary_dilation, binary_erosion
+
+    from warptex.reframe import fit_silhouettes
+
+    cams = fibonacci_cameras(*engine.scene.bounding_sphere(), 4, 64, 64)
+    coverage_of = lambda c: engine.uv_map(c).coverage.numpy().reshape(len(c), 64, 64)
+    shift = np.array([[2.0, 0.0], [0.0, -2.0], [-1.4, 1.4], [0.0, 0.0]])
+    zoom = np.array([1.0, 1.06, 0.94, 1.0])
+    found = fit_silhouettes(coverage_of, cams, coverage_of(cams.reframed(shift, zoom)), similarity=True)
+    got_shift, got_zoom, got_roll = reframing_of(cams, found)
+    np.testing.assert_allclose(got_shift[:3], shift[:3], atol=0.15)
+    np.testing.assert_allclose(got_zoom[:3], zoom[:3], atol=3e-3)
+    assert np.abs(got_roll).max() < 0.02
+    assert got_zoom[3] == 1.0 and not got_shift[3].any()  # its silhouette already matched
+    found = fit_silhouettes(coverage_of, cams, coverage_of(cams.reframed(shift)))
+    got_shift, got_zoom, got_roll = reframing_of(cams, found)
+    np.testing.assert_allclose(got_shift, shift, atol=0.15)
+    assert (got_zoom == 1).all() and not got_roll.any()
+    own = coverage_of(cams)
+    assert fit_silhouettes(coverage_of, cams, own) is cams
+    assert fit_silhouettes(coverage_of, cams, np.ones((4, 64, 64))) is cams
+    for change in (binary_erosion, binary_dilation):
+        assert fit_silhouettes(coverage_of, cams, np.stack([change(m > 0.5) for m in own]).astype(np.float32)) is cams
