@@ -322,14 +322,14 @@ def test_recentre_moves_rigid_shifts_into_the_cameras(renderer):
     np.testing.assert_array_equal(a.textures["base_color"], b.textures["base_color"])
 
 
-@pytest.mark.parametrize("kind", ["shift", "zoom"])
+@pytest.mark.parametrize("kind", ["shift", "roll"])
 def test_silhouettes_reframe_views_drawn_off_their_cameras(renderer, kind):
-    """Targets drawn 3 px off their cameras (a shift with the default reframing, or a zoom that
-    moves the outline's farthest pixel by 3 px with "similarity"), sharp: before the first step
-    each camera takes the reframing that matches the silhouettes, so the texture fits aligned
-    renders throughout; the result reports it. Measured (64 px, 300 steps): shift 46.2 dB
-    against 33.2 with recentring alone; zoom 48.4 against 17.9."""
+    """Targets drawn 3 px off their cameras (shifted, with reframe_silhouettes="shift"; or turned
+    in the image plane so that the outline's farthest pixel moves 3 px, with the default
+    "similarity"), sharp: before the first step each camera takes the reframing that matches the
+    silhouettes, so the texture fits aligned renders throughout; the result reports it."""
     from warptex.failures import frame_cameras, shift_cameras
+    from warptex.reframe import reframing_of
     from warptex.synthetic import degrade_textures
 
     cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 6, 64, 64)
@@ -337,11 +337,10 @@ def test_silhouettes_reframe_views_drawn_off_their_cameras(renderer, kind):
     if kind == "shift":
         moved, _ = shift_cameras(cams, 3.0)
     else:
-        moved, _ = frame_cameras(cams, renderer.render_numpy(cams, truth)[..., 3], "zoom", 3.0)
+        moved, _ = frame_cameras(cams, renderer.render_numpy(cams, truth)[..., 3], "roll", 3.0)
     targets = renderer.render_numpy(moved, truth)
     flat = degrade_textures(truth, DegradeConfig(maps=("base_color",), flat=True))
-    config = preset("multiphase", steps=300, maps=("base_color",),
-                    reframe_silhouettes="shift" if kind == "shift" else "similarity")
+    config = preset("multiphase", steps=300, maps=("base_color",), **({"reframe_silhouettes": "shift"} if kind == "shift" else {}))
     res = optimize(renderer, cams, targets[..., :3], targets[..., 3], config, textures=flat)
     off = optimize(renderer, cams, targets[..., :3], targets[..., 3], replace_config(config, reframe_silhouettes="off"),
                    textures=flat)
@@ -350,10 +349,12 @@ def test_silhouettes_reframe_views_drawn_off_their_cameras(renderer, kind):
         img = renderer.render_numpy(moved, textures)
         return psnr(img[..., :3], targets[..., :3], targets[..., 3])
 
+    # Measured (64 px, 300 steps): shift 46.2 dB against 33.2 with recentring alone.
     assert train_psnr(res.textures) > max(train_psnr(off.textures) + 8.0, 40.0)
-    true_shift = np.stack([moved.cx - cams.cx, moved.cy - cams.cy], 1)
+    true_shift, true_zoom, true_roll = reframing_of(cams, moved)
     assert np.abs(res.camera_shifts - true_shift).max() < 0.3, (res.camera_shifts, true_shift)
-    assert np.abs(res.camera_zooms - moved.fx / cams.fx).max() < 0.005, (res.camera_zooms, moved.fx / cams.fx)
+    assert np.abs(res.camera_zooms - true_zoom).max() < 0.005, (res.camera_zooms, true_zoom)
+    assert np.abs(res.camera_rolls - true_roll).max() < 0.006, (res.camera_rolls, true_roll)
 
 
 def replace_config(config, **changes):

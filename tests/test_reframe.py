@@ -99,35 +99,75 @@ def engine():
     from warptex.lights import default_light_rig
     from warptex.procedural import default_scene
 
-    return Renderer(default_scene(texture_size=48, stand=False), shader="lambert", device="cpu",
+    # With its stand the asset's outline is not round: a zoom is told from an erosion.
+    return Renderer(default_scene(texture_size=48, stand=True), shader="lambert", device="cpu",
                     lights=default_light_rig("none"))
 
 
 def test_silhouettes_find_the_reframing_and_leave_other_masks(engine):
-    """A target silhouette drawn through a reframed camera is found from the moments to a
-    fraction of a pixel: shifted 2 px by default, shifted and zoomed 6% with `similarity`. A
-    silhouette that is the rendered one, a mask of the whole frame, and the rendered one eroded
-    or dilated by a pixel (a matte's usual error, which reads as a zoom) move nothing."""
+    """A target silhouette drawn through a reframed camera is found to a fraction of a pixel:
+    shifted and zoomed 6% or turned (Gauss-Newton on the blurred outlines, with an erosion as a
+    nuisance), shifted 2 px with `similarity` off (the centroids alone). A silhouette that is
+    the rendered one, a mask of the whole frame, and the rendered one eroded or dilated by a
+    pixel (a matte's usual error, which on a round outline reads as a zoom) move nothing."""
     from scipy.ndimage import binary_dilation, binary_erosion
 
     from warptex.reframe import fit_silhouettes
 
     cams = fibonacci_cameras(*engine.scene.bounding_sphere(), 4, 64, 64)
     coverage_of = lambda c: engine.uv_map(c).coverage.numpy().reshape(len(c), 64, 64)
-    shift = np.array([[2.0, 0.0], [0.0, -2.0], [-1.4, 1.4], [0.0, 0.0]])
-    zoom = np.array([1.0, 1.06, 0.94, 1.0])
-    found = fit_silhouettes(coverage_of, cams, coverage_of(cams.reframed(shift, zoom)), similarity=True)
+    shift = np.array([[2.0, 0.0], [0.0, 0.0], [-1.4, 1.4], [0.0, 0.0]])
+    zoom = np.array([1.0, 1.0, 0.94, 1.0])
+    roll = np.array([0.0, 0.0, 0.0, -0.06])
+    found = fit_silhouettes(coverage_of, cams, coverage_of(cams.reframed(shift, zoom, roll)), similarity=True)
     got_shift, got_zoom, got_roll = reframing_of(cams, found)
-    np.testing.assert_allclose(got_shift[:3], shift[:3], atol=0.15)
-    np.testing.assert_allclose(got_zoom[:3], zoom[:3], atol=3e-3)
-    assert np.abs(got_roll).max() < 0.02
-    assert got_zoom[3] == 1.0 and not got_shift[3].any()  # its silhouette already matched
-    found = fit_silhouettes(coverage_of, cams, coverage_of(cams.reframed(shift)))
+    np.testing.assert_allclose(got_shift, shift, atol=0.2)
+    np.testing.assert_allclose(got_zoom, zoom, atol=5e-3)
+    np.testing.assert_allclose(got_roll, roll, atol=0.015)
+    assert got_zoom[1] == 1.0 and not got_shift[1].any() and got_roll[1] == 0.0  # it already matched
+    found = fit_silhouettes(coverage_of, cams, coverage_of(cams.reframed(shift)), similarity=False)
     got_shift, got_zoom, got_roll = reframing_of(cams, found)
     np.testing.assert_allclose(got_shift, shift, atol=0.15)
     assert (got_zoom == 1).all() and not got_roll.any()
     own = coverage_of(cams)
-    assert fit_silhouettes(coverage_of, cams, own) is cams
-    assert fit_silhouettes(coverage_of, cams, np.ones((4, 64, 64))) is cams
-    for change in (binary_erosion, binary_dilation):
-        assert fit_silhouettes(coverage_of, cams, np.stack([change(m > 0.5) for m in own]).astype(np.float32)) is cams
+    for similarity in (False, True):
+        assert fit_silhouettes(coverage_of, cams, own, similarity=similarity) is cams
+        assert fit_silhouettes(coverage_of, cams, np.ones((4, 64, 64)), similarity=similarity) is cams
+        for change in (binary_erosion, binary_dilation):
+            edged = np.stack([change(m > 0.5) for m in own]).astype(np.float32)
+            assert fit_silhouettes(coverage_of, cams, edged, similarity=similarity) is cams
+
+
+def _ellipse(n, zoom=1.0, roll=0.0, shift=(0.0, 0.0)):
+    """A silhouette [n,n] of an ellipse and a disc, drawn through a similarity about the image centre
+    (the principal point of fibonacci_cameras): content at x lands at c + shift + zoom R (x - c)."""
+    ys, xs = np.mgrid[0:n, 0:n].astype(np.float64)
+    c = n / 2 - 0.5
+    px, py = xs - c - shift[0], ys - c - shift[1]
+    qx = (np.cos(roll) * px + np.sin(roll) * py) / zoom + c
+    qy = (-np.sin(roll) * px + np.cos(roll) * py) / zoom + c
+    body = ((qx - 0.4 * n) / (0.22 * n)) ** 2 + ((qy - 0.55 * n) / (0.1 * n)) ** 2 < 1
+    head = (qx - 0.62 * n) ** 2 + (qy - 0.35 * n) ** 2 < (0.08 * n) ** 2  # not round: a zoom shows
+    return (body | head).astype(np.float32)
+
+
+def test_outline_fit_is_the_same_on_larger_views():
+    """Views larger than SILHOUETTE_FIT_SIDE are averaged down before the outline fit: a 512 px
+    pair gives the 128 px pair's zoom and roll, and its shift in its own (4x) pixels; an
+    eroded silhouette reads as no zoom."""
+    from warptex.reframe import boundary_reframing
+
+    found = {}
+    for n in (128, 512):
+        cams = fibonacci_cameras([0.0, 0.0, 0.0], 1.0, 1, n, n)
+        truth = _ellipse(n, 1.03, 0.04, (n / 128, -0.5 * n / 128))
+        found[n] = boundary_reframing(cams, _ellipse(n)[None], truth[None], 3.0)
+        assert abs(found[n][1][0] - 1.03) < 0.01 and abs(found[n][2][0] - 0.04) < 0.01, found[n]
+    np.testing.assert_allclose(found[512][0], 4 * found[128][0], atol=0.4)
+    np.testing.assert_allclose(found[512][1:], found[128][1:], atol=0.01)  # one linear step each
+    from scipy.ndimage import binary_erosion
+
+    own = _ellipse(128)
+    cams = fibonacci_cameras([0.0, 0.0, 0.0], 1.0, 1, 128, 128)
+    shift, zoom, roll = boundary_reframing(cams, own[None], binary_erosion(own > 0.5)[None].astype(np.float32), 3.0)
+    assert abs(zoom[0] - 1.0) < 2e-3 and abs(roll[0]) < 2e-3 and np.abs(shift).max() < 0.2

@@ -137,8 +137,9 @@ def _add_optimize(sub):
                         "2.5 dB where a third or less is (README, Quality in real use)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
-                        "shifted into its camera (default shift); similarity also zooms and turns it, for exact "
-                        "masks only (a matte eroded by a pixel reads as a zoom); off (--preset paper)")
+                        "shifted (shift), or also zoomed and turned about the principal point where its outline "
+                        "tells that from an eroded matte (similarity, the default), into its camera; off "
+                        "(--preset paper)")
     p.add_argument("--estimator", default=None, choices=ESTIMATORS,
                    help="finite-difference estimator: sampled (one random sign per channel for the whole map, the "
                         "responses handed to the texels with the sampler's weights; exact for engines that shade "

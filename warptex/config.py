@@ -101,15 +101,16 @@ class OptimizeConfig:
     (quick size, CPU, multiphase from flat, coarse gate 0.2, train PSNR): views rendered 4 px
     off 32.75 -> 38.10 (bundled), 38.07 -> 41.49 (Spot), 50.85 -> 52.88 (Suzanne). () = off (the
     paper)."""
-    reframe_silhouettes: str = "shift"
+    reframe_silhouettes: str = "similarity"
     """Before the first step, each view whose target silhouette (mask or alpha) is the rendered
-    one moved as a whole gets that move in its camera (warptex/reframe.fit_silhouettes: the
-    silhouettes' moments, a few rounds). "shift": the principal point takes the centroids'
-    offset; "similarity": a zoom and a roll about the principal point too, for exact masks only
-    (an eroded matte reads as a zoom); "off". The texture then fits sharp, aligned renders from
-    the first step, and the grids only refine. Views whose mismatch the move does not clearly
-    explain (an elastic warp, another shape) stay. Deformation presets only; off in the paper
-    preset."""
+    one moved as a whole gets that move in its camera (warptex/reframe.fit_silhouettes). "shift":
+    the principal point takes the centroids' offset (three rounds); "similarity" (default): then
+    also a zoom and a roll about the principal point, by Gauss-Newton on the blurred outlines
+    with an erosion of the outline as a nuisance parameter, each only where the outline tells it
+    from an erosion (a matte eroded by a pixel reads as a zoom on a round outline); "off". The
+    texture then fits sharp, aligned renders from the first step, and the grids only refine.
+    Views whose mismatch the move does not clearly explain (an elastic warp, another shape) stay.
+    Deformation presets only; off in the paper preset."""
     grid_coarse_min_explained: float = 0.5
     """grid_min_explained at the blurred coarse levels. Blurred, a hallucinated box is a wide
     blob a shift explains a part of. Measured at 0.5 against 0.2 (quick size, CPU, multiphase,

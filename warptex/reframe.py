@@ -143,9 +143,9 @@ def reframing_of(before: Cameras, after: Cameras) -> tuple[np.ndarray, np.ndarra
 # ----------------------------------------------------------------------------------------------
 # Before the fit: reframing on the silhouettes
 
-SILHOUETTE_ROUNDS = 3  # moment matches, each from the coverage at the last reframing
+SILHOUETTE_ROUNDS = 3  # centroid matches, each from the coverage at the last reframing
 SILHOUETTE_CLEAR = 0.5  # a view moves only if its silhouette mismatch falls to this fraction
-SILHOUETTE_MIN_ANISOTROPY = 0.1  # rounder outlines carry no roll
+SILHOUETTE_CLEAR_SIMILARITY = 0.25  # and takes a zoom and roll only if they bring it to this one
 # Beyond these a mask is not the same object drawn a little off (a mask of the whole frame, a
 # crop): leave the view to the grids.
 SILHOUETTE_MAX_LOG_ZOOM = 0.2
@@ -153,53 +153,83 @@ SILHOUETTE_MAX_ROLL = 0.2  # radians
 SILHOUETTE_MAX_SHIFT = 0.1  # of the image's larger side
 
 
-def _moments(weights: np.ndarray):
-    """Area, centroid (x, y) and central second moments (xx, yy, xy) of weights [H,W]."""
-    H, W = weights.shape
-    area = weights.sum()
-    ys, xs = np.arange(H, dtype=np.float64), np.arange(W, dtype=np.float64)
-    by_column, by_row = weights.sum(0), weights.sum(1)
-    mx, my = (by_column @ xs) / area, (by_row @ ys) / area
-    dx, dy = xs - mx, ys - my
-    xx, yy = (by_column @ dx ** 2) / area, (by_row @ dy ** 2) / area
-    xy = (dy @ weights @ dx) / area
-    return area, np.array([mx, my]), np.array([xx, yy, xy])
-
-
-def moment_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray, similarity: bool = True):
-    """Each view's similarity (shift [V,2], zoom [V], roll [V]) about its principal point that
-    takes the rendered silhouette (coverage [V,H,W]) onto the target's (masks [V,H,W]) by their
-    moments: the areas give the zoom, the principal axes the roll (none for round outlines),
-    the centroids the shift. A reframed camera draws the same silhouette moved by exactly such a
-    similarity, so on a target drawn off its camera this is exact up to the frame's edges (hence
-    a few rounds). With `similarity` False only the centroids move (a shift). Views whose
-    estimate is out of range get (0, 1, 0)."""
+def centroid_shifts(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
+    """[V,2] the offset of each target silhouette's centroid (masks [V,H,W]) from the rendered
+    one's (coverage [V,H,W]): a reframed camera draws the same silhouette moved, so for a shift
+    this is exact up to the frame's edges (hence a few rounds). Views with an empty silhouette or
+    an offset beyond SILHOUETTE_MAX_SHIFT get 0."""
     V, H, W = coverage.shape
-    shift, zoom, roll = np.zeros((V, 2)), np.ones(V), np.zeros(V)
+    shift = np.zeros((V, 2))
+    xs, ys = np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64)
     for v in range(V):
         a, b = np.asarray(coverage[v], np.float64), np.asarray(masks[v], np.float64)
         if a.sum() < 1 or b.sum() < 1:
             continue
-        area_a, mean_a, m_a = _moments(a)
-        area_b, mean_b, m_b = _moments(b)
-        if not similarity:
-            t = mean_b - mean_a
-            if np.linalg.norm(t) <= SILHOUETTE_MAX_SHIFT * max(H, W):
-                shift[v] = t
+        centre = lambda w: np.array([w.sum(0) @ xs, w.sum(1) @ ys]) / w.sum()
+        t = centre(b) - centre(a)
+        if np.linalg.norm(t) <= SILHOUETTE_MAX_SHIFT * max(H, W):
+            shift[v] = t
+    return shift
+
+
+SILHOUETTE_BLURS = (3.0, 1.5, 1.0)  # pixels: the similarity rounds, coarse to fine
+SILHOUETTE_FIT_SIDE = 256  # pixels a side the outline fit works at (larger views are averaged down)
+SILHOUETTE_MAX_INFLATION = 10.0  # a zoom or roll 90% spanned by the shift and erosion stays out
+
+
+def boundary_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray, blur: float):
+    """Each view's shift, zoom and roll that take the rendered silhouette onto the target's, by
+    one Gauss-Newton step on the blurred silhouettes, with an erosion of the outline (the
+    silhouette grown or shrunk along its normal, as a matte's edge is) as a fifth, nuisance
+    parameter: B(y) ~ A(y) - grad A . d(y) + e |grad A|, d(y) = t + k (y - c) + roll J (y - c).
+    On an outline centred on the principal point and nearly round, a zoom and an erosion look the
+    same (the zoom's column is spanned by the others: variance inflation above
+    SILHOUETTE_MAX_INFLATION) and the zoom stays at 1 (the roll at 0, alike): only a shift moves.
+    Returns (shift [V,2],
+    zoom [V], roll [V])."""
+    from scipy.ndimage import gaussian_filter
+
+    V, H, W = coverage.shape
+    # Three global parameters a view need no more than SILHOUETTE_FIT_SIDE pixels a side: larger
+    # views are box-averaged by a whole factor f first (a 1024^2 view took 0.3 s a round at full
+    # size on two cores), and the blur is in those pixels.
+    f = max(1, -(-max(H, W) // SILHOUETTE_FIT_SIDE))
+    h, w = H // f, W // f
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.float64)
+    shrink = lambda x: np.asarray(x, np.float64)[:h * f, :w * f].reshape(h, f, w, f).mean((1, 3)) if f > 1 \
+        else np.asarray(x, np.float64)
+    shift, zoom, roll = np.zeros((V, 2)), np.ones(V), np.zeros(V)
+    for v in range(V):
+        a = gaussian_filter(shrink(coverage[v]), blur)
+        b = gaussian_filter(shrink(masks[v]), blur)
+        gy, gx = np.gradient(a)
+        band = np.hypot(gx, gy) > 1e-4
+        if band.sum() < 16:
             continue
-        z = np.sqrt(area_b / area_a)
-        turn = 0.0
-        anisotropy = min(np.hypot(m[0] - m[1], 2 * m[2]) / max(m[0] + m[1], 1e-12) for m in (m_a, m_b))
-        if anisotropy >= SILHOUETTE_MIN_ANISOTROPY:
-            axis = lambda m: 0.5 * np.arctan2(2 * m[2], m[0] - m[1])
-            turn = (axis(m_b) - axis(m_a) + np.pi / 2) % np.pi - np.pi / 2
-        c = np.array([cameras.cx[v], cameras.cy[v]], np.float64) - 0.5
-        R = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
-        t = (mean_b - mean_a) + (mean_a - c) - z * R @ (mean_a - c)
-        if (abs(np.log(z)) > SILHOUETTE_MAX_LOG_ZOOM or abs(turn) > SILHOUETTE_MAX_ROLL
-                or np.linalg.norm(t) > SILHOUETTE_MAX_SHIFT * max(H, W)):
+        # The principal point in the (shrunk) pixels' indices: full-size centre (i + 0.5) f - 0.5.
+        dx, dy = xs[band] - (cameras.cx[v] / f - 0.5), ys[band] - (cameras.cy[v] / f - 0.5)
+        ax, ay = gx[band], gy[band]
+        design = np.stack([-ax, -ay, -(ax * dx + ay * dy), -(ay * dx - ax * dy), np.hypot(ax, ay)], axis=1)
+        residual = (b - a)[band]
+        normal = design.T @ design
+        try:
+            inverse = np.linalg.inv(normal)
+        except np.linalg.LinAlgError:
             continue
-        shift[v], zoom[v], roll[v] = t, z, turn
+        p = inverse @ design.T @ residual
+        # Variance inflation: how much of the zoom's (roll's) column the others, the erosion's
+        # above all, already span. Beyond SILHOUETTE_MAX_INFLATION the outline cannot tell them.
+        inflation = np.diag(inverse) * np.diag(normal)
+        keep = [True, True, inflation[2] <= SILHOUETTE_MAX_INFLATION, inflation[3] <= SILHOUETTE_MAX_INFLATION, True]
+        if not all(keep):  # refit without the parameters the outline cannot tell
+            cols = np.flatnonzero(keep)
+            sub = np.linalg.lstsq(design[:, cols], residual, rcond=None)[0]
+            p = np.zeros(5)
+            p[cols] = sub
+        k, turn = p[2], p[3]
+        if abs(np.log1p(k)) > SILHOUETTE_MAX_LOG_ZOOM or abs(turn) > SILHOUETTE_MAX_ROLL:
+            continue
+        shift[v], zoom[v], roll[v] = p[:2] * f, 1.0 + k, turn
     return shift, zoom, roll
 
 
@@ -207,32 +237,53 @@ def _mismatch(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
     return np.abs(np.asarray(coverage, np.float64) - masks).sum((1, 2))
 
 
-def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity: bool = False):
-    """Reframe each view whose target silhouette (masks [V,H,W]) is the rendered one shifted (with
-    `similarity`: also zoomed and turned): `coverage_of(cameras)` [V,H,W] is the engine's
-    coverage. A view moves only where that clearly explains the mismatch (to SILHOUETTE_CLEAR of
-    it): an elastic warp, a hallucinated shape or a mask of the whole frame leave their views to
-    the grids. Returns the cameras (the given object itself where no view moved).
+def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity: bool = True):
+    """Reframe each view whose target silhouette (masks [V,H,W]) is the rendered one shifted and,
+    with `similarity`, zoomed and turned about the principal point: `coverage_of(cameras)`
+    [V,H,W] is the engine's coverage. The centroids give the shift (a few rounds); then three
+    Gauss-Newton rounds on the blurred outlines, coarse to fine (`boundary_reframing`), add the
+    zoom and roll where the outline tells them from an erosion. A view moves only where that
+    clearly explains the mismatch (to SILHOUETTE_CLEAR of it for the shift, to
+    SILHOUETTE_CLEAR_SIMILARITY with a zoom and roll; else the shift alone): an elastic warp, a hallucinated
+    shape, a matte eroded or dilated by a pixel, or a mask of the whole frame leave their views
+    to the grids. Returns the cameras (the given object itself where no view moved).
 
-    Why a shift alone by default: a matte eroded or dilated by a pixel (background removal often
-    is) reads as a zoom of a few percent on a roundish outline, and moves each of its pixels by
-    up to a pixel. Measured (bundled asset, quick size, clean colours with the mask eroded /
-    dilated by 1 px): 30.85 / 30.72 dB with the zoom against 44.51 / 85.01 without. The
-    centroid, and so the shift, barely moves under an erosion."""
+    Why the erosion: a matte eroded or dilated by a pixel (background removal often is) reads as
+    a zoom of a few percent on a roundish outline and moves each of its pixels by up to a pixel.
+    Measured with a zoom from the silhouettes' areas and no erosion term (bundled asset, quick
+    size, clean colours with the mask eroded / dilated by 1 px): 30.85 / 30.72 dB, against 47.13
+    / 85.01 with the shift alone, and the same 47.13 / 85.01 with the erosion term."""
     masks = np.clip(np.asarray(masks, np.float64), 0.0, 1.0)
     before = coverage_of(cameras)
     start = _mismatch(before, masks)
     current, coverage = cameras, before
     for _ in range(SILHOUETTE_ROUNDS):
-        shift, zoom, roll = moment_reframing(current, coverage, masks, similarity)
-        if not (shift.any() or (zoom != 1).any() or roll.any()):
+        shift = centroid_shifts(coverage, masks)
+        if not shift.any():
             break
-        current = current.reframed(shift, zoom, roll)
+        current = current.reframed(shift)
         coverage = coverage_of(current)
-    move = (_mismatch(coverage, masks) <= SILHOUETTE_CLEAR * start) & (start > 0)
-    if current is cameras or not move.any():
-        return cameras
-    keep = lambda a, b: np.where(move.reshape((-1,) + (1,) * (np.ndim(a) - 1)), a, b)
-    return Cameras(keep(current.camera_to_world, cameras.camera_to_world), keep(current.fx, cameras.fx),
-                   keep(current.fy, cameras.fy), keep(current.cx, cameras.cx), keep(current.cy, cameras.cy),
-                   cameras.width, cameras.height, cameras.near, cameras.far)
+    shifted = current
+    moved = (_mismatch(coverage, masks) <= SILHOUETTE_CLEAR * start) & (start > 0)
+    out = _pick(moved, shifted, cameras)
+    if similarity and (start > 0).any():  # the shift is near; zoom and roll where the outline tells them
+        for blur in SILHOUETTE_BLURS:
+            shift, zoom, roll = boundary_reframing(current, coverage, masks, blur)
+            current = current.reframed(shift, zoom, roll)
+            coverage = coverage_of(current)
+        # Stricter than the shift's gate: a similarity also half-explains a few elastic warps'
+        # masks (mismatch ratios down to 0.43-0.49 over 108 elastic views of 2-8 px on three
+        # assets; shifts, turns and 2 px zooms 0-0.09, 8 px zooms up to 0.4), and with 0.5 those
+        # views cost Suzanne's elastic 8 px row 2.1 dB (docs/results/session10/experiments).
+        similar = (_mismatch(coverage, masks) <= SILHOUETTE_CLEAR_SIMILARITY * start) & (start > 0)
+        out = _pick(similar, current, out)
+        moved |= similar
+    return out if moved.any() else cameras
+
+
+def _pick(use: np.ndarray, chosen: Cameras, others: Cameras) -> Cameras:
+    """Cameras with `chosen`'s views where use [V] is True and `others`' elsewhere."""
+    keep = lambda a, b: np.where(use.reshape((-1,) + (1,) * (np.ndim(a) - 1)), a, b)
+    return Cameras(keep(chosen.camera_to_world, others.camera_to_world), keep(chosen.fx, others.fx),
+                   keep(chosen.fy, others.fy), keep(chosen.cx, others.cx), keep(chosen.cy, others.cy),
+                   chosen.width, chosen.height, chosen.near, chosen.far)
