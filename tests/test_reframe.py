@@ -1,11 +1,11 @@
-"""Recentring's host side (warptex/reframe.py): a view's grid that is one similarity is found
-as its camera's reframing, and the grids carried to the reframed camera keep the alignment."""
+"""The host side of moving views into their cameras (warptex/reframe.py): recentring's shift,
+the grids carried to a reframed camera, and the reframing found on the silhouettes."""
 import numpy as np
 import pytest
 
 from warptex.cameras import fibonacci_cameras
 from warptex.reference.deformation import upsample_grid_dense
-from warptex.reframe import carry_offsets, fit_reframing, inverse_maps, node_positions, reframing_of
+from warptex.reframe import carry_offsets, inverse_maps, node_positions, reframing_of
 
 H, W, G = 48, 64, 6
 
@@ -22,48 +22,40 @@ def _similarity_grids(cameras, shift, zoom, roll):
     return np.einsum("vij,abj->vabi", m[:, :, :2], x) + m[:, None, None, :, 2] - x[None], m
 
 
-def test_fit_recovers_a_similarity_and_leaves_no_residual(cameras, rng):
+def test_a_similarity_grid_carried_to_its_reframing_has_nothing_left(cameras, rng):
+    """The grids that align targets drawn through reframed cameras, carried to those cameras,
+    are 0: the reframed camera draws what the grid did."""
     V = len(cameras)
     shift, zoom, roll = rng.normal(0, 2, (V, 2)), 1 + rng.normal(0, 0.04, V), rng.normal(0, 0.05, V)
-    offsets, _ = _similarity_grids(cameras, shift, zoom, roll)
-    weights = rng.uniform(0.2, 1.0, (V, G, G))
-    moved, m, carried, residual = fit_reframing(cameras, offsets, weights)
-    got_shift, got_zoom, got_roll = reframing_of(cameras, moved)
-    np.testing.assert_allclose(got_shift, shift, atol=2e-3)
-    np.testing.assert_allclose(got_zoom, zoom, atol=1e-5)
-    np.testing.assert_allclose(got_roll, roll, atol=1e-5)
-    assert (residual < 2e-3).all() and (carried > 0.5).all()
-    # Carried to the reframed cameras, the grids have nothing left to align.
+    offsets, m = _similarity_grids(cameras, shift, zoom, roll)
     np.testing.assert_allclose(carry_offsets(offsets, m, H, W), 0.0, atol=3e-3)
 
 
 def test_the_shift_is_the_fields_mean_over_covered_pixels(cameras, rng):
-    """Recentring's shift (free = 2) is the coverage-weighted mean of the upsampled field (the
-    field is bilinear in the nodes, so the node weights make it exact), and what it leaves is the
-    nodes' RMS about that mean."""
-    from warptex.reframe import node_weights
+    """Recentring's shift is the coverage-weighted mean of the upsampled field (the field is
+    bilinear in the nodes, so the node weights make it exact); what it leaves is the nodes' RMS
+    about that mean; what the camera carries is measured from the caller's cameras (after a
+    reframing on the silhouettes, that one too)."""
+    from warptex.reframe import fit_shift, node_weights
 
     V = len(cameras)
     nodes = rng.normal(0.0, 1.5, (V, G, G, 2)).astype(np.float32)
     coverage = (rng.random((V, H, W)) > 0.4).astype(np.float64)
-    moved, m, carried, residual = fit_reframing(cameras, nodes, node_weights(coverage, G), free=2)
+    moved, size, residual, carried = fit_shift(cameras, cameras, nodes, node_weights(coverage, G))
     dense = upsample_grid_dense(nodes, H, W)
     mean = (dense * coverage[..., None]).sum((1, 2)) / coverage.sum((1, 2))[:, None]
     shift, zoom, roll = reframing_of(cameras, moved)
     np.testing.assert_allclose(shift, mean, atol=1e-4)
     assert (zoom == 1).all() and not roll.any()
+    np.testing.assert_allclose(size, np.linalg.norm(mean, axis=1), atol=1e-6)
     spread = np.sqrt((((dense - mean[:, None, None]) ** 2).sum(-1) * coverage).sum((1, 2)) / coverage.sum((1, 2)))
     # Over the nodes: at least the pixels' RMS (each pixel is a convex mix of its nodes).
     assert (residual >= spread - 1e-9).all() and (residual < 2 * spread).all()
     np.testing.assert_allclose(carried, np.linalg.norm(mean, axis=1), atol=1e-4)
-
-
-def test_a_warp_is_not_a_similarity(cameras, rng):
-    """An elastic field keeps most of itself as the residual."""
-    V = len(cameras)
-    offsets = rng.normal(0, 1.5, (V, G, G, 2))
-    _, _, carried, residual = fit_reframing(cameras, offsets, np.ones((V, G, G)))
-    assert (residual > 2 * carried).all()
+    earlier = cameras.reframed(rng.normal(0, 1, (V, 2)))
+    _, _, _, total = fit_shift(earlier, cameras, nodes, node_weights(coverage, G))
+    np.testing.assert_allclose(total, np.linalg.norm(earlier.intrinsics()[:, 2:] - cameras.intrinsics()[:, 2:] + mean,
+                                                     axis=1), atol=1e-3)
 
 
 def test_carry_keeps_the_alignment(cameras, rng):

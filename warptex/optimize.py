@@ -24,7 +24,7 @@ from .adam import Adam
 from .colour import ViewColourTransforms
 from .cameras import Cameras
 from .deformation import DeformationGrids
-from .reframe import _apply, carry_offsets, fit_reframing, fit_silhouettes, inverse_maps, node_positions, node_weights, reframing_of, weighted_rms
+from .reframe import carry_offsets, fit_shift, fit_silhouettes, inverse_maps, node_weights, reframing_of, select_views
 from .kernels.deformation import move_field
 from .kernels.elementwise import channel_leak, fill_per_view
 from .kernels.loss import pixel_log_variance
@@ -174,16 +174,12 @@ class _ViewBatch:
         moved."""
         V, H, W = len(self.cameras), self.cameras.height, self.cameras.width
         weights = node_weights(self.coverage.numpy().reshape(V, H, W), self.grids.g)
-        proposal, _, moved, residual = fit_reframing(self.cameras, self.grids.offsets_numpy(), weights, free=2)
-        # Relative to all the camera would carry: a view recentred before takes its residual too.
-        x = node_positions(H, W, self.grids.g).reshape(-1, 2)
-        total = _apply(self.caller_cameras.image_map(proposal), x) - x[None]
-        carried = weighted_rms(total, weights.reshape(V, -1))
-        move = (moved >= RECENTRE_MIN_PX) & (residual <= RECENTRE_MAX_SPREAD * carried)
+        # Gated relative to all the camera would carry: a view recentred before takes its residual too.
+        proposal, size, spread, carried = fit_shift(self.cameras, self.caller_cameras, self.grids.offsets_numpy(), weights)
+        move = (size >= RECENTRE_MIN_PX) & (spread <= RECENTRE_MAX_SPREAD * carried)
         if not move.any():
             return False
-        keep = ~move
-        self.move_cameras(engine, _select_views(proposal, self.cameras, keep), layouts, device)
+        self.move_cameras(engine, select_views(move, proposal, self.cameras), layouts, device)
         return True
 
     def move_cameras(self, engine, cameras, layouts, device, estimator: bool = True) -> None:
@@ -221,14 +217,6 @@ def _same_views(a: Cameras, b: Cameras) -> np.ndarray:
     for name in ("fx", "fy", "cx", "cy"):
         same &= getattr(a, name) == getattr(b, name)
     return same
-
-
-def _select_views(chosen, others, keep) -> Cameras:
-    """Cameras with `others`' views where keep [V] is True and `chosen`'s elsewhere."""
-    pick = lambda a, b: np.where(keep.reshape((-1,) + (1,) * (np.ndim(a) - 1)), b, a)
-    return Cameras(pick(chosen.camera_to_world, others.camera_to_world), pick(chosen.fx, others.fx),
-                   pick(chosen.fy, others.fy), pick(chosen.cx, others.cx), pick(chosen.cy, others.cy),
-                   chosen.width, chosen.height, chosen.near, chosen.far)
 
 
 def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None = None,

@@ -8,8 +8,8 @@ view moved with no resampling. So where a view's grid is nearly one such similar
 similarity moves into the camera and out of the grid.
 
 Here, on the host (a grid has at most a few thousand nodes a view):
-- `fit_reframing`: each view's similarity (shift, zoom, roll about the principal point) closest
-  to its grid's field, weighted by the coverage each node gathers;
+- `fit_shift`: recentring's shift, each view's grid field's mean weighted by the coverage each
+  node gathers;
 - `carry_offsets`: the grid of the same alignment under the reframed camera.
 
 Grid convention (kernels/deformation.py): node offsets u in target pixels; the warped target at
@@ -23,10 +23,6 @@ import numpy as np
 
 from .cameras import Cameras
 from .deformation import _axis_weights
-
-_STEP = (1e-3, 1e-3, 1e-5, 1e-5)  # finite-difference steps of (shift x, shift y, log zoom, roll)
-_ITERATIONS = 3  # Gauss-Newton steps: the map is nearly linear in its parameters
-
 
 def node_positions(height: int, width: int, g: int) -> np.ndarray:
     """[g,g,2] (x, y) pixel-index positions of the nodes ('align corners')."""
@@ -42,15 +38,11 @@ def node_weights(coverage: np.ndarray, g: int) -> np.ndarray:
     return np.einsum("hi,vhw,wj->vij", ay, np.asarray(coverage, np.float64), ax, optimize=True)
 
 
-def _apply(maps: np.ndarray, points: np.ndarray) -> np.ndarray:
+def apply_maps(maps: np.ndarray, points: np.ndarray) -> np.ndarray:
     """maps [V,2,3] applied to points [V,N,2] or [N,2]."""
     if points.ndim == 2:
         points = np.broadcast_to(points, (len(maps),) + points.shape)
     return np.einsum("vij,vnj->vni", maps[:, :, :2], points) + maps[:, None, :, 2]
-
-
-def _reframed(cameras: Cameras, params: np.ndarray) -> Cameras:
-    return cameras.reframed(params[:, :2], np.exp(params[:, 2]), params[:, 3])
 
 
 def weighted_rms(vectors: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -59,34 +51,22 @@ def weighted_rms(vectors: np.ndarray, weights: np.ndarray) -> np.ndarray:
     return np.sqrt(((vectors ** 2).sum(-1) * weights).sum(1) / total)
 
 
-def fit_reframing(cameras: Cameras, offsets: np.ndarray, weights: np.ndarray, free: int = 4):
-    """Each view's reframing that best carries its grid (offsets [V,g,g,2], node weights
-    [V,g,g]): a shift alone (free = 2, what recentring uses) or a shift, zoom and roll (4: a
-    grid's noise and an elastic warp's local stretch read as zoom and roll there, and moving
-    them into the cameras measured -1.8 to +2.1 dB on views drawn zoomed, docs/results/session10).
-    Returns (the reframed
-    cameras, the map m [V,2,3] from these cameras' pixels to theirs, the RMS distance the nodes'
-    content moves [V], the RMS residual the grid would keep [V])."""
+def fit_shift(cameras: Cameras, caller: Cameras, offsets: np.ndarray, weights: np.ndarray):
+    """Recentring's move: each view's grid (offsets [V,g,g,2], node weights [V,g,g]) as one shift,
+    its weighted mean (the field is bilinear in the nodes, so over the pixels too). Returns (the
+    cameras shifted by it, its length [V], the RMS the grid keeps about it [V], the RMS distance
+    the nodes' content would then sit from where the `caller`'s cameras draw it [V]: all the
+    cameras carry, a reframing on the silhouettes included). A grid's noise and an elastic warp's
+    local stretch read as zoom and roll, and moving those into the cameras measured -1.8 to +2.1
+    dB on views drawn zoomed (docs/results/session10): a shift alone."""
     V, g = offsets.shape[:2]
-    x = node_positions(cameras.height, cameras.width, g).reshape(-1, 2)
-    goal = x[None] + np.asarray(offsets, np.float64).reshape(V, -1, 2)
+    u = np.asarray(offsets, np.float64).reshape(V, -1, 2)
     w = np.asarray(weights, np.float64).reshape(V, -1)
-    params = np.zeros((V, 4))
-    for _ in range(_ITERATIONS):
-        base = _apply(cameras.image_map(_reframed(cameras, params)), x)
-        residual = (base - goal).reshape(V, -1)
-        jacobian = np.empty(residual.shape + (free,))
-        for k, h in enumerate(_STEP[:free]):
-            probe = params.copy()
-            probe[:, k] += h
-            jacobian[..., k] = ((_apply(cameras.image_map(_reframed(cameras, probe)), x) - base).reshape(V, -1)) / h
-        ww = np.repeat(w, 2, axis=1)
-        normal = np.einsum("vnk,vn,vnl->vkl", jacobian, ww, jacobian) + 1e-9 * np.eye(free)
-        params[:, :free] = params[:, :free] - np.linalg.solve(normal, np.einsum("vnk,vn,vn->vk", jacobian, ww, residual)[..., None])[..., 0]
-    moved = _reframed(cameras, params)
-    m = cameras.image_map(moved)
-    landed = _apply(m, x)
-    return moved, m, weighted_rms(landed - x[None], w), weighted_rms(landed - goal, w)
+    mean = (u * w[..., None]).sum(1) / np.maximum(w.sum(1), 1e-12)[:, None]
+    moved = cameras.reframed(mean)
+    x = node_positions(cameras.height, cameras.width, g).reshape(-1, 2)
+    carried = weighted_rms(apply_maps(caller.image_map(moved), x) - x[None], w)
+    return moved, np.linalg.norm(mean, axis=1), weighted_rms(u - mean[:, None], w), carried
 
 
 def _bilinear(field: np.ndarray, points: np.ndarray, height: int, width: int) -> np.ndarray:
@@ -265,7 +245,7 @@ def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity
         coverage = coverage_of(current)
     shifted = current
     moved = (_mismatch(coverage, masks) <= SILHOUETTE_CLEAR * start) & (start > 0)
-    out = _pick(moved, shifted, cameras)
+    out = select_views(moved, shifted, cameras)
     if similarity and (start > 0).any():  # the shift is near; zoom and roll where the outline tells them
         for blur in SILHOUETTE_BLURS:
             shift, zoom, roll = boundary_reframing(current, coverage, masks, blur)
@@ -276,12 +256,12 @@ def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity
         # assets; shifts, turns and 2 px zooms 0-0.09, 8 px zooms up to 0.4), and with 0.5 those
         # views cost Suzanne's elastic 8 px row 2.1 dB (docs/results/session10/experiments).
         similar = (_mismatch(coverage, masks) <= SILHOUETTE_CLEAR_SIMILARITY * start) & (start > 0)
-        out = _pick(similar, current, out)
+        out = select_views(similar, current, out)
         moved |= similar
     return out if moved.any() else cameras
 
 
-def _pick(use: np.ndarray, chosen: Cameras, others: Cameras) -> Cameras:
+def select_views(use: np.ndarray, chosen: Cameras, others: Cameras) -> Cameras:
     """Cameras with `chosen`'s views where use [V] is True and `others`' elsewhere."""
     keep = lambda a, b: np.where(use.reshape((-1,) + (1,) * (np.ndim(a) - 1)), a, b)
     return Cameras(keep(chosen.camera_to_world, others.camera_to_world), keep(chosen.fx, others.fx),
