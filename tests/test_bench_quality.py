@@ -4,6 +4,8 @@ import argparse
 import json
 import math
 
+import numpy as np
+
 import pytest
 
 from warptex import bench_quality as bq
@@ -39,6 +41,30 @@ def test_colour_casts_on_the_standard_corruption(case):
                                                      for k in ("hue", "exposure", "white_balance", "mixed")]
     for row in rows[-5:]:
         assert row["tint"] is not None and row["tint"] >= 0
+    finite(rows)
+
+
+def test_matte_targets_are_cut_as_background_removal_leaves_them(case):
+    """An eroded matte cuts the object's edge out of the colours (premultiplied); a dilated one
+    keeps a ring of the white background, which the clean render does not have."""
+    clean, coverage = case.clean_train[..., :3], case.clean_train[..., 3]
+    eroded, e_mask = bq.matte_targets(case, "erode", 1)
+    dilated, d_mask = bq.matte_targets(case, "dilate", 1)
+    inside = coverage > 0.5
+    assert e_mask.sum() < inside.sum() < d_mask.sum()
+    cut = inside & (e_mask == 0)
+    assert cut.any() and not eroded[cut].any()  # the edge is gone from the colours too
+    ring = (d_mask == 1) & ~inside
+    assert ring.any() and np.allclose(dilated[ring], 1.0)
+    both = (e_mask == 1)
+    np.testing.assert_allclose(eroded[both], clean[both], atol=1e-6)
+
+
+def test_mattes_rows(case):
+    rows = bq.suite_mattes(case, pixels=(1,))
+    assert [r["method"] for r in rows] == ["multiphase, clean targets", "plain, erode 1 px", "multiphase, erode 1 px",
+                                           "plain, dilate 1 px", "multiphase, dilate 1 px"]
+    assert all("matte_erosion" in r for r in rows if r["method"].startswith("multiphase"))
     finite(rows)
 
 

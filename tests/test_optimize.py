@@ -357,6 +357,107 @@ def test_silhouettes_reframe_views_drawn_off_their_cameras(renderer, kind):
     assert np.abs(res.camera_rolls - true_roll).max() < 0.006, (res.camera_rolls, true_roll)
 
 
+def test_a_whole_frame_mask_is_no_outline(renderer, monkeypatch):
+    """An RGB target without alpha comes with a mask of the whole frame: its edge is the frame's,
+    not the object's, so the grids never compare over black and no camera is reframed on it."""
+    from warptex.deformation import DeformationGrids
+    from warptex.failures import shift_cameras
+
+    calls = []
+    original = DeformationGrids.coarse_images
+
+    def spy(self, *args, **kwargs):
+        calls.append(1)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(DeformationGrids, "coarse_images", spy)
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 2, 32, 32)
+    moved, _ = shift_cameras(cams, 2.0)
+    targets = renderer.render_numpy(moved, renderer.textures)
+    config = preset("multiphase", steps=40, maps=("base_color",))
+    res = optimize(renderer, cams, targets[..., :3], np.ones(targets.shape[:3], np.float32), config)
+    assert not calls and not res.camera_shifts.any()
+    res = optimize(renderer, cams, targets[..., :3], targets[..., 3], config)  # the object's own mask
+    assert calls and np.abs(res.camera_shifts).max() > 1.0
+
+
+def _elastic_targets(renderer, cams, truth, peak_px, grow=0.0):
+    """Clean renders warped by the benchmark's elastic field (peak `peak_px`), their masks with
+    it, the mattes' edge moved by `grow` px (negative: eroded, as background removal leaves it)."""
+    from warptex.corrupt import CorruptionConfig, corrupt_views
+    from warptex.reference.matte import move_mask_edge
+
+    clean = renderer.render_numpy(cams, truth)
+    c = corrupt_views(clean[..., :3], clean[..., 3], CorruptionConfig(seed=0, amplitude_px=peak_px,
+                                                                       amplitude_jitter=0.0, box_count_range=(0, 0)))
+    masks = move_mask_edge(c.masks, grow, 4) if grow else c.masks
+    return c.corrupted, masks, c.displacements, clean[..., 3] > 0.5
+
+
+def test_outline_anchors_an_elastic_warp(renderer):
+    """Views warped elastically (3 px at 64 px): the texture fitted to all of them sits where
+    their warps average, so grids aligned to the texture alone recover part of each warp; the
+    outline compared over black at the finest level (grid_outline_blur) anchors them to the
+    silhouettes. With it the grids recover more of the true field, and the texture fits the
+    clean renders better."""
+    from warptex.reference.deformation import upsample_grid_dense
+    from warptex.synthetic import degrade_textures
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 6, 64, 64)
+    truth = renderer.textures
+    targets, masks, field, on = _elastic_targets(renderer, cams, truth, 3.0)
+    flat = degrade_textures(truth, DegradeConfig(maps=("base_color",), flat=True))
+    config = preset("multiphase", steps=300, maps=("base_color",))
+    clean = renderer.render_numpy(cams, truth)
+
+    def measure(cfg):
+        res = optimize(renderer, cams, targets, masks, cfg, textures=flat)
+        g = upsample_grid_dense(res.grids, 64, 64)
+        recovery = 1 - np.sqrt(((g[on] - field[on]) ** 2).sum(-1).mean()) / np.sqrt((field[on] ** 2).sum(-1).mean())
+        img = renderer.render_numpy(cams, res.textures)
+        return recovery, psnr(img[..., :3], clean[..., :3], clean[..., 3]), res
+
+    anchored, psnr_anchored, res = measure(config)
+    free, psnr_free, _ = measure(replace_config(config, grid_outline_blur=0.0))
+    # Measured (6 x 64^2, 300 steps): recovery 0.21 against 0.05, 22.80 against 21.42 dB.
+    assert anchored > free + 0.05, (anchored, free)
+    assert psnr_anchored > psnr_free, (psnr_anchored, psnr_free)
+    assert not res.matte_erosions.any()  # the warps' own erosions differ per view: no matte correction
+
+
+def test_an_eroded_matte_is_not_read_as_a_warp(renderer, monkeypatch):
+    """Clean colours cut out by mattes all eroded by a pixel (background removal's edge; the
+    colours premultiplied by the matte, as `warptex optimize` reads a PNG's alpha): the views
+    share that erosion, so the outline comparison cuts the rendering alike and the grids stay
+    put; read as a warp, it moved them along the outline."""
+    import importlib
+
+    from warptex.reference.deformation import upsample_grid_dense
+    from warptex.reference.matte import move_mask_edge
+    from warptex.synthetic import degrade_textures
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 6, 64, 64)
+    truth = renderer.textures
+    clean = renderer.render_numpy(cams, truth)
+    eroded = move_mask_edge(clean[..., 3], -1.0, 4)
+    flat = degrade_textures(truth, DegradeConfig(maps=("base_color",), flat=True))
+    config = preset("multiphase", steps=200, maps=("base_color",))
+    on = clean[..., 3] > 0.5
+
+    def grid_rms(res):
+        g = upsample_grid_dense(res.grids, 64, 64)
+        return float(np.sqrt((g[on] ** 2).sum(-1).mean()))
+
+    targets = clean[..., :3] * eroded[..., None]
+    res = optimize(renderer, cams, targets, eroded, config, textures=flat)
+    assert np.abs(res.matte_erosions + 1.0).max() < 0.25, res.matte_erosions
+    monkeypatch.setattr(importlib.import_module("warptex.optimize"), "shared_erosion", lambda e: 0.0)
+    uncorrected = optimize(renderer, cams, targets, eroded, config, textures=flat)
+    # Measured (6 x 64^2, 200 steps): erosion -1.04 px; grids 0.19 px RMS, 0.43 uncorrected (the
+    # rest is the masked comparison's: the premultiplied edge is darker than the rendering's).
+    assert grid_rms(res) < 0.25 and grid_rms(uncorrected) > 1.8 * grid_rms(res), (grid_rms(res), grid_rms(uncorrected))
+
+
 def replace_config(config, **changes):
     from dataclasses import replace
 
@@ -364,10 +465,12 @@ def replace_config(config, **changes):
 
 
 def test_only_the_alignment_phase_blurs(renderer, monkeypatch):
-    """The coarse levels align blurred images in multiphase's alignment phase only. The presets
-    that move the grids from the first step (one joint phase) align sharp images: blurred, the
-    flat start's albedo along the outline read as shifts (Suzanne, clean targets, quick size:
-    `deformation` 104.64 -> 65.84 dB, grids 0.08 px, when the blur reached them)."""
+    """The coarse levels align blurred images in multiphase's alignment phase only, and its
+    finest level (alignment and refinement) compares the images over black, lightly blurred
+    (grid_outline_blur). The presets that move the grids from the first step (one joint phase)
+    align sharp, masked images: blurred, the flat start's albedo along the outline read as shifts
+    (Suzanne, clean targets, quick size: `deformation` 104.64 -> 65.84 dB, grids 0.08 px, when
+    the blur reached them)."""
     from warptex.deformation import DeformationGrids
 
     import inspect
@@ -391,7 +494,8 @@ def test_only_the_alignment_phase_blurs(renderer, monkeypatch):
         gates.clear()
         optimize(renderer, cams, clean[..., :3], clean[..., 3], preset(name, steps=40, maps=("base_color",)))
         if name == "multiphase":  # alignment: one step per level, the 3 coarse ones blurred
-            assert len(seen) == 4 + 24 and all(b > 0 for b in seen[:3]) and not any(seen[3:]), seen
+            outline = OptimizeConfig().grid_outline_blur
+            assert len(seen) == 4 + 24 and all(b > outline for b in seen[:3]) and set(seen[3:]) == {outline}, seen
             # Blurred, a shift must explain more of a node's residual before the node moves.
             assert gates[:3] == [0.5] * 3 and set(gates[3:]) == {0.2}, gates
         else:

@@ -36,7 +36,7 @@ QUALITY_SIZES = {
     "paper": QualitySize(2048, 36, 1024, 8),
 }
 ROBUST = ("uncertainty", "deformation", "single_phase", "multiphase")
-QUALITY_SUITES = ("clean", "rates", "misalign", "hallucinate", "colour", "lighting", "starts")
+QUALITY_SUITES = ("clean", "rates", "misalign", "mattes", "hallucinate", "colour", "lighting", "starts")
 METRICS = ("train_psnr_masked", "heldout_psnr_masked", "train_ssim_masked", "heldout_ssim_masked", "texture_psnr")
 
 
@@ -113,6 +113,8 @@ def fit(case, method: str, targets=None, masks=None, start=None, displacement=No
         row["tint"] = texture_tint(case, result.textures)
     if result.colour_transforms is not None:
         row["colour_map_deviation"] = float(np.abs(result.colour_transforms - np.eye(3, 4)).max())
+    if result.matte_erosions is not None and config.use_deformation:
+        row["matte_erosion"] = float(np.median(result.matte_erosions))
     return row
 
 
@@ -200,6 +202,38 @@ def rendered_framing(case, kind: str, px: float):
 
 
 MISALIGNMENTS = ("elastic", "rigid", "zoom", "roll")
+
+MATTE_BACKGROUND = (1.0, 1.0, 1.0)
+"""The generated images' background the mattes are cut from (white, as image-to-3D models give)."""
+
+
+def matte_targets(case, kind: str, px: int):
+    """The clean training views as background removal hands them over: drawn over
+    MATTE_BACKGROUND, with a matte eroded or dilated (kind "erode" / "dilate") by `px` pixels
+    (binary erosion / dilation of the silhouette, `px` iterations), the colours premultiplied by
+    it as `warptex optimize` does with a PNG's alpha: an eroded matte cuts the object's edge, a
+    dilated one keeps a ring of background. Returns (targets, masks)."""
+    from scipy.ndimage import binary_dilation, binary_erosion
+
+    op = {"erode": binary_erosion, "dilate": binary_dilation}[kind]
+    coverage = case.clean_train[..., 3:4]
+    over = case.clean_train[..., :3] + (1.0 - coverage) * np.asarray(MATTE_BACKGROUND, np.float32)
+    masks = np.stack([op(m > 0.5, iterations=px) for m in coverage[..., 0]]).astype(np.float32)
+    return (over * masks[..., None]).astype(np.float32), masks
+
+
+def suite_mattes(case, pixels=(1, 2), **_):
+    """Clean colours with mattes eroded or dilated by 1-2 px (matte_targets): plain (no grids)
+    and multiphase, and the shared erosion multiphase found (matte_erosion, px)."""
+    rows = [fit(case, "multiphase", label="multiphase, clean targets")]
+    for kind in ("erode", "dilate"):
+        for px in pixels:
+            tgt, msk = matte_targets(case, kind, px)
+            for method in ("plain", "multiphase"):
+                row = fit(case, method, tgt, msk, label=f"{method}, {kind} {px} px")
+                row.update(kind=kind, matte_px=px)
+                rows.append(row)
+    return rows
 
 
 def suite_misalign(case, shifts=(2, 4, 8), kinds=MISALIGNMENTS, **_):
@@ -334,7 +368,7 @@ def suite_starts(case, shifts=(2, 4), **_):
     return rows
 
 
-SUITE_FUNCTIONS = {"clean": suite_clean, "rates": suite_rates, "misalign": suite_misalign,
+SUITE_FUNCTIONS = {"clean": suite_clean, "rates": suite_rates, "misalign": suite_misalign, "mattes": suite_mattes,
                    "hallucinate": suite_hallucinate, "colour": suite_colour, "lighting": suite_lighting,
                    "starts": suite_starts}
 

@@ -188,8 +188,8 @@ def _add_bench(sub):
                         "OpenGL engines, each as the other's deployment engine), normal_maps (normal map used or "
                         "ignored, studio lighting), all (those eight), "
                         "speed (timed paper workload), scaling (views, image and texture sizes); quality suites "
-                        "(defaults, every asset given): clean, rates, misalign, hallucinate, colour, lighting, "
-                        "starts, quality (those seven), several comma-separated (default table1)")
+                        "(defaults, every asset given): clean, rates, misalign, mattes, hallucinate, colour, "
+                        "lighting, starts, quality (those eight), several comma-separated (default table1)")
     p.add_argument("--size", default="quick", choices=("quick", "medium", "paper"),
                    help="quick: 12 views of 128^2 (minutes on a CPU); medium (quality suites): 24 views of 512^2, "
                         "a 1024^2 map; paper: the paper's 36 views of 1024^2, a 2048^2 map, 400 steps (for a GPU) "

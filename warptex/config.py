@@ -18,7 +18,7 @@ from .errors import WarptexError
 ESTIMATORS = ("sampled", "texel")
 """The finite-difference estimators (warptex/estimator.py; `OptimizeConfig.estimator`)."""
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
-PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(), reframe_silhouettes="off",
+PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(), reframe_silhouettes="off", grid_outline_blur=0.0,
              inlier_threshold=0.0,
              color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False)
 """The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
@@ -111,6 +111,21 @@ class OptimizeConfig:
     texture then fits sharp, aligned renders from the first step, and the grids only refine.
     Views whose mismatch the move does not clearly explain (an elastic warp, another shape) stay.
     Deformation presets only; off in the paper preset."""
+    grid_outline_blur: float = 0.5
+    """At the finest level (the alignment's last quarter and the refinement; multiphase), the
+    grids also compare the rendering and the target over black, blurred by this many pixels, as
+    the coarse levels do: the object's outline keeps anchoring each view's warp. Without it the
+    texture, fitted to all the views, sits where their warps average, and each view's grid
+    aligns it to that, not to the geometry: with 12 views an elastic warp was half recovered.
+    The targets' mattes are first moved back by the erosion the views share (warptex/matte.py),
+    so that background removal's eroded edge is not read as a warp. Targets without a mask (or
+    with one of the whole frame) keep the sharp, masked comparison. Measured against session 10
+    (quick size, CPU, multiphase from flat, train PSNR; docs/results/session11/): elastic warps
+    of 2-8 px +0.43 to +1.89 dB (recovery 35-69% -> 41-77%), clean targets equal, hallucinated
+    boxes and pasted texture -0.10 to +0.81; views drawn off their cameras -2.9 to +2.2 (the
+    shifted and turned rows at 49-68 dB); 0.25 px lost the gain (bundled elastic 4 px 24.60,
+    0.5: 25.72, 0: 24.71). Where the mattes are off by a shared erosion the finest level keeps
+    the masked comparison (`OptimizeResult.matte_erosions`). 0 = off (the paper)."""
     grid_coarse_min_explained: float = 0.5
     """grid_min_explained at the blurred coarse levels. Blurred, a hallucinated box is a wide
     blob a shift explains a part of. Measured at 0.5 against 0.2 (quick size, CPU, multiphase,
@@ -295,6 +310,8 @@ class OptimizeConfig:
             raise WarptexError(f"recentre_cameras must be fractions of the steps in (0, 1), got {self.recentre_cameras}")
         if not 0.0 <= self.grid_coarse_min_explained < 1.0:
             raise WarptexError(f"grid_coarse_min_explained must be in [0, 1), got {self.grid_coarse_min_explained}")
+        if not self.grid_outline_blur >= 0:
+            raise WarptexError(f"grid_outline_blur must be >= 0, got {self.grid_outline_blur}")
         if not self.grid_coarse_blur >= 0:
             raise WarptexError(f"grid_coarse_blur must be >= 0, got {self.grid_coarse_blur}")
         if len(self.phase_split) != 3 or min(self.phase_split) < 0 or sum(self.phase_split) <= 0:

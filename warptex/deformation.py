@@ -6,6 +6,7 @@ import numpy as np
 import warp as wp
 
 from .kernels import deformation as kernels
+from .kernels import matte as matte_kernels
 from .kernels import pyramid as pyramid_kernels
 from .kernels.elementwise import check_finite, multiply, split_rgba
 
@@ -51,6 +52,13 @@ class DeformationGrids:
         # With a mask (or alpha) the target has an outline to align on at the coarse levels.
         self.has_silhouette = C == 4 or masks is not None
         self._coarse = None  # the blurred images of the current coarse level (coarse_images)
+        # The mattes the outline comparison cuts the target and the rendering with
+        # (set_outline_mattes); None: the target's mask, the rendering as it is.
+        self.outline_mask = None
+        self.render_matte = None
+        # Whether the finest level compares over black too (config.grid_outline_blur): not where
+        # the mattes are off by an erosion (warptex/matte.py).
+        self.fine_outline = True
         P = V * H * W
         self.nonfinite = wp.zeros(2, dtype=wp.int32, device=device)
         if C == 4:
@@ -124,12 +132,13 @@ class DeformationGrids:
         self._dirty = True  # the caller's Adam step moves the offsets next
 
     def coarse_images(self, image, sigma: float):
-        """(rendering, target, mask) for a grid step at a coarse level: both images blurred by a
-        Gaussian of `sigma` pixels over black (kernels/pyramid.py), the rendering's .w the pixel
-        weight (1 wherever the blurred object reaches), the mask all ones: the blurred outline
-        is the evidence, so pixels outside either silhouette count. The blurred target is kept
-        while sigma stays the same (one level); the arrays go with the finest level. The
-        warped target and the pixel weight serve as scratch (the grid step makes them stale,
+        """(rendering, target, mask) for a grid step at a coarse level, or at the finest level's
+        outline comparison (config.grid_outline_blur): both images blurred by a Gaussian of
+        `sigma` pixels over black (kernels/pyramid.py; cut out by the outline mattes where they
+        are set), the rendering's .w the pixel weight (1 wherever the blurred object
+        reaches), the mask all ones: the blurred outline is the evidence, so pixels outside
+        either silhouette count. The blurred target is kept while sigma stays the same (a level,
+        or the whole refinement); a sharp grid step frees the arrays. The warped target and the pixel weight serve as scratch (the grid step makes them stale,
         `warp` recomputes them): 600 MB less at 36 x 1024^2."""
         P = self.V * self.H * self.W
         d = self.device
@@ -142,10 +151,14 @@ class DeformationGrids:
                                     "scratch": wp.empty(P, dtype=wp.vec4, device=d),
                                     "target": wp.empty(P, dtype=wp.vec3, device=d)}
             c.update(sigma=sigma, taps=taps, radius=r)
+            matte = self.mask if self.outline_mask is None else self.outline_mask
             wp.launch(pyramid_kernels.blur_axis_rgb, dim=P, device=d,
-                      inputs=[self.target, self.mask, 1, taps, r, self.H, self.W, 0], outputs=[self.warped])
+                      inputs=[self.target, matte, 1, taps, r, self.H, self.W, 0], outputs=[self.warped])
             wp.launch(pyramid_kernels.blur_axis_rgb, dim=P, device=d,
-                      inputs=[self.warped, self.mask, 0, taps, r, self.H, self.W, 1], outputs=[c["target"]])
+                      inputs=[self.warped, matte, 0, taps, r, self.H, self.W, 1], outputs=[c["target"]])
+        if self.render_matte is not None:  # cut first; the blur then reads the cut copy
+            wp.launch(matte_kernels.cut_rgba, dim=P, device=d, inputs=[image, self.render_matte], outputs=[c["image"]])
+            image = c["image"]
         wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
                   inputs=[image, c["taps"], c["radius"], self.H, self.W, 0, 0.0], outputs=[c["scratch"]])
         wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
@@ -218,6 +231,15 @@ class DeformationGrids:
         self._node_weight = wp.zeros(n, dtype=float, device=self.device)
         self._band_upper = self._band_lower = self._smooth_gradient = None
         self._dirty = True
+
+    def set_outline_mattes(self, target: wp.array | None, rendering: wp.array | None) -> None:
+        """The mattes [P] that cut the target and the rendering out over black in the outline
+        comparison (coarse_images), where the targets' mattes are off by an erosion
+        (warptex/matte.py): a dilated target's ring of background is cut away, and an eroded
+        target's cut edge is matched by the rendering cut alike. None: the target's mask, the
+        rendering as it is. The loss and the sharp comparison keep the mask."""
+        self.outline_mask, self.render_matte = target, rendering
+        self._coarse = None
 
     def mark_dirty(self) -> None:
         """The colour maps changed: the next `warp` recomputes the warped target."""

@@ -24,6 +24,7 @@ from .adam import Adam
 from .colour import ViewColourTransforms
 from .cameras import Cameras
 from .deformation import DeformationGrids
+from .matte import outline_erosions, restored_mattes, shared_erosion
 from .reframe import carry_offsets, fit_shift, fit_silhouettes, inverse_maps, node_weights, reframing_of, select_views
 from .kernels.deformation import move_field
 from .kernels.elementwise import channel_leak, fill_per_view
@@ -59,6 +60,10 @@ class OptimizeResult:
     camera_rolls: np.ndarray | None = None
     """[V] float32 radians each target was turned by in its image plane (clockwise on screen), as
     recentre_cameras found it (Cameras.reframed's roll)."""
+    matte_erosions: np.ndarray | None = None
+    """[V] float32 pixels by which the targets' mattes were found eroded (negative) or dilated
+    against the rendered silhouettes, shared by the views of a batch (warptex/matte.py): the
+    grids' outline comparison cut the targets with mattes moved back by it. 0: none found."""
     _device_state: object = field(default=None, repr=False)
     _arrays: dict | None = field(default=None, repr=False)
 
@@ -143,13 +148,36 @@ class _ViewBatch:
         if bad_mask:
             raise WarptexError(f"{mask_name} contain NaN or infinite values ({bad_mask} of them)")
         self.caller_cameras = cameras  # reframing moves self.cameras; results go back to these
-        if config.use_deformation and config.reframe_silhouettes != "off" and self.grids.has_silhouette:
-            coverage_of = lambda c: _as_pixels(engine.uv_map(c).coverage, device, wp.float32, self.P,
-                                               "coverage").numpy().reshape(V, H, W)
-            cameras = self.cameras = fit_silhouettes(coverage_of, cameras, self.grids.mask.numpy().reshape(V, H, W),
+        self.matte_erosion = 0.0
+        mattes = None
+        if config.use_deformation and self.grids.has_silhouette:
+            mattes = self.grids.mask.numpy().reshape(V, H, W)
+            # A mask of the whole frame (an RGB target without alpha) has no outline to align on.
+            if not bool(((mattes < 0.5).mean((1, 2)) >= OUTLINE_MIN_BACKGROUND).all()):
+                self.grids.has_silhouette, mattes = False, None
+        seen = {}  # the last cameras' coverage on the host: one read-back where nothing moves
+
+        def coverage_of(c):
+            if seen.get("cameras") is not c:
+                seen.update(cameras=c, coverage=_as_pixels(engine.uv_map(c).coverage, device, wp.float32, self.P,
+                                                           "coverage").numpy().reshape(V, H, W))
+            return seen["coverage"]
+
+        if mattes is not None and config.reframe_silhouettes != "off":
+            cameras = self.cameras = fit_silhouettes(coverage_of, cameras, mattes,
                                                      config.reframe_silhouettes == "similarity")
         uvm = engine.uv_map(cameras)
         self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
+        if mattes is not None and config.grid_solver == "gauss_newton" and (config.grid_outline_blur > 0 or config.grid_coarse_blur > 0):
+            covered = seen["coverage"] if seen.get("cameras") is cameras else self.coverage.numpy().reshape(V, H, W)
+            if (np.abs(covered - mattes).sum((1, 2)) > 0).any():  # matching silhouettes: nothing to measure
+                self.matte_erosion = shared_erosion(outline_erosions(covered, mattes))
+                if self.matte_erosion != 0.0:
+                    # The coarse levels compare outlines eroded alike (_outline_mattes); the finest
+                    # level does not trust them to a pixel: a matte's binary edge moved by a
+                    # fractional pixel still differs from the rendered one, which it read as a warp.
+                    self.grids.fine_outline = False
+                    self._outline_mattes(device)
         self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device, estimator=config.estimator)
         self.loss = PixelLoss(V, H, W, device)
         # Identity grids: the weight is coverage x mask; only its V per-view sums come back.
@@ -167,6 +195,17 @@ class _ViewBatch:
                                                      config.colour_offset, config.colour_cross_shrinkage,
                                                      config.colour_min_cross_gain)
         self.image = None
+
+    def _outline_mattes(self, device) -> None:
+        """Cut the outline comparison's images so that their edges match despite the targets'
+        shared erosion (warptex/matte.py): an eroded target (its colours premultiplied by the
+        eroded alpha: the edge is gone from them too) is met by the rendering cut by its coverage
+        eroded alike; a dilated one has its ring of background cut away by its matte moved back."""
+        H, W = self.cameras.height, self.cameras.width
+        if self.matte_erosion < 0:
+            self.grids.set_outline_mattes(None, restored_mattes(self.coverage, self.matte_erosion, H, W, device))
+        elif self.matte_erosion > 0:
+            self.grids.set_outline_mattes(restored_mattes(self.grids.mask, -self.matte_erosion, H, W, device), None)
 
     def recentre(self, engine, layouts, device) -> bool:
         """Move the mean grid offset of each view that is off as a whole (its grid nearly one
@@ -203,6 +242,7 @@ class _ViewBatch:
         wp.copy(self.s, moved)  # in place: the uncertainty's Adam holds this array
         uvm = engine.uv_map(self.cameras)
         self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
+        self._outline_mattes(device)  # the rendered outline moved with the cameras
         self.grids.mark_dirty()
         if estimator:
             response = self.estimator.channel_response
@@ -406,6 +446,9 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     for batch in batches:  # a run stopped early (or a coarse-to-fine schedule) may end on a coarser grid
         batch.grids.resample(g)
     camera_shifts, camera_zooms, camera_rolls = np.zeros((V, 2), np.float32), np.ones(V, np.float32), np.zeros(V, np.float32)
+    matte_erosions = np.zeros(V, np.float32)
+    for batch in batches:
+        matte_erosions[batch.index] = batch.matte_erosion
     for batch in batches:  # grids, uncertainty and warped targets in the caller's cameras again
         if batch.cameras is not batch.caller_cameras:
             shift, zoom, roll = reframing_of(batch.caller_cameras, batch.cameras)
@@ -437,9 +480,14 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         camera_shifts=camera_shifts,
         camera_zooms=camera_zooms,
         camera_rolls=camera_rolls,
+        matte_erosions=matte_erosions,
         _device_state=device_state,
     )
 
+
+OUTLINE_MIN_BACKGROUND = 0.01
+"""A view's mask is a silhouette (the grids align on its outline, the cameras are reframed on it)
+only where at least this fraction of its pixels is background (mask below 0.5)."""
 
 RECENTRE_MIN_PX = 1e-3
 """A view's mean grid offset below this (pixels) leaves its camera where it is (aligned targets:
@@ -518,6 +566,10 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
             min_explained = config.grid_min_explained
             if blur > 0:
                 min_explained = max(min_explained, config.grid_coarse_min_explained)
+            elif widen == 1 and phase.name in ("alignment", "refinement") and grids.fine_outline:
+                # The finest level compares the images over black too: the outline keeps
+                # anchoring the warp where the texture alone would let it slide with the texture.
+                blur = config.grid_outline_blur
             timed("grid", grids.gauss_newton_step, image, s, w, ycc,
                   int(config.use_uncertainty and config.grid_uncertainty), config.eps_stab,
                   delta, config.grid_smoothing, config.grid_damping, min_explained,

@@ -151,11 +151,13 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
             shifts = result.camera_shifts if result.camera_shifts is not None else np.zeros((V, 2))
             zooms = result.camera_zooms if result.camera_zooms is not None else np.ones(V)
             rolls = result.camera_rolls if result.camera_rolls is not None else np.zeros(V)
+            erosions = result.matte_erosions if result.matte_erosions is not None else np.zeros(V)
             np.savez_compressed(f, grids=np.asarray(result.grids, np.float32),
                                 uncertainty=np.asarray(result.uncertainty).astype(np.float16),
                                 camera_shifts=np.asarray(shifts, np.float32),
                                 camera_zooms=np.asarray(zooms, np.float32),
-                                camera_rolls=np.asarray(rolls, np.float32))
+                                camera_rolls=np.asarray(rolls, np.float32),
+                                matte_erosions=np.asarray(erosions, np.float32))
 
     atomic_write(out / "grids.npz", write_npz)
     write_json(out / "history.json", result.history)

@@ -157,6 +157,39 @@ SILHOUETTE_FIT_SIDE = 256  # pixels a side the outline fit works at (larger view
 SILHOUETTE_MAX_INFLATION = 10.0  # a zoom or roll 90% spanned by the shift and erosion stays out
 
 
+def _shrink_factor(height: int, width: int) -> int:
+    return max(1, -(-max(height, width) // SILHOUETTE_FIT_SIDE))
+
+
+def shrink_views(*images: np.ndarray) -> tuple[list[np.ndarray], int]:
+    """Images [H,W] box-averaged by the whole factor f that brings them to at most
+    SILHOUETTE_FIT_SIDE a side (float64), and f. A few global parameters of an outline need no
+    more pixels (a 1024^2 view took 0.3 s a round at full size on two cores); blurs are then in
+    those pixels."""
+    H, W = np.shape(images[0])
+    f = _shrink_factor(H, W)
+    h, w = H // f, W // f
+    shrink = lambda x: np.asarray(x, np.float64)[:h * f, :w * f].reshape(h, f, w, f).mean((1, 3)) if f > 1 \
+        else np.asarray(x, np.float64)
+    return [shrink(x) for x in images], f
+
+
+def outline_gradients(coverage: np.ndarray, mask: np.ndarray, blur: float):
+    """One view's outlines for a least-squares fit B ~ A - grad A . d + ...: both silhouettes
+    ([H,W]) shrunk (shrink_views) and blurred by `blur` px, then on the band where the rendered
+    one has a gradient, (grad A x, grad A y, B - A, the band [h,w] bool, the shrink factor);
+    None where the band has fewer than 16 pixels (no outline)."""
+    from scipy.ndimage import gaussian_filter
+
+    (a, b), f = shrink_views(coverage, mask)
+    a, b = gaussian_filter(a, blur), gaussian_filter(b, blur)
+    gy, gx = np.gradient(a)
+    band = np.hypot(gx, gy) > 1e-4
+    if band.sum() < 16:
+        return None
+    return gx[band], gy[band], (b - a)[band], band, f
+
+
 def boundary_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray, blur: float):
     """Each view's shift, zoom and roll that take the rendered silhouette onto the target's, by
     one Gauss-Newton step on the blurred silhouettes, with an erosion of the outline (the
@@ -167,30 +200,18 @@ def boundary_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray
     SILHOUETTE_MAX_INFLATION) and the zoom stays at 1 (the roll at 0, alike): only a shift moves.
     Returns (shift [V,2],
     zoom [V], roll [V])."""
-    from scipy.ndimage import gaussian_filter
-
     V, H, W = coverage.shape
-    # Three global parameters a view need no more than SILHOUETTE_FIT_SIDE pixels a side: larger
-    # views are box-averaged by a whole factor f first (a 1024^2 view took 0.3 s a round at full
-    # size on two cores), and the blur is in those pixels.
-    f = max(1, -(-max(H, W) // SILHOUETTE_FIT_SIDE))
-    h, w = H // f, W // f
-    ys, xs = np.mgrid[0:h, 0:w].astype(np.float64)
-    shrink = lambda x: np.asarray(x, np.float64)[:h * f, :w * f].reshape(h, f, w, f).mean((1, 3)) if f > 1 \
-        else np.asarray(x, np.float64)
+    f = _shrink_factor(H, W)
+    ys, xs = np.mgrid[0:H // f, 0:W // f].astype(np.float64)
     shift, zoom, roll = np.zeros((V, 2)), np.ones(V), np.zeros(V)
     for v in range(V):
-        a = gaussian_filter(shrink(coverage[v]), blur)
-        b = gaussian_filter(shrink(masks[v]), blur)
-        gy, gx = np.gradient(a)
-        band = np.hypot(gx, gy) > 1e-4
-        if band.sum() < 16:
+        outline = outline_gradients(coverage[v], masks[v], blur)
+        if outline is None:
             continue
+        ax, ay, residual, band, f = outline
         # The principal point in the (shrunk) pixels' indices: full-size centre (i + 0.5) f - 0.5.
         dx, dy = xs[band] - (cameras.cx[v] / f - 0.5), ys[band] - (cameras.cy[v] / f - 0.5)
-        ax, ay = gx[band], gy[band]
         design = np.stack([-ax, -ay, -(ax * dx + ay * dy), -(ay * dx - ax * dy), np.hypot(ax, ay)], axis=1)
-        residual = (b - a)[band]
         normal = design.T @ design
         try:
             inverse = np.linalg.inv(normal)
