@@ -2,9 +2,10 @@
 to the silhouette's edge, found by a search over a small square window, then a one-pixel ramp at
 the moved edge; and a rendering cut out by such a matte.
 
-Why a kernel: the grids' outline comparison needs every view's matte grown back by the erosion
-the views share (background removal's), once per run; at 36 x 1024^2 the host's exact distance
-transform took seconds, and the edge moves by a pixel or two, which a 7 x 7 window covers.
+Why a kernel: the grids' outline comparison needs every view's matte (or the rendering's
+coverage) moved by the erosion the views share (background removal's), once per run and per
+camera move; at 36 x 1024^2 the host's exact distance transform took seconds, and the edge
+moves by a pixel or two, which a 7 x 7 window covers.
 
 Conventions: per-pixel arrays are flat [P = V*H*W], p = (v*H + y)*W + x, as in deformation.py.
 A pixel is inside where its mask is above 0.5; its distance is to the nearest pixel centre of

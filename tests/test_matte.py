@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warptex.matte import outline_erosions, restored_mattes, shared_erosion
+from warptex.matte import moved_mattes, outline_erosions, shared_erosion
 from warptex.kernels import matte as K
 from warptex.reference.matte import cut_rgba, move_mask_edge
 
@@ -21,7 +21,7 @@ def test_move_mask_edge_matches_reference(device, grow):
     masks[1, 2:5, 3:9] = 0.8  # a separate blob, and values that are not 0 or 1
     masks[0, 10, 12] = 0.0  # a one-pixel hole
     flat = wp.array(masks.reshape(-1), dtype=float, device=device)
-    out = restored_mattes(flat, grow, H, W, device).numpy().reshape(V, H, W)
+    out = moved_mattes(flat, grow, H, W, device).numpy().reshape(V, H, W)
     radius = int(np.ceil(abs(grow))) + 2
     np.testing.assert_allclose(out, move_mask_edge(masks, grow, radius), atol=1e-6)
     if grow == 0.0:  # the edge stays: the matte is its own threshold

@@ -381,34 +381,24 @@ def test_a_whole_frame_mask_is_no_outline(renderer, monkeypatch):
     assert calls and np.abs(res.camera_shifts).max() > 1.0
 
 
-def _elastic_targets(renderer, cams, truth, peak_px, grow=0.0):
-    """Clean renders warped by the benchmark's elastic field (peak `peak_px`), their masks with
-    it, the mattes' edge moved by `grow` px (negative: eroded, as background removal leaves it)."""
-    from warptex.corrupt import CorruptionConfig, corrupt_views
-    from warptex.reference.matte import move_mask_edge
-
-    clean = renderer.render_numpy(cams, truth)
-    c = corrupt_views(clean[..., :3], clean[..., 3], CorruptionConfig(seed=0, amplitude_px=peak_px,
-                                                                       amplitude_jitter=0.0, box_count_range=(0, 0)))
-    masks = move_mask_edge(c.masks, grow, 4) if grow else c.masks
-    return c.corrupted, masks, c.displacements, clean[..., 3] > 0.5
-
-
 def test_outline_anchors_an_elastic_warp(renderer):
     """Views warped elastically (3 px at 64 px): the texture fitted to all of them sits where
     their warps average, so grids aligned to the texture alone recover part of each warp; the
     outline compared over black at the finest level (grid_outline_blur) anchors them to the
     silhouettes. With it the grids recover more of the true field, and the texture fits the
     clean renders better."""
+    from warptex.corrupt import corrupt_views
     from warptex.reference.deformation import upsample_grid_dense
     from warptex.synthetic import degrade_textures
 
     cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 6, 64, 64)
     truth = renderer.textures
-    targets, masks, field, on = _elastic_targets(renderer, cams, truth, 3.0)
+    clean = renderer.render_numpy(cams, truth)
+    c = corrupt_views(clean[..., :3], clean[..., 3],
+                      CorruptionConfig(seed=0, amplitude_px=3.0, amplitude_jitter=0.0, box_count_range=(0, 0)))
+    targets, masks, field, on = c.corrupted, c.masks, c.displacements, clean[..., 3] > 0.5
     flat = degrade_textures(truth, DegradeConfig(maps=("base_color",), flat=True))
     config = preset("multiphase", steps=300, maps=("base_color",))
-    clean = renderer.render_numpy(cams, truth)
 
     def measure(cfg):
         res = optimize(renderer, cams, targets, masks, cfg, textures=flat)

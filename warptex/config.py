@@ -117,15 +117,15 @@ class OptimizeConfig:
     the coarse levels do: the object's outline keeps anchoring each view's warp. Without it the
     texture, fitted to all the views, sits where their warps average, and each view's grid
     aligns it to that, not to the geometry: with 12 views an elastic warp was half recovered.
-    The targets' mattes are first moved back by the erosion the views share (warptex/matte.py),
-    so that background removal's eroded edge is not read as a warp. Targets without a mask (or
-    with one of the whole frame) keep the sharp, masked comparison. Measured against session 10
-    (quick size, CPU, multiphase from flat, train PSNR; docs/results/session11/): elastic warps
-    of 2-8 px +0.43 to +1.89 dB (recovery 35-69% -> 41-77%), clean targets equal, hallucinated
-    boxes and pasted texture -0.10 to +0.81; views drawn off their cameras -2.9 to +2.2 (the
-    shifted and turned rows at 49-68 dB); 0.25 px lost the gain (bundled elastic 4 px 24.60,
-    0.5: 25.72, 0: 24.71). Where the mattes are off by a shared erosion the finest level keeps
-    the masked comparison (`OptimizeResult.matte_erosions`). 0 = off (the paper)."""
+    Where the targets' mattes share an erosion (background removal's; warptex/matte.py), the
+    coarse levels compare outlines cut alike and the finest level keeps the masked comparison,
+    so that the eroded edge is not read as a warp (`OptimizeResult.matte_erosions`). Targets
+    without a mask (or with one of the whole frame) keep the sharp, masked comparison. Measured
+    against session 10 (quick size, CPU, multiphase from flat, train PSNR;
+    docs/results/session11/): elastic warps of 2-8 px +0.43 to +1.89 dB (recovery 35-69% ->
+    41-77%), clean targets equal, hallucinated boxes and pasted texture -0.10 to +0.81; views
+    drawn off their cameras -2.9 to +2.2 (the shifted and turned rows at 49-68 dB); 0.25 px lost
+    the gain (bundled elastic 4 px 24.60, 0.5: 25.72, 0: 24.71). 0 = off (the paper)."""
     grid_coarse_min_explained: float = 0.5
     """grid_min_explained at the blurred coarse levels. Blurred, a hallucinated box is a wide
     blob a shift explains a part of. Measured at 0.5 against 0.2 (quick size, CPU, multiphase,

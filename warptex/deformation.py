@@ -56,9 +56,6 @@ class DeformationGrids:
         # (set_outline_mattes); None: the target's mask, the rendering as it is.
         self.outline_mask = None
         self.render_matte = None
-        # Whether the finest level compares over black too (config.grid_outline_blur): not where
-        # the mattes are off by an erosion (warptex/matte.py).
-        self.fine_outline = True
         P = V * H * W
         self.nonfinite = wp.zeros(2, dtype=wp.int32, device=device)
         if C == 4:
@@ -138,8 +135,9 @@ class DeformationGrids:
         are set), the rendering's .w the pixel weight (1 wherever the blurred object
         reaches), the mask all ones: the blurred outline is the evidence, so pixels outside
         either silhouette count. The blurred target is kept while sigma stays the same (a level,
-        or the whole refinement); a sharp grid step frees the arrays. The warped target and the pixel weight serve as scratch (the grid step makes them stale,
-        `warp` recomputes them): 600 MB less at 36 x 1024^2."""
+        or the whole refinement); a sharp grid step frees the arrays. The warped target and the
+        pixel weight serve as scratch (the grid step makes them stale, `warp` recomputes them):
+        600 MB less at 36 x 1024^2."""
         P = self.V * self.H * self.W
         d = self.device
         c = self._coarse
@@ -240,6 +238,14 @@ class DeformationGrids:
         rendering as it is. The loss and the sharp comparison keep the mask."""
         self.outline_mask, self.render_matte = target, rendering
         self._coarse = None
+
+    @property
+    def fine_outline(self) -> bool:
+        """Whether the finest level may compare over black too (config.grid_outline_blur): not
+        where the outlines were cut to match a shared erosion (warptex/matte.py). A matte's
+        binary edge moved by a fractional pixel still differs from the rendered one, which the
+        finest level read as a warp."""
+        return self.outline_mask is None and self.render_matte is None
 
     def mark_dirty(self) -> None:
         """The colour maps changed: the next `warp` recomputes the warped target."""

@@ -1,14 +1,18 @@
 """The erosion the target mattes share: background removal leaves every view's matte eroded or
 dilated by about the same pixel or so. The grids' outline comparison (the target and the
 rendering over black, config.grid_outline_blur and the coarse levels) reads such an edge as a
-warp; this module measures the erosion and moves the matte's edge back before the grids see it.
+warp; this module measures the erosion and moves a matte's edge by it (moved_mattes): the
+rendering's coverage eroded alike where the targets are eroded (their colours, premultiplied by
+the alpha, lost the edge too), the targets' matte moved back where they are dilated (a ring of
+background is cut away).
 
 Why one value for all the views: an elastic warp also moves each view's outline along its normal
 on average (its divergence), by a random amount and sign per view; a matting tool erodes all the
 views alike. The views' median, kept only where it stands out from their spread, is the tool's,
 and an elastic warp's is left to the grids. Measured (quick size, CPU, multiphase from flat,
-train PSNR; docs/results/session11/): with one erosion per view, the bundled asset's elastic
-4 px row lost 0.35 dB against no correction; with the shared one, 0.11.
+train PSNR; docs/results/session11/experiments/): with one erosion per view the bundled asset's
+elastic 4 px row lost 0.35 dB against no correction, with the views' median 0.11; with the
+significance and agreement gates no elastic or misaligned benchmark case gets one.
 """
 from __future__ import annotations
 
@@ -67,8 +71,9 @@ def shared_erosion(erosions: np.ndarray) -> float:
     return median if near.mean() >= MATTE_AGREEMENT else 0.0
 
 
-def restored_mattes(mask: wp.array, grow: float, height: int, width: int, device) -> wp.array:
-    """[P] the mattes with their edge moved `grow` pixels outward (kernels/matte.move_mask_edge)."""
+def moved_mattes(mask: wp.array, grow: float, height: int, width: int, device) -> wp.array:
+    """[P] the mattes (or coverage) with their edge moved `grow` pixels outward
+    (kernels/matte.move_mask_edge)."""
     radius = int(np.ceil(abs(grow))) + 2
     out = wp.empty_like(mask)
     wp.launch(kernels.move_mask_edge, dim=mask.shape[0], device=device,

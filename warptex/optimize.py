@@ -24,7 +24,7 @@ from .adam import Adam
 from .colour import ViewColourTransforms
 from .cameras import Cameras
 from .deformation import DeformationGrids
-from .matte import outline_erosions, restored_mattes, shared_erosion
+from .matte import moved_mattes, outline_erosions, shared_erosion
 from .reframe import carry_offsets, fit_shift, fit_silhouettes, inverse_maps, node_weights, reframing_of, select_views
 from .kernels.deformation import move_field
 from .kernels.elementwise import channel_leak, fill_per_view
@@ -63,7 +63,8 @@ class OptimizeResult:
     matte_erosions: np.ndarray | None = None
     """[V] float32 pixels by which the targets' mattes were found eroded (negative) or dilated
     against the rendered silhouettes, shared by the views of a batch (warptex/matte.py): the
-    grids' outline comparison cut the targets with mattes moved back by it. 0: none found."""
+    grids' coarse outline comparison cut the rendering (eroded) or the targets (dilated) to
+    match, and their finest level kept the masked comparison. 0: none found."""
     _device_state: object = field(default=None, repr=False)
     _arrays: dict | None = field(default=None, repr=False)
 
@@ -150,7 +151,8 @@ class _ViewBatch:
         self.caller_cameras = cameras  # reframing moves self.cameras; results go back to these
         self.matte_erosion = 0.0
         mattes = None
-        if config.use_deformation and self.grids.has_silhouette:
+        outlines = config.reframe_silhouettes != "off" or config.grid_solver == "gauss_newton"
+        if config.use_deformation and self.grids.has_silhouette and outlines:
             mattes = self.grids.mask.numpy().reshape(V, H, W)
             # A mask of the whole frame (an RGB target without alpha) has no outline to align on.
             if not bool(((mattes < 0.5).mean((1, 2)) >= OUTLINE_MIN_BACKGROUND).all()):
@@ -172,12 +174,9 @@ class _ViewBatch:
             covered = seen["coverage"] if seen.get("cameras") is cameras else self.coverage.numpy().reshape(V, H, W)
             if (np.abs(covered - mattes).sum((1, 2)) > 0).any():  # matching silhouettes: nothing to measure
                 self.matte_erosion = shared_erosion(outline_erosions(covered, mattes))
-                if self.matte_erosion != 0.0:
-                    # The coarse levels compare outlines eroded alike (_outline_mattes); the finest
-                    # level does not trust them to a pixel: a matte's binary edge moved by a
-                    # fractional pixel still differs from the rendered one, which it read as a warp.
-                    self.grids.fine_outline = False
-                    self._outline_mattes(device)
+                # The coarse levels then compare outlines cut alike; the finest level keeps the
+                # masked comparison (DeformationGrids.fine_outline).
+                self._outline_mattes(device)
         self.estimator = FiniteDifferenceEstimator(uvm, layouts, self.P, device, estimator=config.estimator)
         self.loss = PixelLoss(V, H, W, device)
         # Identity grids: the weight is coverage x mask; only its V per-view sums come back.
@@ -203,9 +202,9 @@ class _ViewBatch:
         eroded alike; a dilated one has its ring of background cut away by its matte moved back."""
         H, W = self.cameras.height, self.cameras.width
         if self.matte_erosion < 0:
-            self.grids.set_outline_mattes(None, restored_mattes(self.coverage, self.matte_erosion, H, W, device))
+            self.grids.set_outline_mattes(None, moved_mattes(self.coverage, self.matte_erosion, H, W, device))
         elif self.matte_erosion > 0:
-            self.grids.set_outline_mattes(restored_mattes(self.grids.mask, -self.matte_erosion, H, W, device), None)
+            self.grids.set_outline_mattes(moved_mattes(self.grids.mask, -self.matte_erosion, H, W, device), None)
 
     def recentre(self, engine, layouts, device) -> bool:
         """Move the mean grid offset of each view that is off as a whole (its grid nearly one
