@@ -146,6 +146,13 @@ def test_relative_weights_and_median_reference(device, rng):
     for v in range(V):
         expected = np.log(np.quantile(n[v][on[v]], 0.25))
         assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)
+    # Held at a ceiling (inlier_ceiling): the level is min(median, ceiling), before the factor.
+    ceiling = float(np.exp(np.median([np.log(np.median(n[v][on[v]])) for v in range(V)])))
+    got = reference_from_histogram(counts.sum(1), 20.0, 0.5, ceiling)
+    for v in range(V):
+        expected = np.log(20.0 * min(np.median(n[v][on[v]]), ceiling))
+        assert abs(got[v] - expected) < 0.5 * np.log(2.0) + 1e-6, (got[v], expected)
+    assert np.all(got <= np.log(20.0 * ceiling) + 1e-5)
     # Of the sigmas instead: the median of sigma^2 = exp(s).
     hist.zero_()
     wp.launch(K.view_error_histogram, dim=P, device=device,

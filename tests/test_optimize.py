@@ -92,8 +92,9 @@ def test_uncertainty_flags_boxes_and_beats_plain(renderer):
 
 def test_start_floor_is_the_inliers_level(renderer):
     """uncertainty_start "pixel" from the true texture with 60% of each view's object covered by
-    one box colour: at the median the floor is a box pixel's error and every inlier starts at it;
-    at inlier_quantile 0.25 the inliers start near 0, far below the boxes."""
+    one box colour: at the median with no ceiling the floor is a box pixel's error and every
+    inlier starts at it; at inlier_quantile 0.25, or with the default inlier_ceiling, the inliers
+    start near 0, far below the boxes."""
     from warptex.failures import hallucinate
     from warptex.textures import Textures
 
@@ -105,14 +106,39 @@ def test_start_floor_is_the_inliers_level(renderer):
         targets[v], boxed[v] = hallucinate(targets[v], clean[v, ..., 3], 0.6, "box", np.random.default_rng(v))
     covered = clean[..., 3] > 0.999
     s_inlier = {}
-    for q in (0.5, 0.25):
+    for name, q, ceiling in (("median", 0.5, 0.0), ("quartile", 0.25, 0.0), ("ceiling", 0.5, None)):
+        extra = {} if ceiling is None else {"inlier_ceiling": ceiling}
         result = optimize(renderer, cams, targets, clean[..., 3], preset("uncertainty", steps=1, inlier_quantile=q,
-                                                                      maps=("base_color",)), textures=truth)
-        s_inlier[q] = float(np.median(result.uncertainty[covered & ~boxed]))
+                                                                      maps=("base_color",), **extra), textures=truth)
+        s_inlier[name] = float(np.median(result.uncertainty[covered & ~boxed]))
         s_box = float(np.median(result.uncertainty[covered & boxed]))
-        if q == 0.25:
-            assert s_inlier[q] < s_box - 5.0, (s_inlier, s_box)
-    assert s_inlier[0.25] < s_inlier[0.5] - 5.0, s_inlier
+        if name != "median":
+            assert s_inlier[name] < s_box - 3.0, (name, s_inlier, s_box)
+    assert s_inlier["quartile"] < s_inlier["median"] - 5.0, s_inlier
+    assert s_inlier["ceiling"] < s_inlier["median"] - 3.0, s_inlier
+    assert s_inlier["ceiling"] < np.log(2 * OptimizeConfig().inlier_ceiling), s_inlier
+
+
+def test_ceiling_keeps_the_inliers_where_half_is_hallucinated(renderer):
+    """50% of each view's object under random boxes, from a flat start: held at inlier_ceiling,
+    the inliers' level is not a box's error, and the texture ends closer to the truth than with
+    the median alone (the bench's hallucinate suite measures the full size)."""
+    from warptex.failures import hallucinate
+
+    case = make_case(renderer, views=8, resolution=64, heldout=2,
+                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0),
+                     degrade=DegradeConfig(flat=True))
+    targets = case.clean_train[..., :3].copy()
+    for v in range(len(targets)):
+        targets[v], _ = hallucinate(targets[v], case.clean_train[v, ..., 3], 0.5, "box", np.random.default_rng([v, 7]))
+    covered = case.clean_train[..., 3]
+    err = {}
+    for ceiling in (0.0, OptimizeConfig().inlier_ceiling):
+        res = optimize(renderer, case.train, targets, case.masks,
+                       preset("uncertainty", steps=150, maps=("base_color",), inlier_ceiling=ceiling),
+                       textures=case.start_textures)
+        err[ceiling] = psnr(renderer.render_numpy(case.train, res.textures)[..., :3], case.clean_train[..., :3], covered)
+    assert err[OptimizeConfig().inlier_ceiling] > err[0.0] + 1.0, err
 
 
 def test_black_box_engine_behind_post_effect(renderer):

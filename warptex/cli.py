@@ -135,6 +135,10 @@ def _add_optimize(sub):
                         "and the colour maps (default 0.5, the median). 0.25 holds where half of each view is "
                         "hallucinated (measured: 6.9 dB over plain with 36 views, 1-2 dB with 12) but costs up to "
                         "2.5 dB where a third or less is (README, Quality in real use)")
+    p.add_argument("--inlier-ceiling", type=_nonnegative_float, default=None, metavar="E",
+                   help="the most a view's inliers' level may be, as one pixel's squared linear-RGB error summed over "
+                        "channels (default 1e-3; 0: none; --preset paper: none): where a third or more of a view is "
+                        "hallucinated its median error is an outlier's; scale it with the square of HDR targets' brightness")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "

@@ -19,7 +19,7 @@ ESTIMATORS = ("sampled", "texel")
 """The finite-difference estimators (warptex/estimator.py; `OptimizeConfig.estimator`)."""
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
 PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(), reframe_silhouettes="off", grid_outline_blur=0.0,
-             inlier_threshold=0.0,
+             inlier_threshold=0.0, inlier_ceiling=0.0,
              color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False)
 """The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
 
@@ -69,6 +69,22 @@ class OptimizeConfig:
     +1.3 to +4.3 dB with 12 views, and +6.5 dB with 36 views (bundled asset, 15.18 -> 21.67, plain
     14.74); but 10-30% boxes -0.5 to -2.5 dB, 4 px misalignment -1.1 to +1.3 dB, and clean targets
     -0.6 to +0.8 dB with 12 views (the README's hallucination table has the benchmark's rows)."""
+    inlier_ceiling: float = 1e-3
+    """The most a view's inlier level m_v may be, as a squared error ||Phi e||_w^2 of one pixel in
+    the loss's units (linear RGB, summed over channels; 1e-3 is about 0.018 per channel, 8/255 in
+    sRGB at mid-grey), for the inlier weights, the uncertainty's start floor and the colour fit's
+    robust scale alike; 0 = none. The median (or `inlier_quantile`) of a view's errors is its
+    inliers' level only while most of the view agrees with the texture: where a third to a half
+    of it is hallucinated, or the texture is still far off, the median is an outlier's error, and
+    every pixel up to t x it weighs as an inlier. Held at this ceiling, a pixel whose error is
+    above it keeps the paper's 1 / sigma^2 share of the weight. Measured against none (multiphase,
+    quick size, CPU, train PSNR, bundled / Suzanne; docs/results/session13/): 50% boxes 14.02 ->
+    17.00 / 8.56 -> 13.76, 10% boxes 26.40 -> 29.94 / 25.02 -> 25.86, the standard corruption
+    28.55 -> 29.60 / 35.01 -> 43.90, elastic 4 px 25.72 -> 25.25 / 46.64 -> 47.16. What it costs:
+    exposure casts in a third of clean views (Spot 64.50 -> 37.63 dB, a tint of 0.021) and
+    Suzanne's clean targets (held-out 83.49 -> 70.77, beyond 8-bit precision; the README's
+    tables). Targets in
+    another range than [0, 1] (HDR) want it scaled by the square of their brightness."""
     grid_lr: float = 1e-4
     """Adam rate of the deformation grids (grid_solver = "adam" only), in fractions of the image's
     larger side per step."""
@@ -294,6 +310,8 @@ class OptimizeConfig:
                 raise WarptexError(f"{name} must be between 0 and 1 (exclusive), got {getattr(self, name)}")
         if not self.eps > 0:
             raise WarptexError(f"eps must be > 0, got {self.eps}")
+        if not 0.0 <= self.inlier_ceiling < float("inf"):
+            raise WarptexError(f"inlier_ceiling must be >= 0 (0: none), got {self.inlier_ceiling}")
         if self.grid_size is not None and self.grid_size < 2:
             raise WarptexError(f"grid_size must be >= 2, got {self.grid_size}")
         if self.estimator not in ESTIMATORS:

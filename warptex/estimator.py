@@ -92,7 +92,7 @@ class PixelLoss:
         return float(view_loss.sum() / max(view_weight.sum(), 1e-12))
 
     def set_reference(self, image, target, weight, color_weights, ycocg, factor: float, log_variance=None,
-                      quantile: float = 0.5) -> None:
+                      quantile: float = 0.5, ceiling: float = 0.0) -> None:
         """s_reference[v] = log(factor * median over view v of sigma^2) (with `log_variance`), or
         of ||Phi e||_w^2, from a histogram (kernels/loss.view_error_histogram; median to within a
         factor 2^0.25): the inlier level the texture weights are relative to. The median holds
@@ -102,13 +102,13 @@ class PixelLoss:
         behind a falling error alike (they follow it at most `uncertainty_lr` per step): measured
         on clean targets, weights relative to the errors' median cost 13 dB that way."""
         self.s_reference.assign(self.log_medians(image, target, weight, color_weights, ycocg, factor, log_variance,
-                                                 quantile))
+                                                 quantile, ceiling))
         self.relative = True
 
     def log_medians(self, image, target, weight, color_weights, ycocg, factor: float = 1.0,
-                    log_variance=None, quantile: float = 0.5) -> np.ndarray:
+                    log_variance=None, quantile: float = 0.5, ceiling: float = 0.0) -> np.ndarray:
         """[V] log(factor * the view's median (or `quantile`) of ||Phi e||_w^2, or of sigma^2 with
-        `log_variance`)."""
+        `log_variance`), that level held at most `ceiling` where it is > 0 (inlier_ceiling)."""
         bins, copies = loss_kernels.HISTOGRAM_BINS, HISTOGRAM_COPIES
         if self._histogram is None:
             self._histogram = wp.zeros(self.V * copies * bins, dtype=wp.int32, device=self.device)
@@ -119,7 +119,7 @@ class PixelLoss:
                           log_variance if of_variance else self.loss, int(of_variance), copies],
                   outputs=[self._histogram])
         counts = self._histogram.numpy().reshape(self.V, copies, bins).sum(1)
-        return reference_from_histogram(counts, factor, quantile)
+        return reference_from_histogram(counts, factor, quantile, ceiling)
 
     def view_sums(self, weight):
         """Per view (sum of `loss`, sum of `weight`) as numpy [V] arrays."""
@@ -140,9 +140,11 @@ class PixelLoss:
         return view_loss / np.maximum(view_weight, 1e-12)
 
 
-def reference_from_histogram(histogram: np.ndarray, factor: float, quantile: float = 0.5) -> np.ndarray:
+def reference_from_histogram(histogram: np.ndarray, factor: float, quantile: float = 0.5,
+                             ceiling: float = 0.0) -> np.ndarray:
     """[V, bins] counts of log2 squared error (kernels/loss.view_error_histogram) -> [V] float32
-    log(factor * median), or of another quantile; views with no pixel get 0."""
+    log(factor * min(median, ceiling)), or of another quantile (no ceiling where it is 0); views
+    with no pixel get 0."""
     from .kernels.loss import HISTOGRAM_LOW
 
     counts = np.asarray(histogram, np.float64)
@@ -153,6 +155,8 @@ def reference_from_histogram(histogram: np.ndarray, factor: float, quantile: flo
             continue
         b = int(np.searchsorted(np.cumsum(c), quantile * total))
         log2_median = float(HISTOGRAM_LOW) + (b + 0.5) / 2.0  # bin centre
+        if ceiling > 0:
+            log2_median = min(log2_median, float(np.log2(ceiling)))
         out[v] = log2_median * np.log(2.0) + np.log(factor)
     return out
 

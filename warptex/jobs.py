@@ -313,7 +313,8 @@ def optimize_job(args) -> int:
     overrides = {k: v for k, v in dict(steps=args.steps, texture_lr=args.texture_lr, grid_lr=args.grid_lr,
                                       uncertainty_lr=args.uncertainty_lr, seed=args.seed,
                                       estimator=getattr(args, "estimator", None),
-                                      reframe_silhouettes=getattr(args, "reframe", None)).items() if v is not None}
+                                      reframe_silhouettes=getattr(args, "reframe", None),
+                                      inlier_ceiling=getattr(args, "inlier_ceiling", None)).items() if v is not None}
     if getattr(args, "inlier_quantile", None) is not None:
         overrides.update(inlier_quantiles(args.inlier_quantile))
     maps = _parse_maps(args.maps)

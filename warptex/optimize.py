@@ -347,7 +347,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         if config.uncertainty_init is None and config.uncertainty_start == "pixel":
             # The floor is the view's inlier level, measured like the inlier weights' reference.
             floor_level = np.exp(batch.loss.log_medians(batch.image, warped, weight, *grid_space, 1.0, None,
-                                                        config.inlier_quantile))
+                                                        config.inlier_quantile, config.inlier_ceiling))
             floor = wp.array((config.uncertainty_floor * floor_level).astype(np.float32), dtype=float, device=device)
             wp.launch(pixel_log_variance, dim=batch.P, device=device,
                       inputs=[batch.image, warped, *grid_space, floor, H * W], outputs=[batch.s])
@@ -400,13 +400,15 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                     if config.use_uncertainty and config.inlier_threshold > 0:
                         warped_now, weight_now = batch.grids.warp(batch.coverage)
                         batch.loss.set_reference(batch.image, warped_now, weight_now, *grid_space,
-                                                 config.inlier_threshold, batch.s, config.inlier_quantile)
+                                                 config.inlier_threshold, batch.s, config.inlier_quantile,
+                                                 config.inlier_ceiling)
                     if batch.grids.colour is not None and step >= config.colour_start * config.steps:
                         # The colour fit is robust (Cauchy weights, scale from the view's median
                         # residual), so the boxes a view hallucinates do not bend its map.
                         warped_now, weight_now = batch.grids.warp(batch.coverage)
                         scale = batch.loss.log_medians(batch.image, warped_now, weight_now, *rgb_weights,
-                                                       config.colour_robust_scale, None, config.colour_robust_quantile)
+                                                       config.colour_robust_scale, None, config.colour_robust_quantile,
+                                                       config.inlier_ceiling)
                         batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, scale,
                                                  config.use_uncertainty)
                         batch.grids.mark_dirty()
