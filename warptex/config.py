@@ -83,8 +83,8 @@ class OptimizeConfig:
     28.55 -> 29.60 / 35.01 -> 43.90, elastic 4 px 25.72 -> 25.25 / 46.64 -> 47.16. What it costs:
     exposure casts in a third of clean views (Spot 64.50 -> 37.63 dB, a tint of 0.021) and
     Suzanne's clean targets (held-out 83.49 -> 70.77, beyond 8-bit precision; the README's
-    tables). Targets in
-    another range than [0, 1] (HDR) want it scaled by the square of their brightness."""
+    tables). Targets in another range than [0, 1] (HDR) want it scaled by the square of their
+    brightness."""
     grid_lr: float = 1e-4
     """Adam rate of the deformation grids (grid_solver = "adam" only), in fractions of the image's
     larger side per step."""
