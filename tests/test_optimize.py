@@ -141,6 +141,29 @@ def test_ceiling_keeps_the_inliers_where_half_is_hallucinated(renderer):
     assert err[OptimizeConfig().inlier_ceiling] > err[0.0] + 1.0, err
 
 
+def test_early_colour_maps_keep_exposure_casts_out_of_the_texture(renderer):
+    """Clean targets, every third view a stop brighter or darker, from a flat start: with the
+    inliers' ceiling every pixel of a cast view weighs as an outlier until its colour map is
+    fitted, so the default first fit (5% of the run) ends closer to the truth than one at 20%
+    (the bench's colour suite measures the full size: Spot 37.63 -> 69.22 dB). Measured here:
+    45.7 dB against 33.8."""
+    from warptex.bench_quality import _cast_views
+
+    case = make_case(renderer, views=6, resolution=64, heldout=2,
+                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0),
+                     degrade=DegradeConfig(flat=True))
+    targets = _cast_views(case.clean_train[..., :3], "exposure")
+    covered = case.clean_train[..., 3]
+    got = {}
+    for start in (0.2, OptimizeConfig().colour_start):
+        res = optimize(renderer, case.train, targets, case.masks,
+                       preset("uncertainty", steps=400, maps=("base_color",), colour_start=start),
+                       textures=case.start_textures)
+        got[start] = psnr(renderer.render_numpy(case.train, res.textures)[..., :3], case.clean_train[..., :3], covered)
+    assert OptimizeConfig().colour_start < 0.2
+    assert got[OptimizeConfig().colour_start] > got[0.2] + 3.0, got
+
+
 def test_black_box_engine_behind_post_effect(renderer):
     """The optimizer drives an engine it cannot see inside: the Warp engine behind a numpy
     vignette and tone curve, returning numpy images."""
@@ -320,8 +343,11 @@ def test_recentre_moves_rigid_shifts_into_the_cameras(renderer):
     # The coarse gate at the grids' own 0.2: at 64 px with 4 nodes a side, the default 0.5 leaves
     # one view of six unmoved (the benchmark measures the defaults at 128 px).
     # The silhouettes off: they would take the shift before the first step (the next test).
+    # The colour maps off: these targets have no cast, and maps fitted while the views are still
+    # 3 px off take up part of the misregistration (up to 0.13 from the identity with the first
+    # fit at 5% of the run), which is not what this test is about (README "Per-view colour casts").
     config = preset("multiphase", steps=300, maps=("base_color",), grid_coarse_min_explained=0.2,
-                    reframe_silhouettes="off")
+                    reframe_silhouettes="off", colour_correction=False)
     res = optimize(renderer, cams, targets[..., :3], targets[..., 3], config, textures=flat)
     u = disp[:, 0, 0]
     # Measured: at most 0.40 px off in any view at 64 px (the grids' own mean: 0.39 px).
@@ -336,7 +362,7 @@ def test_recentre_moves_rigid_shifts_into_the_cameras(renderer):
         img = renderer.render_numpy(shifted, textures)
         return psnr(img[..., :3], targets[..., :3], targets[..., 3])
 
-    assert train_psnr(res.textures) > train_psnr(off.textures) + 0.75  # measured 33.24 against 31.68 dB
+    assert train_psnr(res.textures) > train_psnr(off.textures) + 0.75  # measured 33.84 against 32.22 dB
 
     clean = renderer.render_numpy(cams, truth)
     a = optimize(renderer, cams, clean[..., :3], clean[..., 3], preset("multiphase", steps=30, maps=("base_color",)),

@@ -81,9 +81,10 @@ class OptimizeConfig:
     quick size, CPU, train PSNR, bundled / Suzanne; docs/results/session13/): 50% boxes 14.02 ->
     17.00 / 8.56 -> 13.76, 10% boxes 26.40 -> 29.94 / 25.02 -> 25.86, the standard corruption
     28.55 -> 29.60 / 35.01 -> 43.90, elastic 4 px 25.72 -> 25.25 / 46.64 -> 47.16. What it costs:
-    exposure casts in a third of clean views (Spot 64.50 -> 37.63 dB, a tint of 0.021) and
-    Suzanne's clean targets (held-out 83.49 -> 70.77, beyond 8-bit precision; the README's
-    tables). Targets in another range than [0, 1] (HDR) want it scaled by the square of their
+    Suzanne's clean targets (held-out 83.49 -> 69.32, beyond 8-bit precision; the README's
+    tables); with the colour maps fitted from 20% of the run it also cost exposure casts in a
+    third of clean views (Spot 64.50 -> 37.63 dB, a tint of 0.021), which `colour_start` 0.05
+    undid (69.22, 0.001). Targets in another range than [0, 1] (HDR) want it scaled by the square of their
     brightness."""
     grid_lr: float = 1e-4
     """Adam rate of the deformation grids (grid_solver = "adam" only), in fractions of the image's
@@ -235,9 +236,14 @@ class OptimizeConfig:
     """Per-view linear colour maps of the targets (warptex/colour.py), fitted by robust least
     squares to the render with the views' median map factored out: views that disagree in exposure, white
     balance or hue are corrected toward the majority instead of tinting the texture."""
-    colour_start: float = 0.2
+    colour_start: float = 0.05
     """Fraction of `steps` after which the colour maps are fitted (the texture must carry the
-    views' consensus first)."""
+    views' consensus first). With the inliers' ceiling every pixel of a cast view is an outlier
+    until its map is fitted, and its sigmas then follow the corrected errors down at most
+    `uncertainty_lr` per step: fitted at 20% of the run, exposure casts on clean targets ended
+    at 37.63 dB on Spot (tint 0.021); at 5%, 69.22 (tint 0.001), and on the standard corruption
+    Spot's exposure casts cost 0.69 dB instead of 3.79; Suzanne's white balance casts lost 2.3
+    dB there (quick size, CPU; README "Per-view colour casts", docs/results/session14/)."""
     colour_every: int = 10
     """Refit the colour maps every this many steps."""
     colour_shrinkage: float = 1e-6
