@@ -84,8 +84,8 @@ class OptimizeConfig:
     Suzanne's clean targets (held-out 83.49 -> 69.32, beyond 8-bit precision; the README's
     tables); with the colour maps fitted from 20% of the run it also cost exposure casts in a
     third of clean views (Spot 64.50 -> 37.63 dB, a tint of 0.021), which `colour_start` 0.05
-    undid (69.22, 0.001). Targets in another range than [0, 1] (HDR) want it scaled by the square of their
-    brightness."""
+    undid (69.22, 0.001). Targets in another range than [0, 1] (HDR) want it scaled by the
+    square of their brightness."""
     grid_lr: float = 1e-4
     """Adam rate of the deformation grids (grid_solver = "adam" only), in fractions of the image's
     larger side per step."""
