@@ -242,6 +242,9 @@ def test_killed_batch_resumes(views, tmp_path, capsys):
 
     rows[3]["steps"] = 13  # a changed job is redone even if it was complete
     manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    # A batch killed while rewriting its summary leaves the atomic write's temporary (the kill
+    # above lands there now and then); the resumed batch removes it.
+    (out / ".index.html.4242.0.tmp").write_text("<html")
     results = batch.run(manifest, out, device="cpu", resume=True, progress=False)
     status = {r.name: r.status for r in results}
     assert status == {n: ("skipped" if n in finished and n != "s" else "done") for n in "pqrs"}
@@ -251,6 +254,18 @@ def test_killed_batch_resumes(views, tmp_path, capsys):
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["counts"]["failed"] == 0 and summary["counts"]["pending"] == 0
+
+
+def test_stale_summary_temporaries_go_and_other_dot_files_stay(tmp_path):
+    from warptex.batch.summary import remove_stale_temporaries
+
+    stale = [".summary.csv.17.0.tmp", ".summary.json.17.3.tmp", ".index.html.99999.12.tmp"]
+    kept = [".notes.tmp", ".index.html.bak", ".summary.json.x.0.tmp", "summary.json", ".report.html.17.0.tmp"]
+    for name in stale + kept:
+        (tmp_path / name).write_text("x")
+    (tmp_path / ".index.html.5.0.tmp.d").mkdir()
+    remove_stale_temporaries(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(kept + [".index.html.5.0.tmp.d"])
 
 
 def test_resume_never_overwrites_what_warptex_did_not_write(views, tmp_path, capsys):

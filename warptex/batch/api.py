@@ -10,7 +10,7 @@ from ..errors import WarptexError
 from .job import JobResult, completed, remove_partials, run_job
 from .manifest import Job, jobs_from_dicts, load_manifest
 from .progress import BatchProgress
-from .summary import write_summary
+from .summary import remove_stale_temporaries, write_summary
 
 LOCK = ".warptex-batch.lock"
 
@@ -88,6 +88,7 @@ def _run(jobs, out, resume, runner, slots, ray_module, gpus_per_job, max_retries
          stream) -> list[JobResult]:
     t0 = time.time()
     remove_partials(out)  # what killed runs left: only warptex writes these
+    remove_stale_temporaries(out)
     results, todo = [], []
     for index, job in enumerate(jobs):
         earlier = completed(job, out) if resume and not job.error else None
