@@ -119,15 +119,20 @@ def test_start_floor_is_the_inliers_level(renderer):
     assert s_inlier["ceiling"] < np.log(2 * OptimizeConfig().inlier_ceiling), s_inlier
 
 
+def _clean_case_from_flat(renderer, views):
+    """Clean 64^2 training views and a flat 0.5 start: the corruption is each test's own."""
+    return make_case(renderer, views=views, resolution=64, heldout=2,
+                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0),
+                     degrade=DegradeConfig(flat=True))
+
+
 def test_ceiling_keeps_the_inliers_where_half_is_hallucinated(renderer):
     """50% of each view's object under random boxes, from a flat start: held at inlier_ceiling,
     the inliers' level is not a box's error, and the texture ends closer to the truth than with
     the median alone (the bench's hallucinate suite measures the full size)."""
     from warptex.failures import hallucinate
 
-    case = make_case(renderer, views=8, resolution=64, heldout=2,
-                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0),
-                     degrade=DegradeConfig(flat=True))
+    case = _clean_case_from_flat(renderer, views=8)
     targets = case.clean_train[..., :3].copy()
     for v in range(len(targets)):
         targets[v], _ = hallucinate(targets[v], case.clean_train[v, ..., 3], 0.5, "box", np.random.default_rng([v, 7]))
@@ -149,9 +154,7 @@ def test_early_colour_maps_keep_exposure_casts_out_of_the_texture(renderer):
     45.7 dB against 33.8."""
     from warptex.bench_quality import _cast_views
 
-    case = make_case(renderer, views=6, resolution=64, heldout=2,
-                     corruption=CorruptionConfig(box_count_range=(0, 0), elastic_amplitude=0.0),
-                     degrade=DegradeConfig(flat=True))
+    case = _clean_case_from_flat(renderer, views=6)
     targets = _cast_views(case.clean_train[..., :3], "exposure")
     covered = case.clean_train[..., 3]
     got = {}

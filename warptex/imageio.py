@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import struct
 import sys
 import warnings
@@ -43,6 +44,28 @@ def linear_to_srgb(x: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- atomic writes
+def _temporary_name(name: str, attempt: int) -> str:
+    """atomic_write's temporary for a file called `name`, beside it: `.NAME.PID.ATTEMPT.tmp`
+    (the form remove_atomic_temporaries matches)."""
+    return f".{name}.{os.getpid()}.{attempt}.tmp"
+
+
+def remove_atomic_temporaries(folder: str | os.PathLike, names) -> None:
+    """Remove the temporaries that atomic_write left in `folder` for the files called `names`
+    when its process was killed mid-write (any pid: the caller must know no writer is live, e.g.
+    under a lock). Regular files of exactly that form only; anything else stays."""
+    pattern = re.compile(r"^\.(%s)\.\d+\.\d+\.tmp$" % "|".join(re.escape(n) for n in names))
+    folder = Path(folder)
+    if not folder.is_dir():
+        return
+    for entry in folder.iterdir():
+        if pattern.match(entry.name) and entry.is_file() and not entry.is_symlink():
+            try:
+                entry.unlink()
+            except OSError:
+                pass
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[str], None]) -> None:
     """Call `write(temporary_path)` and rename the result onto `path`; on any error remove it.
 
@@ -55,7 +78,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], None]) -> None:
         raise WarptexError(f"cannot write: folder {folder} does not exist", path)
     tmp = None
     for attempt in range(100):
-        candidate = folder / f".{path.name}.{os.getpid()}.{attempt}.tmp"
+        candidate = folder / _temporary_name(path.name, attempt)
         try:
             # O_EXCL: never clobber a concurrent writer's temporary; 0o666 so the umask applies
             # exactly as for a normally created file

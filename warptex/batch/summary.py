@@ -6,18 +6,15 @@ from __future__ import annotations
 import csv
 import html
 import io
-import re
 from pathlib import Path
 
-from ..imageio import atomic_write
+from ..imageio import atomic_write, remove_atomic_temporaries
 from ..jobs import write_json
 from .job import JobResult
 
 FIGURES = ("steps", "loss_start", "loss_end", "objective_end", "optimize_seconds")
 COLUMNS = ("name", "status", "seconds", "attempts", "device", "gpu_ids", "host", *FIGURES, "error", "report")
 SUMMARY_FILES = ("summary.csv", "summary.json", "index.html")
-# imageio.atomic_write's temporaries of the summary files: `.NAME.PID.ATTEMPT.tmp`.
-_TEMPORARY = re.compile(r"^\.(%s)\.\d+\.\d+\.tmp$" % "|".join(re.escape(n) for n in SUMMARY_FILES))
 
 
 def rows(results: list[JobResult], out_root) -> list[dict]:
@@ -63,15 +60,7 @@ def remove_stale_temporaries(out_root) -> None:
     """Remove the summary files' temporaries that a batch killed while rewriting its summary left
     in OUT. Only the batch writes these names, and its lock keeps a second batch out of the
     folder, so none of them is a live writer's; anything else (a user's own dot files) stays."""
-    out_root = Path(out_root)
-    if not out_root.is_dir():
-        return
-    for entry in out_root.iterdir():
-        if _TEMPORARY.match(entry.name) and entry.is_file() and not entry.is_symlink():
-            try:
-                entry.unlink()
-            except OSError:
-                pass
+    remove_atomic_temporaries(out_root, SUMMARY_FILES)
 
 
 def _write_text(path: Path, text: str) -> None:
