@@ -83,6 +83,31 @@ def test_views_override_reaches_the_case(tmp_path, monkeypatch):
     assert json.loads(out.read_text())["workload"]["views"] == 7
 
 
+def test_rates_rank_the_mean_over_corruption_draws(case, monkeypatch):
+    """With draws, each multiphase row is the mean over that many corruption draws (different
+    targets per draw), each draw's figure kept; plain on clean targets is fitted once."""
+    calls = []
+
+    def fake_fit(case, method, targets=None, masks=None, displacement=None, label=None, **rates):
+        calls.append((method, None if targets is None else float(np.asarray(targets).sum()), rates.get("texture_lr")))
+        psnr = float(len(calls))
+        return {"asset": "default", "method": label, "train_psnr_masked": psnr, "heldout_psnr_masked": psnr + 0.5}
+
+    monkeypatch.setattr(bq, "fit", fake_fit)
+    rows = bq.suite_rates(case, draws=3)
+    settings = 1 + len(bq.RATE_SWEEP["texture_lr"]) * len(bq.RATE_SWEEP["lr_decay"])
+    assert len(rows) == 2 * settings
+    first = rows[0]
+    assert first["method"] == "multiphase (defaults)" and first["draws"] == 3
+    assert first["draw_train_psnr"] == [1.0, 2.0, 3.0] and first["train_psnr_masked"] == 2.0
+    assert first["heldout_psnr_masked"] == 2.5
+    draws = {c[1] for c in calls[:3]}
+    assert len(draws) == 3  # three different corrupted target sets
+    plain = [c for c in calls if c[0] == "plain"]
+    assert len(plain) == settings and all(c[1] is None for c in plain)
+    assert "draws" not in rows[settings]
+
+
 def test_starts_rows_include_the_true_texture_under_rigid_shifts(case):
     rows = bq.suite_starts(case, shifts=(2,))
     methods = [r["method"] for r in rows]

@@ -90,21 +90,50 @@ def test_uncertainty_flags_boxes_and_beats_plain(renderer):
     assert p_robust > p_plain + 3.0, (p_plain, p_robust)
 
 
+def _boxed_views(renderer, count, fraction):
+    """`count` 48^2 views of the true texture with `fraction` of each object under boxes: (cameras,
+    true textures, clean renders, targets, box masks, fully covered pixels)."""
+    from warptex.failures import hallucinate
+    from warptex.textures import Textures
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), count, 48, 48)
+    truth = Textures.from_scene(renderer.scene)
+    clean = renderer.render_numpy(cams, truth)
+    targets, boxed = clean[..., :3].copy(), np.zeros(clean.shape[:3], bool)
+    for v in range(len(cams)):
+        targets[v], boxed[v] = hallucinate(targets[v], clean[v, ..., 3], fraction, "box", np.random.default_rng(v))
+    return cams, truth, clean, targets, boxed, clean[..., 3] > 0.999
+
+
+def test_flat_start_trusts_every_pixel_of_a_view_alike(renderer):
+    """uncertainty_start "auto": from flat maps every pixel of a view starts at one sigma (how near
+    the flat colour a pixel is says nothing about trusting it); from a textured start each pixel
+    starts at its own error, so a box that disagrees with the start starts with less weight."""
+    from warptex.optimize import resolve_uncertainty_start
+
+    cams, truth, clean, targets, boxed, covered = _boxed_views(renderer, 2, 0.3)
+    flat = truth.copy()
+    flat.data["base_color"][:] = 0.5
+    assert resolve_uncertainty_start("auto", flat, ["base_color"]) == "view"
+    assert resolve_uncertainty_start("auto", truth, ["base_color"]) == "pixel"
+    assert resolve_uncertainty_start("pixel", flat, ["base_color"]) == "pixel"
+    spread = {}
+    for name, start in (("flat", flat), ("truth", truth)):
+        result = optimize(renderer, cams, targets, clean[..., 3], preset("uncertainty", steps=1, maps=("base_color",)),
+                          textures=start)
+        s = result.uncertainty
+        spread[name] = max(float(np.ptp(s[v][covered[v]])) for v in range(len(cams)))
+        if name == "truth":
+            assert np.median(s[covered & boxed]) > np.median(s[covered & ~boxed]) + 3.0
+    assert spread["flat"] < 0.1 < 3.0 < spread["truth"], spread
+
+
 def test_start_floor_is_the_inliers_level(renderer):
     """uncertainty_start "pixel" from the true texture with 60% of each view's object covered by
     one box colour: at the median with no ceiling the floor is a box pixel's error and every
     inlier starts at it; at inlier_quantile 0.25, or with the default inlier_ceiling, the inliers
     start near 0, far below the boxes."""
-    from warptex.failures import hallucinate
-    from warptex.textures import Textures
-
-    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 3, 48, 48)
-    truth = Textures.from_scene(renderer.scene)
-    clean = renderer.render_numpy(cams, truth)
-    targets, boxed = clean[..., :3].copy(), np.zeros(clean.shape[:3], bool)
-    for v in range(len(cams)):
-        targets[v], boxed[v] = hallucinate(targets[v], clean[v, ..., 3], 0.6, "box", np.random.default_rng(v))
-    covered = clean[..., 3] > 0.999
+    cams, truth, clean, targets, boxed, covered = _boxed_views(renderer, 3, 0.6)
     s_inlier = {}
     for name, q, ceiling in (("median", 0.5, 0.0), ("quartile", 0.25, 0.0), ("ceiling", 0.5, None)):
         extra = {} if ceiling is None else {"inlier_ceiling": ceiling}

@@ -167,18 +167,37 @@ def _standard_corruption(case, seed=0):
     return c.corrupted, c.masks, c.displacements
 
 
-def suite_rates(case, **_):
+def suite_rates(case, draws: int = 1, **_):
     """The default rates against a sweep of rate x schedule: multiphase on the standard
-    corruption, and plain on clean targets."""
-    targets, masks, disp = _standard_corruption(case)
+    corruption, and plain on clean targets. With `draws` > 1 the corruption is drawn that many
+    times (seeds 0 .. draws-1) and each multiphase row is the mean over the draws, with each
+    draw's train PSNR in `draw_train_psnr`: which rate wins one draw is mostly the draw's luck
+    (Suzanne, quick size, the defaults: 44.16 / 40.16 / 32.57 dB for seeds 0 / 1 / 2; session 15)."""
+    corrupted = [_standard_corruption(case, seed) for seed in range(draws)]
+    settings = [("(defaults)", {})] + [(f"lr {lr:g} decay {decay:g}", {"texture_lr": lr, "lr_decay": decay})
+                                       for lr in RATE_SWEEP["texture_lr"] for decay in RATE_SWEEP["lr_decay"]]
     rows = []
-    for method, tgt, msk, d in (("multiphase", targets, masks, disp), ("plain", None, None, None)):
-        rows.append(fit(case, method, tgt, msk, displacement=d, label=f"{method} (defaults)"))
-        for lr in RATE_SWEEP["texture_lr"]:
-            for decay in RATE_SWEEP["lr_decay"]:
-                rows.append(fit(case, method, tgt, msk, displacement=d, texture_lr=lr, lr_decay=decay,
-                                label=f"{method} lr {lr:g} decay {decay:g}"))
+    for label, rates in settings:
+        runs = [fit(case, "multiphase", tgt, msk, displacement=d, label=f"multiphase {label}", **rates)
+                for tgt, msk, d in corrupted]
+        rows.append(_mean_of_draws(runs))
+    for label, rates in settings:
+        rows.append(fit(case, "plain", label=f"plain {label}", **rates))
     return rows
+
+
+def _mean_of_draws(runs: list[dict]) -> dict:
+    """One row from the same fit on several corruption draws: numeric metrics averaged."""
+    if len(runs) == 1:
+        return runs[0]
+    row = dict(runs[0])
+    for key, value in runs[0].items():
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            values = [r.get(key) for r in runs]
+            row[key] = None if any(v is None for v in values) else float(np.mean(values))
+    row["draws"] = len(runs)
+    row["draw_train_psnr"] = [r["train_psnr_masked"] for r in runs]
+    return row
 
 
 def rendered_shift(case, px: float):
@@ -392,7 +411,8 @@ def quality_main(args, device, device_name) -> None:
     for asset in getattr(args, "assets", None) or [None]:
         for suite in suites:
             t0 = time.perf_counter()
-            kwargs = {"exact": args.size == "quick"} if suite == "clean" else {}
+            kwargs = ({"exact": args.size == "quick"} if suite == "clean" else
+                      {"draws": getattr(args, "draws", 1) or 1} if suite == "rates" else {})
             steps = {"steps": args.steps} if getattr(args, "steps", None) else None
             rows = run_quality_suite(suite, size, device, asset, overrides=steps, **kwargs)
             out["suites"][f"{suite}:{asset or 'default'}"] = {"rows": rows, "seconds": time.perf_counter() - t0}

@@ -16,6 +16,7 @@ from dataclasses import dataclass, fields, replace
 from .errors import WarptexError
 
 ESTIMATORS = ("sampled", "texel")
+UNCERTAINTY_STARTS = ("auto", "pixel", "view")
 """The finite-difference estimators (warptex/estimator.py; `OptimizeConfig.estimator`)."""
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
 PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(), reframe_silhouettes="off", grid_outline_blur=0.0,
@@ -289,11 +290,17 @@ class OptimizeConfig:
     asset (multiphase, standard corruption, train PSNR, flat start / true-texture start / 10%
     boxes): floor 1: 28.36 / 30.56 / 26.04; 4: 28.14 / 30.48 / 25.83; 16: 27.52 / 30.43 / 25.03;
     the view's mean instead ("view"): 28.92 / 27.46 / 26.33."""
-    uncertainty_start: str = "pixel"
+    uncertainty_start: str = "auto"
     """"pixel": sigma_p^2 = the pixel's own first squared error plus `uncertainty_floor` x its
     view's median, so targets that disagree with a good start by far more than the rest of their view (hallucinated
     regions) carry little weight from the first step instead of after the ~100 steps the
-    uncertainty needs to learn it; "view": the view's mean squared error for every pixel."""
+    uncertainty needs to learn it; "view": the view's mean squared error for every pixel; "auto"
+    (default): "view" where every optimized map starts flat (one value on every texel: `--init
+    flat`, a placeholder), "pixel" otherwise. A flat start says nothing about which pixels to
+    trust: a pixel's first error there is how near the flat colour it is, so "pixel" trusted
+    hallucinations nearer the start's grey than the object (a dark asset's light boxes) from the
+    first step on (session 15, quick size, Suzanne, standard corruption drawn with seed 2: 32.57
+    dB with "pixel", 45.14 with "view"; docs/method.md)."""
     views_per_step: int | None = None
     """Views rendered per step (a random subset); None = all views every step, as the paper."""
     lr_decay: float = 0.002
@@ -322,8 +329,9 @@ class OptimizeConfig:
             raise WarptexError(f"grid_size must be >= 2, got {self.grid_size}")
         if self.estimator not in ESTIMATORS:
             raise WarptexError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {self.estimator!r}")
-        if self.uncertainty_start not in ("pixel", "view"):
-            raise WarptexError(f"uncertainty_start must be 'pixel' or 'view', got {self.uncertainty_start!r}")
+        if self.uncertainty_start not in UNCERTAINTY_STARTS:
+            raise WarptexError(f"uncertainty_start must be one of {', '.join(UNCERTAINTY_STARTS)}, "
+                               f"got {self.uncertainty_start!r}")
         if self.grid_solver not in ("gauss_newton", "adam"):
             raise WarptexError(f"grid_solver must be 'gauss_newton' or 'adam', got {self.grid_solver!r}")
         if self.grid_levels < 1:

@@ -339,12 +339,13 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
 
     # The uncertainty starts from the first render's errors (config.uncertainty_start), so that
     # from the first step pixels worse than their view's typical error have less weight.
+    uncertainty_start = resolve_uncertainty_start(config.uncertainty_start, start, names)
     for batch in batches:
         batch.image = timed("render", renderer_for(batch), params)
         if not config.use_uncertainty:
             continue
         warped, weight = batch.grids.warp(batch.coverage)
-        if config.uncertainty_init is None and config.uncertainty_start == "pixel":
+        if config.uncertainty_init is None and uncertainty_start == "pixel":
             # The floor is the view's inlier level, measured like the inlier weights' reference.
             floor_level = np.exp(batch.loss.log_medians(batch.image, warped, weight, *grid_space, 1.0, None,
                                                         config.inlier_quantile, config.inlier_ceiling))
@@ -506,6 +507,19 @@ the renders (1e-7 of their values) stays far below the leak threshold."""
 PROBE_LEAK = 1e-3
 """Largest response of channels 1, 2 to channel 0, relative to channel 0's own, for which a
 map's channels are taken as separate."""
+
+
+def resolve_uncertainty_start(mode: str, start, names) -> str:
+    """"pixel" or "view" for OptimizeConfig.uncertainty_start: "auto" is "view" where every map
+    to optimize starts flat (each channel one value on every texel), since how near a pixel is to
+    a flat colour says nothing about whether to trust it, and "pixel" otherwise."""
+    if mode != "auto":
+        return mode
+    for name in names:
+        texels = np.asarray(start[name]).reshape(-1, start.layouts[name].channels)
+        if texels.size and np.ptp(texels, axis=0).max() > 1e-6:
+            return "pixel"
+    return "view"
 
 
 def _probe_channels(batch, names, params, render, device) -> dict:
