@@ -16,8 +16,9 @@ from dataclasses import dataclass, fields, replace
 from .errors import WarptexError
 
 ESTIMATORS = ("sampled", "texel")
-UNCERTAINTY_STARTS = ("auto", "pixel", "view")
 """The finite-difference estimators (warptex/estimator.py; `OptimizeConfig.estimator`)."""
+UNCERTAINTY_STARTS = ("auto", "pixel", "view")
+"""Where the uncertainty starts (`OptimizeConfig.uncertainty_start`)."""
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
 PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(), reframe_silhouettes="off", grid_outline_blur=0.0,
              inlier_threshold=0.0, inlier_ceiling=0.0,
