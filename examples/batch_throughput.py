@@ -135,7 +135,8 @@ def main() -> None:
 
     size = dict(SIZES[args.size])
     steps = args.steps or size["steps"]
-    work = Path(args.work)
+    # Absolute: the manifest names its files, and relative names resolve against its own folder.
+    work = Path(args.work).resolve()
     asset, cameras = make_dataset(work / f"data-{args.size}", size, args.device)
     path = manifest(work, asset, cameras, args.jobs, steps)
     stamp = time.strftime("%Y%m%d-%H%M%S")

@@ -86,6 +86,45 @@ def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None, data_rang
     return _mean_over_views(values, "psnr")
 
 
+def _ssim_maps(a: np.ndarray, b: np.ndarray, data_range: float) -> list[np.ndarray]:
+    """Each view's SSIM map [H,W,C] of prepared images [V,H,W,C].
+
+    The views run in threads: skimage's gaussian filters release the GIL, and at the paper's
+    36 x 1024^2 one thread took 26 s per set of views (longer than the optimization on a GPU).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+    import os
+
+    from skimage.metrics import structural_similarity
+
+    if min(a.shape[1:3]) < 11:
+        raise WarptexError(f"ssim: images must be at least 11x11, got {a.shape[1]}x{a.shape[2]}")
+
+    def one(v):
+        return structural_similarity(a[v], b[v], channel_axis=-1, data_range=data_range,
+                                     full=True, **_SSIM_OPTIONS)[1]
+
+    workers = min(a.shape[0], os.cpu_count() or 1)
+    if workers <= 1:
+        return [one(v) for v in range(a.shape[0])]
+    with ThreadPoolExecutor(workers) as pool:
+        return list(pool.map(one, range(a.shape[0])))
+
+
+def _ssim_of_maps(maps: list[np.ndarray], mask: np.ndarray | None) -> float:
+    pad = 5  # (window 11 - 1) / 2, the border skimage leaves out of its mean
+    values = []
+    for v, smap in enumerate(maps):
+        if mask is None:
+            values.append(float(smap[pad:-pad, pad:-pad].mean()))
+            continue
+        inner = np.zeros_like(mask[v])
+        inner[pad:-pad, pad:-pad] = mask[v][pad:-pad, pad:-pad]
+        if inner.any():
+            values.append(float(smap[inner].mean()))
+    return _mean_over_views(values, "ssim")
+
+
 def ssim(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None, data_range: float = 1.0,
          space: str = "srgb") -> float:
     """Structural similarity, mean over views (skimage, Wang et al. gaussian 11x11 window).
@@ -95,24 +134,8 @@ def ssim(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None, data_rang
     same border-free SSIM map over pixels with mask > 0.5 and all channels, so an all-ones mask
     gives exactly the unmasked value.
     """
-    from skimage.metrics import structural_similarity
-
     a, b, mask = _prepare(a, b, mask, space, "ssim")
-    if min(a.shape[1:3]) < 11:
-        raise WarptexError(f"ssim: images must be at least 11x11, got {a.shape[1]}x{a.shape[2]}")
-    pad = 5  # (window 11 - 1) / 2, the border skimage leaves out of its mean
-    values = []
-    for v in range(a.shape[0]):
-        mean, smap = structural_similarity(a[v], b[v], channel_axis=-1, data_range=data_range,
-                                           full=True, **_SSIM_OPTIONS)
-        if mask is None:
-            values.append(float(mean))
-            continue
-        inner = np.zeros_like(mask[v])
-        inner[pad:-pad, pad:-pad] = mask[v][pad:-pad, pad:-pad]
-        if inner.any():
-            values.append(float(smap[inner].mean()))
-    return _mean_over_views(values, "ssim")
+    return _ssim_of_maps(_ssim_maps(a, b, data_range), mask)
 
 
 def _flip_module():
@@ -123,6 +146,36 @@ def _flip_module():
                       "(pip install flip-evaluator)", stacklevel=3)
         return None
     return flip_evaluator
+
+
+def _flip_maps(module, a: np.ndarray, b: np.ndarray, mask: np.ndarray | None) -> list:
+    """Each view's FLIP error map [H,W] (None where the mask selects nothing) of prepared images.
+
+    One view at a time: flip_evaluator already spreads one image over every core.
+    """
+    channels = a.shape[-1]
+    if channels == 1:
+        a, b = np.repeat(a, 3, -1), np.repeat(b, 3, -1)
+    elif channels >= 3:
+        a, b = a[..., :3], b[..., :3]
+    else:
+        raise WarptexError(f"flip: expected 1 or >= 3 channels, got {channels}")
+    maps = []
+    for v in range(a.shape[0]):
+        if mask is not None and not mask[v].any():
+            maps.append(None)
+            continue
+        error_map, _, _ = module.evaluate(np.ascontiguousarray(b[v], np.float32),
+                                          np.ascontiguousarray(a[v], np.float32), "LDR",
+                                          inputsRGB=True, applyMagma=False, computeMeanError=False)
+        maps.append(np.asarray(error_map, np.float64).reshape(a.shape[1:3]))
+    return maps
+
+
+def _flip_of_maps(maps: list, mask: np.ndarray | None) -> float:
+    values = [float(m.mean() if mask is None else m[mask[v]].mean())
+              for v, m in enumerate(maps) if m is not None and (mask is None or mask[v].any())]
+    return _mean_over_views(values, "flip")
 
 
 def flip(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float | None:
@@ -137,23 +190,7 @@ def flip(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float 
     if module is None:
         return None
     a, b, mask = _prepare(a, b, mask, "srgb", "flip")
-    channels = a.shape[-1]
-    if channels == 1:
-        a, b = np.repeat(a, 3, -1), np.repeat(b, 3, -1)
-    elif channels >= 3:
-        a, b = a[..., :3], b[..., :3]
-    else:
-        raise WarptexError(f"flip: expected 1 or >= 3 channels, got {channels}")
-    values = []
-    for v in range(a.shape[0]):
-        if mask is not None and not mask[v].any():
-            continue
-        error_map, _, _ = module.evaluate(np.ascontiguousarray(b[v], np.float32),
-                                          np.ascontiguousarray(a[v], np.float32), "LDR",
-                                          inputsRGB=True, applyMagma=False, computeMeanError=False)
-        error_map = np.asarray(error_map, np.float64).reshape(a.shape[1:3])
-        values.append(float(error_map.mean() if mask is None else error_map[mask[v]].mean()))
-    return _mean_over_views(values, "flip")
+    return _flip_of_maps(_flip_maps(module, a, b, mask), mask)
 
 
 def texture_psnr(a: np.ndarray, b: np.ndarray, valid: np.ndarray | None = None,
@@ -191,11 +228,18 @@ def evaluate_views(renders: np.ndarray, references: np.ndarray, masks: np.ndarra
     result = {"views": int(a.shape[0])}
     result["psnr_masked"] = psnr(a, b, masks, space=space)
     result["psnr_full"] = psnr(a, b, space=space)
-    result["ssim_masked"] = ssim(a, b, masks, space=space)
-    result["ssim_full"] = ssim(a, b, space=space)
-    if not with_flip or _flip_module() is None:
+    # Each view's SSIM and FLIP map is computed once and read both ways: at the paper's 36 x
+    # 1024^2 the metrics had taken longer than the optimization they judge.
+    pa, pb, pmask = _prepare(a, b, masks, space, "ssim")
+    smaps = _ssim_maps(pa, pb, 1.0)
+    result["ssim_masked"] = _ssim_of_maps(smaps, pmask)
+    result["ssim_full"] = _ssim_of_maps(smaps, None)
+    module = _flip_module() if with_flip else None
+    if module is None:
         result["flip_masked"] = result["flip_full"] = None
     else:
-        result["flip_masked"] = flip(a, b, masks)
-        result["flip_full"] = flip(a, b)
+        fa, fb, fmask = _prepare(a, b, masks, "srgb", "flip")
+        fmaps = _flip_maps(module, fa, fb, None)
+        result["flip_masked"] = _flip_of_maps(fmaps, fmask)
+        result["flip_full"] = _flip_of_maps(fmaps, None)
     return result
