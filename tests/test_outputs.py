@@ -74,3 +74,27 @@ def test_write_outputs_dilates_optimized_maps_and_reports_coverage(run, tmp_path
     entry = [m for m in written["maps"] if m["after"] == "textures/coverage_0.png"]
     assert entry and entry[0]["name"] == "coverage (material 0)" and entry[0]["before"] is None
     assert "textures/coverage_0.png" in (tmp_path / "report.html").read_text()
+
+
+def test_report_panels_of_large_views_are_box_filtered_previews(run, tmp_path, monkeypatch):
+    """Views above PANEL_MAX get panels shrunk by a whole factor (each pixel the mean of its
+    block), while the captions' PSNR stays that of the full-size views."""
+    from PIL import Image
+
+    from warptex import report_views
+    from warptex.plots import save_preview
+
+    scene, renderer, cameras, images, start, result, count, seen = run
+    full = write_outputs(tmp_path / "full", scene, renderer, cameras, images[..., :3], result, before_textures=start)
+    monkeypatch.setattr(report_views, "PANEL_MAX", 16)
+    assert report_views.preview_factor(32, 32) == 2 and report_views.preview_factor(33, 8) == 3
+    small = write_outputs(tmp_path / "small", scene, renderer, cameras, images[..., :3], result, before_textures=start)
+    for name in ("views/target_000.png", "views/after_001.png", "views/diff_000.png",
+                 "uncertainty/uncertainty_000.png", "warped/grid_001.png", "warped/warped_000.png"):
+        assert Image.open(tmp_path / "small" / name).size == (16, 16), name
+        assert Image.open(tmp_path / "full" / name).size == (32, 32), name
+    after = renderer.render_numpy(cameras, small["textures"])[1]
+    expected = save_preview(after.reshape(16, 2, 16, 2, 4).mean(axis=(1, 3)), tmp_path / "expected.png",
+                            backdrop=report_views.BACKDROP)
+    np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / "small/views/after_001.png")), expected)
+    assert [v["caption"] for v in small["views"]] == [v["caption"] for v in full["views"]]

@@ -17,6 +17,28 @@ DIFFERENCE_MAX = 64.0 / 255.0
 UNCERTAINTY_CMAP = "magma"
 DIFFERENCE_CMAP = "viridis"
 BACKDROP = "gray"  # every photographic panel (targets and renders) over the same middle gray
+# The longest side of a view's panels. Larger views are box-filtered down by a whole factor: at
+# 36 x 1024^2 the full-size panels (eight PNGs a view) took longer to write than the GPU took to
+# optimize, and a page of 36 views shows each panel a few hundred pixels wide anyway. The PSNR
+# captions and fit figures are still measured on the full-size views.
+PANEL_MAX = 512
+
+
+def preview_factor(height: int, width: int) -> int:
+    """The whole factor that brings a view's longer side to at most PANEL_MAX pixels."""
+    return max(1, -(-max(int(height), int(width)) // PANEL_MAX))
+
+
+def _shrink(x: np.ndarray, f: int) -> np.ndarray:
+    """Mean over f x f blocks of [H,W,...] (edges padded by repetition); f = 1 returns x."""
+    if f == 1:
+        return x
+    x = np.asarray(x, np.float32)
+    pad = ((0, (-x.shape[0]) % f), (0, (-x.shape[1]) % f)) + ((0, 0),) * (x.ndim - 2)
+    if pad[0][1] or pad[1][1]:
+        x = np.pad(x, pad, mode="edge")
+    h, w = x.shape[0] // f, x.shape[1] // f
+    return x.reshape(h, f, w, f, *x.shape[2:]).mean(axis=(1, 3))
 
 
 @dataclass
@@ -83,6 +105,8 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
     renders of the true textures when they are known (synthetic data), else None.
     runs: [ReportRun] in display order, the last is the run whose maps are written; each is
     rendered once.
+    Panels of views larger than PANEL_MAX are box-filtered down (`preview_factor`); the captions'
+    and `fit`'s figures are of the full-size views.
     Files: views/target_, reference_, before_ (PNG previews), views/after_<run>_, diff_<run>_,
     refdiff_<run>_, warped/warped_<run>_, warped/grid_<run>_, uncertainty/uncertainty_<run>_
     (the last run's files without the <run>_ part).
@@ -107,18 +131,22 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
     views = [{"name": f"view {v}", "rows": [{"label": "inputs", "panels": []}], "psnr": {}} for v in range(V)]
     fit = {"start": {}}
     before_psnr = [_psnr(before[v], targets[v], compare[v]) for v in range(V)]
+    f = preview_factor(cameras.height, cameras.width)
+    small_targets = [_shrink(targets[v], f) for v in range(V)]  # each view's panels shrink alike
+    small_compare = [_shrink(compare[v], f) > 0.5 for v in range(V)]
     for v in range(V):
         tag = _tag(v)
         panels = views[v]["rows"][0]["panels"]
-        save_preview(target_rgba[v], out / "views" / f"target_{tag}.png", backdrop=BACKDROP)
+        save_preview(_shrink(target_rgba[v], f), out / "views" / f"target_{tag}.png", backdrop=BACKDROP)
         panels.append({"kind": "target", "src": f"views/target_{tag}.png"})
         if references is not None:
-            save_preview(references[v], out / "views" / f"reference_{tag}.png", backdrop=BACKDROP)
+            save_preview(_shrink(references[v], f), out / "views" / f"reference_{tag}.png", backdrop=BACKDROP)
             panels.append({"kind": "reference", "src": f"views/reference_{tag}.png"})
-        save_preview(before[v], out / "views" / f"before_{tag}.png", backdrop=BACKDROP)
+        small_before = _shrink(before[v], f)
+        save_preview(small_before, out / "views" / f"before_{tag}.png", backdrop=BACKDROP)
         panels.append({"kind": "before", "src": f"views/before_{tag}.png"})
-        difference_image(before[v], targets[v], out / "views" / f"diff_before_{tag}.png", mask=compare[v],
-                         vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
+        difference_image(small_before, small_targets[v], out / "views" / f"diff_before_{tag}.png",
+                         mask=small_compare[v], vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
         panels.append({"kind": "before_difference", "src": f"views/diff_before_{tag}.png"})
         views[v]["psnr"]["before"] = before_psnr[v]
     fit["start"].update(_fit_metrics(before, targets, compare))
@@ -136,30 +164,38 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
             tag = f"{stem}{_tag(v)}"
             panels = []
             if warped is not None:
-                save_preview(np.concatenate([warped[v][..., :3], masks[v][..., None]], axis=-1),
-                             out / "warped" / f"warped_{tag}.png", backdrop=BACKDROP)
+                small_warped = _shrink(np.concatenate([warped[v][..., :3], masks[v][..., None]], axis=-1), f)
+                save_preview(small_warped, out / "warped" / f"warped_{tag}.png", backdrop=BACKDROP)
                 panels.append({"kind": "warped", "src": f"warped/warped_{tag}.png"})
             else:
                 panels.append({"kind": "warped", "note": f"{run.label} learns no deformation grids"})
-            save_preview(after[v], out / "views" / f"after_{tag}.png", backdrop=BACKDROP)
+            small_after = _shrink(after[v], f)
+            save_preview(small_after, out / "views" / f"after_{tag}.png", backdrop=BACKDROP)
             panels.append({"kind": "after", "src": f"views/after_{tag}.png"})
-            difference_image(after[v], targets[v], out / "views" / f"diff_{tag}.png", mask=compare[v],
-                             vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
+            difference_image(small_after, small_targets[v], out / "views" / f"diff_{tag}.png",
+                             mask=small_compare[v], vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
             panels.append({"kind": "difference", "src": f"views/diff_{tag}.png"})
             if references is not None:
-                difference_image(after[v], references[v], out / "views" / f"refdiff_{tag}.png",
-                                 mask=references[v][..., 3] > 0.5, vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
+                small_reference = _shrink(references[v], f)
+                difference_image(small_after, small_reference, out / "views" / f"refdiff_{tag}.png",
+                                 mask=small_reference[..., 3] > 0.5, vmax=DIFFERENCE_MAX, cmap=DIFFERENCE_CMAP)
                 panels.append({"kind": "reference_difference", "src": f"views/refdiff_{tag}.png"})
             if uncertainty is not None:
                 lo, hi = s_range
-                uncertainty_heatmap(uncertainty[v], out / "uncertainty" / f"uncertainty_{tag}.png",
-                                    mask=coverage[v] > 0, vmin=lo, vmax=hi, cmap=UNCERTAINTY_CMAP)
+                s_view, s_mask = uncertainty[v], coverage[v] > 0
+                if f > 1:  # a non-finite s would spread over its block: the mask paints it
+                    finite = np.isfinite(s_view)
+                    s_view = _shrink(np.where(finite, s_view, 0.0), f)
+                    s_mask = _shrink(s_mask & finite, f) > 0.5
+                uncertainty_heatmap(s_view, out / "uncertainty" / f"uncertainty_{tag}.png",
+                                    mask=s_mask, vmin=lo, vmax=hi, cmap=UNCERTAINTY_CMAP)
                 panels.append({"kind": "uncertainty", "src": f"uncertainty/uncertainty_{tag}.png"})
             else:
                 panels.append({"kind": "uncertainty", "note": f"{run.label} learns no uncertainty maps"})
             if grids is not None:
-                deformation_grid_image(grids[v], cameras.height, cameras.width, out / "warped" / f"grid_{tag}.png",
-                                       background=warped[v])
+                # Offsets are in the view's pixels: divided by f they are in the panel's.
+                deformation_grid_image(grids[v] / f, -(-cameras.height // f), -(-cameras.width // f),
+                                       out / "warped" / f"grid_{tag}.png", background=small_warped[..., :3])
                 panels.append({"kind": "grid", "src": f"warped/grid_{tag}.png"})
             else:
                 panels.append({"kind": "grid", "note": f"{run.label} learns no deformation grids"})
