@@ -218,7 +218,7 @@ def test_engine_sample_cache_follows_the_maps(device):
     first = engine.render_numpy(cams)
     for _ in range(3):  # sample, fill the cache, read it
         np.testing.assert_array_equal(engine.render_numpy(cams), first)
-    gb = next(iter(engine._gbuffers.values()))
+    gb = next(s["gb"] for s in engine._batches.slots() if "gb" in s)
     assert gb.cache_versions == gb.last_versions  # the cache is in use
     rough = (0.2 + 0.6 * np.random.default_rng(0).random(engine.textures.layouts["roughness"].size)).astype(np.float32)
     expect = Renderer(asset, device=device).render_numpy(cams, {"roughness": rough})

@@ -123,8 +123,9 @@ class Renderer:
             self._load(n, None)
         self._no_cache = wp.zeros(1, dtype=wp.vec2, device=d)
         self.cache_samples = True  # False: sample every map on every render (for comparisons)
-        self._gbuffers = {}
-        self._uvmaps = {}
+        from .engines.batch_cache import BatchCache  # here: warptex.engines imports this module
+
+        self._batches = BatchCache()  # per camera batch: its G-buffer ("gb") and uv map ("uvm")
 
     # -- texture maps -------------------------------------------------------------------------
     def _load(self, name, flat) -> None:
@@ -164,9 +165,10 @@ class Renderer:
         return (np.asarray(cameras.camera_to_world).tobytes(), cameras.intrinsics().tobytes(),
                 cameras.width, cameras.height, float(cameras.near), float(cameras.far), k)
 
-    def _gbuffer(self, cameras, k):
-        key = self._key(cameras, k)
-        gb = self._gbuffers.get(key)
+    def _gbuffer(self, cameras, k, slot):
+        """The G-buffer of `cameras` at k x k supersampling, built into `slot` (the batch's cache
+        slot, `BatchCache.slot`) unless it holds one."""
+        gb = slot.get("gb")
         if gb is None:
             cams = cameras.scaled(k) if k > 1 else cameras
             w2c, K = cams.world_to_camera(), cams.intrinsics()
@@ -181,16 +183,13 @@ class Renderer:
                           outputs=[gb.normal])
                 gb.tangent = None  # only the mapping needs it (16 B per pixel: 600 MB at 36 x 1024^2)
             gb.camera_centers = centers
-            if len(self._gbuffers) > 32:  # camera batches (train batches, held-out, preview) stay cached
-                self._gbuffers.pop(next(iter(self._gbuffers)))
-            self._gbuffers[key] = gb
+            slot["gb"] = gb
         return gb
 
     def release_caches(self) -> None:
         """Drop the cached G-buffers, uv maps and rasterizer buffers (device memory); they are
         rebuilt on the next render of a camera batch."""
-        self._gbuffers.clear()
-        self._uvmaps.clear()
+        self._batches.clear()
         self._raster = TileRasterizer(self.device)
 
     # -- the engine protocol --------------------------------------------------------------------
@@ -208,7 +207,7 @@ class Renderer:
                 continue
             self._load(n, flat)
         k = self.supersample
-        gb = self._gbuffer(cameras, k)
+        gb = self._gbuffer(cameras, k, self._batches.slot(self._key(cameras, k)))
         n_samples = gb.views * gb.height * gb.width
         mode = self._cache_mode(gb)
         shaded = wp.empty(n_samples, dtype=wp.vec4, device=self.device)
@@ -236,11 +235,10 @@ class Renderer:
 
     def uv_map(self, cameras) -> UVMap:
         """Per pixel material id, uv, uv footprint and coverage at output resolution (cached)."""
-        key = self._key(cameras, 1)
-        cached = self._uvmaps.get(key)
-        if cached is not None:
-            return cached
-        gb = self._gbuffer(cameras, 1)
+        slot = self._batches.slot(self._key(cameras, 1))
+        if "uvm" in slot:
+            return slot["uvm"]
+        gb = self._gbuffer(cameras, 1, slot)
         n = gb.views * gb.height * gb.width
         material = wp.empty(n, dtype=wp.int32, device=self.device)
         coverage = wp.empty(n, dtype=float, device=self.device)
@@ -261,5 +259,5 @@ class Renderer:
                 wp.launch(sampler_lod, dim=n, device=self.device, inputs=[maps.struct, material, gb.uv_dx, gb.uv_dy],
                           outputs=[chains[chain]])
             uvm.lod[name] = chains[chain]
-        self._uvmaps[key] = uvm
+        slot["uvm"] = uvm
         return uvm

@@ -17,6 +17,7 @@ from ...engine import TONEMAPS, UVMap
 from ...errors import WarptexError
 from ...lights import LightRig, default_light_rig
 from ...textures import FIXED_MAP_NAMES, MAP_NAMES, Textures
+from ..batch_cache import BatchCache
 from .context import gl_context
 from .environment import GLEnvironment
 
@@ -138,7 +139,7 @@ class OpenGLEngine:
         for n in FIXED_MAP_NAMES:
             self._upload(n, fixed[n])
         self._asset_loaded = {n: True for n in MAP_NAMES}  # the GL textures hold the asset's map
-        self._uvmaps = {}
+        self._uvmaps = BatchCache()  # a reframing's candidates are kept one at a time (batch_cache)
 
     # -- set-up ---------------------------------------------------------------------------------
     def _geometry(self, scene) -> None:
@@ -343,9 +344,9 @@ class OpenGLEngine:
         of detail the sampler picks for each map (textureQueryLod) and coverage (cached)."""
         key = (np.asarray(cameras.camera_to_world).tobytes(), cameras.intrinsics().tobytes(), cameras.width,
                cameras.height, float(cameras.near), float(cameras.far))
-        cached = self._uvmaps.get(key)
-        if cached is not None:
-            return cached
+        slot = self._uvmaps.slot(key)
+        if "uvm" in slot:
+            return slot["uvm"]
         uv, deriv, lod = self._draw(self._uvmap, cameras, 3, 0)
         material = np.rint(uv[..., 2]).astype(np.int32).reshape(-1)
         coverage = uv[..., 3].reshape(-1).copy()
@@ -364,9 +365,7 @@ class OpenGLEngine:
         uvm = UVMap(wp.array(material, dtype=wp.int32, device=d), vec2(uv[..., :2]), vec2(deriv[..., :2]),
                     vec2(deriv[..., 2:]), wp.array(coverage, dtype=float, device=d), len(cameras), cameras.height,
                     cameras.width, lod)
-        if len(self._uvmaps) > 32:
-            self._uvmaps.pop(next(iter(self._uvmaps)))
-        self._uvmaps[key] = uvm
+        slot["uvm"] = uvm
         return uvm
 
     def release_caches(self) -> None:
