@@ -108,6 +108,31 @@ def test_rates_rank_the_mean_over_corruption_draws(case, monkeypatch):
     assert "draws" not in rows[settings]
 
 
+def test_colour_casts_on_the_standard_corruption_are_read_over_the_same_draws(case, monkeypatch):
+    """With draws, the standard corruption's rows (unshifted and each cast) are each the mean over
+    the same draws: the unshifted row and a cast's row see the same warps and boxes per draw."""
+    seen = []
+
+    def fake_fit(case, method, targets=None, masks=None, displacement=None, label=None, **_):
+        seen.append((label, None if displacement is None else float(np.abs(displacement).sum())))
+        psnr = float(len(seen))
+        return {"asset": "default", "method": label, "train_psnr_masked": psnr, "tint": 0.0}
+
+    monkeypatch.setattr(bq, "fit", fake_fit)
+    monkeypatch.setattr(bq, "CAST_KINDS", ("hue",))
+    monkeypatch.setattr(bq, "_metrics", lambda case, textures: {"train_psnr_masked": 0.0})
+    monkeypatch.setattr(bq, "texture_tint", lambda case, textures: 0.0)
+    monkeypatch.setattr(bq, "optimize", lambda *a, **k: type("R", (), {"textures": None})())
+    rows = bq.suite_colour(case, draws=2)
+    std = [r for r in rows if "standard corruption" in r["method"]]
+    assert [r["method"] for r in std] == ["multiphase, standard corruption", "multiphase, standard corruption + hue"]
+    assert all(r["draws"] == 2 for r in std)
+    draws_unshifted = [d for label, d in seen if label == "multiphase, standard corruption"]
+    draws_hue = [d for label, d in seen if label == "multiphase, standard corruption + hue"]
+    assert draws_unshifted == draws_hue and len(set(draws_hue)) == 2  # two draws, the same for both rows
+    assert std[1]["draw_train_psnr"] == [4.0, 5.0] and std[1]["train_psnr_masked"] == 4.5
+
+
 def test_starts_rows_include_the_true_texture_under_rigid_shifts(case):
     rows = bq.suite_starts(case, shifts=(2,))
     methods = [r["method"] for r in rows]

@@ -313,11 +313,14 @@ def _cast_views(images: np.ndarray, kind: str) -> np.ndarray:
     return out
 
 
-def suite_colour(case, **_):
+def suite_colour(case, draws: int = 1, **_):
     """A third of the views with a whole-view colour cast (hue, exposure, white balance, or one of
     each): multiphase with and without the per-view colour maps, the paper's settings, and the
     unshifted run; then the same casts on top of the standard corruption, against it unshifted.
-    `tint` is the largest mean per-channel error of the texture."""
+    `tint` is the largest mean per-channel error of the texture. With `draws` > 1 the standard
+    corruption is drawn that many times (seeds 0 .. draws-1) and each of its rows, unshifted and
+    cast alike, is the mean over the draws (`_mean_of_draws`): the cost of a cast is then read
+    against the same draws' unshifted mean, not one draw's luck."""
     base = fit(case, "multiphase", label="multiphase, unshifted")
     base["tint"] = None
     rows = [base]
@@ -333,12 +336,14 @@ def suite_colour(case, **_):
             rows.append(row)
     # The same casts on realistic targets (the standard corruption: elastic warp and boxes), where
     # the unshifted run is not at the clean targets' 80-100 dB and a 0.5 dB budget can be read.
-    std, std_masks, disp = _standard_corruption(case)
-    rows.append({**fit(case, "multiphase", std, std_masks, displacement=disp, tint=True,
-                       label="multiphase, standard corruption"), "kind": "none, standard corruption"})
+    corrupted = [_standard_corruption(case, seed) for seed in range(draws)]
+    rows.append({**_mean_of_draws([fit(case, "multiphase", std, std_masks, displacement=disp, tint=True,
+                                       label="multiphase, standard corruption") for std, std_masks, disp in corrupted]),
+                 "kind": "none, standard corruption"})
     for kind in CAST_KINDS:
-        rows.append({**fit(case, "multiphase", _cast_views(std, kind), std_masks, displacement=disp, tint=True,
-                           label=f"multiphase, standard corruption + {kind}"), "kind": f"{kind}, standard corruption"})
+        runs = [fit(case, "multiphase", _cast_views(std, kind), std_masks, displacement=disp, tint=True,
+                    label=f"multiphase, standard corruption + {kind}") for std, std_masks, disp in corrupted]
+        rows.append({**_mean_of_draws(runs), "kind": f"{kind}, standard corruption"})
     return rows
 
 
@@ -412,7 +417,7 @@ def quality_main(args, device, device_name) -> None:
         for suite in suites:
             t0 = time.perf_counter()
             kwargs = ({"exact": args.size == "quick"} if suite == "clean" else
-                      {"draws": getattr(args, "draws", 1) or 1} if suite == "rates" else {})
+                      {"draws": getattr(args, "draws", 1) or 1} if suite in ("rates", "colour") else {})
             steps = {"steps": args.steps} if getattr(args, "steps", None) else None
             rows = run_quality_suite(suite, size, device, asset, overrides=steps, **kwargs)
             out["suites"][f"{suite}:{asset or 'default'}"] = {"rows": rows, "seconds": time.perf_counter() - t0}

@@ -204,9 +204,9 @@ def _add_bench(sub):
                    help="override the size's number of training views (for the quality suites: how many views see "
                         "each texel decides how much a robust fit can outvote)")
     p.add_argument("--draws", type=_positive_int, default=1,
-                   help="--suite rates: draw the standard corruption this many times (seeds 0, 1, ...) and rank "
-                        "the rates by their mean over the draws (one draw decides little: on Suzanne the defaults "
-                        "end 12 dB apart between draws) (default 1)")
+                   help="--suite rates|colour: draw the standard corruption this many times (seeds 0, 1, ...) and "
+                        "report its rows as the mean over the draws (one draw decides little: on Suzanne the "
+                        "defaults end 12 dB apart between draws) (default 1)")
     p.add_argument("--out", default="results.json", help="results file (JSON; the tables are printed) (default results.json)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     _add_engine(p)
