@@ -148,7 +148,7 @@ def main() -> None:
         util = GpuUtilization().__enter__()
         if mode == "local":
             t0 = time.perf_counter()
-            results = batch.run(path, out, device=args.device, progress=False)
+            results = batch.run(path, out, device=args.device, progress=True)  # a timed-out run still says how far it got
             wall = time.perf_counter() - t0
             report["modes"][mode] = figures(results, wall, len({(r.device, r.host) for r in results}) if args.device is None
                                             else len(args.device.split(",")))
@@ -163,7 +163,7 @@ def main() -> None:
 
             gpus = args.gpus_per_job if args.gpus_per_job is not None else default_gpus_per_job(ray)
             t0 = time.perf_counter()
-            results = batch.run(path, out, ray="auto", gpus_per_job=gpus, progress=False)
+            results = batch.run(path, out, ray="auto", gpus_per_job=gpus, progress=True)
             wall = time.perf_counter() - t0
             report["modes"][mode] = {**figures(results, wall, slots(ray, gpus)), "ray_init_s": init_s,
                                      "gpus_per_job": gpus,
