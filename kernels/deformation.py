@@ -87,15 +87,38 @@ def clamped_corners(view: int, height: int, width: int, sx: float, sy: float) ->
 
 
 @wp.func
+def catmull_rom(t: float) -> wp.vec4:
+    """The Catmull-Rom weights of the taps at -1, 0, 1, 2 for a point t in [0, 1) past tap 0."""
+    t2 = t * t
+    t3 = t2 * t
+    return wp.vec4(0.5 * (-t3 + 2.0 * t2 - t), 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+                   0.5 * (-3.0 * t3 + 4.0 * t2 + t), 0.5 * (t3 - t2))
+
+
+@wp.func
 def sample_target_rgb(target_rgb: wp.array(dtype=wp.vec3), view: int, height: int, width: int, sx: float, sy: float) -> wp.vec3:
-    """Bilinear, clamp-to-edge sample of the target at continuous pixel coordinate (sx, sy), texel
-    centres at integers (i.e. sx = x + dx for pixel x shifted by dx)."""
-    c = clamped_corners(view, height, width, sx, sy)
-    fx = sx - wp.floor(sx)
-    fy = sy - wp.floor(sy)
-    top = target_rgb[c[0]] * (1.0 - fx) + target_rgb[c[1]] * fx
-    bottom = target_rgb[c[2]] * (1.0 - fx) + target_rgb[c[3]] * fx
-    return top * (1.0 - fy) + bottom * fy
+    """Catmull-Rom (bicubic, 4 x 4 taps), clamp-to-edge sample of the target at continuous pixel
+    coordinate (sx, sy), texel centres at integers (i.e. sx = x + dx for pixel x shifted by dx).
+
+    Not bilinear as the paper's grid_sample: a bilinear sample half a pixel off averages two
+    pixels, so every sub-pixel warp blurred the target the texture is fitted to, and the blur cost
+    about as much as the alignment gained at 1-2 px (quick size, multiphase, train PSNR, session
+    16: the standard corruption bundled / Spot / Suzanne 30.03 / 31.76 / 45.41 -> 31.19 / 32.74 /
+    46.12, elastic 2 px bundled 28.12 -> 29.32). At whole-pixel offsets it returns the pixel
+    exactly, so aligned targets are untouched."""
+    x0f = wp.floor(sx)
+    y0f = wp.floor(sy)
+    wx = catmull_rom(sx - x0f)
+    wy = catmull_rom(sy - y0f)
+    x0 = int(x0f)
+    out = wp.vec3(0.0, 0.0, 0.0)
+    for j in range(4):
+        row = (view * height + wp.clamp(int(y0f) - 1 + j, 0, height - 1)) * width
+        acc = wp.vec3(0.0, 0.0, 0.0)
+        for i in range(4):
+            acc = acc + target_rgb[row + wp.clamp(x0 - 1 + i, 0, width - 1)] * wx[i]
+        out = out + acc * wy[j]
+    return out
 
 
 @wp.func

@@ -139,9 +139,10 @@ def test_grid_pixel_gradient_matches_reference(V, H, W, g, ycocg, use_unc, rng, 
 
 
 def test_grid_pixel_gradient_is_the_loss_derivative(rng, device):
-    """Sanity against calculus: at a sample point centred in a target texel cell (offset fraction
-    0.5), the loss is quadratic in the offset over [-0.5, 0.5], so the delta = 0.5 central
-    difference equals the derivative, checked by a tiny float64 central difference in numpy."""
+    """Sanity against calculus: with a small FD step (delta = 0.01 px) the kernel's central
+    difference is the derivative of the loss, checked by a tiny float64 central difference of the
+    numpy loss. (With the bilinear sampler a delta of 0.5 had been exact at cell centres; the
+    Catmull-Rom sampler's loss is not quadratic within a cell.)"""
     V, H, W, g = 2, 20, 28, 4
     tgt, _, _, image, s = _random_case(rng, V, H, W, g)
     image[..., 3] = 1.0
@@ -149,7 +150,7 @@ def test_grid_pixel_gradient_is_the_loss_derivative(rng, device):
     grids = np.zeros((V, g, g, 2))
     grids[0, ..., 0], grids[0, ..., 1] = 1.5, -0.5
     grids[1, ..., 0], grids[1, ..., 1] = -2.5, 2.5
-    got = _launch_pixel_gradient(image, tgt, mask, s, grids, YCOCG_W, 1, 1, 1e-4, 0.5, device)
+    got = _launch_pixel_gradient(image, tgt, mask, s, grids, YCOCG_W, 1, 1, 1e-4, 0.01, device)
     offsets = R.upsample_grid_dense(grids, H, W)
     args = (s, YCOCG_W, 1, 1, 1e-4)
     h = 1e-6
@@ -163,7 +164,7 @@ def test_grid_pixel_gradient_is_the_loss_derivative(rng, device):
     inside = np.zeros((V, H, W), bool)
     inside[0, 2:-3, 3:-3] = True
     inside[1, 3:-4, 4:-4] = True
-    np.testing.assert_allclose(got[inside], numeric[inside], atol=2e-5, rtol=1e-4)
+    np.testing.assert_allclose(got[inside], numeric[inside], atol=5e-4, rtol=1e-3)  # float32 at a 0.01 px step
 
 
 def test_grid_pixel_gradient_mask_weight(rng, device):

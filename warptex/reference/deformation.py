@@ -51,6 +51,28 @@ def _bilinear(image, sx, sy, clamp):
     return top * (1 - fy) + bottom * fy
 
 
+def _catmull_rom(t):
+    """[..., 4] weights of the taps at -1, 0, 1, 2 for t in [0, 1)."""
+    t2, t3 = t * t, t * t * t
+    return np.stack([0.5 * (-t3 + 2 * t2 - t), 0.5 * (3 * t3 - 5 * t2 + 2),
+                     0.5 * (-3 * t3 + 4 * t2 + t), 0.5 * (t3 - t2)], axis=-1)
+
+
+def _cubic(image, sx, sy):
+    """Catmull-Rom, clamp-to-edge sample of image [V, H, W, C] at sx, sy [V, H, W]."""
+    V, H, W, _ = image.shape
+    x0 = np.floor(sx).astype(np.int64)
+    y0 = np.floor(sy).astype(np.int64)
+    wx, wy = _catmull_rom(sx - x0), _catmull_rom(sy - y0)
+    v = np.arange(V)[:, None, None]
+    out = 0.0
+    for j in range(4):
+        for i in range(4):
+            texel = image[v, np.clip(y0 - 1 + j, 0, H - 1), np.clip(x0 - 1 + i, 0, W - 1)]
+            out = out + texel * (wx[..., i] * wy[..., j])[..., None]
+    return out
+
+
 def _sample_points(offsets):
     V, H, W, _ = offsets.shape
     sx = np.arange(W, dtype=np.float64)[None, None, :] + offsets[..., 0]
@@ -59,12 +81,12 @@ def _sample_points(offsets):
 
 
 def sample_target(target_rgb, target_mask, offsets):
-    """target_rgb [V,H,W,3] (clamp-to-edge), target_mask [V,H,W] (zero outside), offsets [V,H,W,2]
-    -> (rgb [V,H,W,3], mask [V,H,W]) sampled at p + offset."""
+    """target_rgb [V,H,W,3] (Catmull-Rom, clamp-to-edge), target_mask [V,H,W] (bilinear, zero
+    outside), offsets [V,H,W,2] -> (rgb [V,H,W,3], mask [V,H,W]) sampled at p + offset."""
     target_rgb = np.asarray(target_rgb, np.float64)
     target_mask = np.asarray(target_mask, np.float64)
     sx, sy = _sample_points(offsets)
-    rgb = _bilinear(target_rgb, sx, sy, clamp=True)
+    rgb = _cubic(target_rgb, sx, sy)
     mask = _bilinear(target_mask[..., None], sx, sy, clamp=False)[..., 0]
     return rgb, mask
 
