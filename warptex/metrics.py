@@ -74,6 +74,11 @@ def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None, data_rang
     pixels with mask > 0.5 and all their channels. Identical images give inf.
     """
     a, b, mask = _prepare(a, b, mask, space, "psnr")
+    return _psnr_of(a, b, mask, data_range)
+
+
+def _psnr_of(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None, data_range: float) -> float:
+    """`psnr` of prepared images [V,H,W,C] and mask [V,H,W] bool (or None)."""
     values = []
     for v in range(a.shape[0]):
         sq = (a[v] - b[v]) ** 2
@@ -86,15 +91,22 @@ def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None, data_rang
     return _mean_over_views(values, "psnr")
 
 
-def _ssim_maps(a: np.ndarray, b: np.ndarray, data_range: float) -> list[np.ndarray]:
-    """Each view's SSIM map [H,W,C] of prepared images [V,H,W,C].
-
-    The views run in threads: skimage's gaussian filters release the GIL, and at the paper's
-    36 x 1024^2 one thread took 26 s per set of views (longer than the optimization on a GPU).
-    """
+def each_view(work, views: int) -> list:
+    """[work(v) for v in range(views)], the views in threads: skimage's filters, PNG encoding
+    and most numpy work release the GIL, and view after view a 36 x 1024^2 set took longer to
+    judge and show than the GPU took to optimize it."""
     from concurrent.futures import ThreadPoolExecutor
     import os
 
+    workers = min(views, os.cpu_count() or 1)
+    if workers <= 1:
+        return [work(v) for v in range(views)]
+    with ThreadPoolExecutor(workers) as pool:
+        return list(pool.map(work, range(views)))
+
+
+def _ssim_maps(a: np.ndarray, b: np.ndarray, data_range: float) -> list[np.ndarray]:
+    """Each view's SSIM map [H,W,C] of prepared images [V,H,W,C], the views in threads."""
     from skimage.metrics import structural_similarity
 
     if min(a.shape[1:3]) < 11:
@@ -104,11 +116,7 @@ def _ssim_maps(a: np.ndarray, b: np.ndarray, data_range: float) -> list[np.ndarr
         return structural_similarity(a[v], b[v], channel_axis=-1, data_range=data_range,
                                      full=True, **_SSIM_OPTIONS)[1]
 
-    workers = min(a.shape[0], os.cpu_count() or 1)
-    if workers <= 1:
-        return [one(v) for v in range(a.shape[0])]
-    with ThreadPoolExecutor(workers) as pool:
-        return list(pool.map(one, range(a.shape[0])))
+    return each_view(one, a.shape[0])
 
 
 def _ssim_of_maps(maps: list[np.ndarray], mask: np.ndarray | None) -> float:
@@ -226,11 +234,11 @@ def evaluate_views(renders: np.ndarray, references: np.ndarray, masks: np.ndarra
                            f"{renders.shape}")
     a, b = renders[..., :3], references[..., :3]
     result = {"views": int(a.shape[0])}
-    result["psnr_masked"] = psnr(a, b, masks, space=space)
-    result["psnr_full"] = psnr(a, b, space=space)
-    # Each view's SSIM and FLIP map is computed once and read both ways: at the paper's 36 x
-    # 1024^2 the metrics had taken longer than the optimization they judge.
-    pa, pb, pmask = _prepare(a, b, masks, space, "ssim")
+    # The images are encoded once, and each view's SSIM and FLIP map computed once and read both
+    # ways: at the paper's 36 x 1024^2 the metrics had taken longer than the optimization they judge.
+    pa, pb, pmask = _prepare(a, b, masks, space, "evaluate_views")
+    result["psnr_masked"] = _psnr_of(pa, pb, pmask, 1.0)
+    result["psnr_full"] = _psnr_of(pa, pb, None, 1.0)
     smaps = _ssim_maps(pa, pb, 1.0)
     result["ssim_masked"] = _ssim_of_maps(smaps, pmask)
     result["ssim_full"] = _ssim_of_maps(smaps, None)
@@ -238,7 +246,7 @@ def evaluate_views(renders: np.ndarray, references: np.ndarray, masks: np.ndarra
     if module is None:
         result["flip_masked"] = result["flip_full"] = None
     else:
-        fa, fb, fmask = _prepare(a, b, masks, "srgb", "flip")
+        fa, fb, fmask = (pa, pb, pmask) if space == "srgb" else _prepare(a, b, masks, "srgb", "flip")
         fmaps = _flip_maps(module, fa, fb, None)
         result["flip_masked"] = _flip_of_maps(fmaps, fmask)
         result["flip_full"] = _flip_of_maps(fmaps, None)

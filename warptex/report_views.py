@@ -114,6 +114,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
     Returns {"views": [...], "legends": [...], "fit": {run label: {metric: value}}} where each view
     is {"name", "caption", "rows": [{"label", "panels": [{"kind", "src" | "note"}]}]}.
     """
+    from .metrics import each_view
     from .plots import deformation_grid_image, difference_image, save_preview, uncertainty_heatmap
 
     out = Path(out)
@@ -134,6 +135,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
     f = preview_factor(cameras.height, cameras.width)
     small_targets = [_shrink(targets[v], f) for v in range(V)]  # each view's panels shrink alike
     small_compare = [_shrink(compare[v], f) > 0.5 for v in range(V)]
+
     def inputs(v):
         tag = _tag(v)
         panels = views[v]["rows"][0]["panels"]
@@ -150,7 +152,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
         panels.append({"kind": "before_difference", "src": f"views/diff_before_{tag}.png"})
         views[v]["psnr"]["before"] = before_psnr[v]
 
-    _each_view(inputs, V)
+    each_view(inputs, V)
     fit["start"].update(_fit_metrics(before, targets, compare))
 
     for k, run in enumerate(runs):
@@ -162,6 +164,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
         uncertainty = np.asarray(result.uncertainty) if uses_u else None
         grids = np.asarray(result.grids) if uses_g else None
         warped = np.asarray(result.warped_targets) if uses_g else None
+
         def outputs(v):
             tag = f"{stem}{_tag(v)}"
             panels = []
@@ -205,7 +208,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
             views[v]["psnr"][run.label] = _psnr(after[v], targets[v], compare[v])
             return {"label": run.label, "panels": panels}
 
-        for v, row in enumerate(_each_view(outputs, V)):
+        for v, row in enumerate(each_view(outputs, V)):
             views[v]["rows"].append(row)
         del after
 
@@ -230,18 +233,6 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
                     "every view and run (1st to 99th percentile). Dark gray: background.",
         })
     return {"views": views, "legends": legends, "fit": fit}
-
-
-def _each_view(write, views: int) -> list:
-    """[write(v) for v in range(views)], the views in threads: encoding PNGs and the numpy work
-    of the panels release the GIL, and a 36-view report had written one panel after another."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    workers = min(views, os.cpu_count() or 1)
-    if workers <= 1:
-        return [write(v) for v in range(views)]
-    with ThreadPoolExecutor(workers) as pool:
-        return list(pool.map(write, range(views)))
 
 
 def _fit_metrics(renders, targets, compare) -> dict:
