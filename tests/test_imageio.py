@@ -27,6 +27,20 @@ def test_srgb_known_values_and_inverse():
     assert np.all(np.isfinite(linear_to_srgb(np.array([-1.0, 2.0], np.float32))))
 
 
+def test_srgb_curves_are_the_textbook_expressions_bit_for_bit():
+    # The curves run in place on one buffer for speed; they must stay the formulas' float32 values.
+    x = np.concatenate([np.linspace(-0.1, 1.2, 20001, dtype=np.float32),
+                        np.array([0.0031308, 0.04045, np.nan, np.inf, -np.inf, -0.0], np.float32)])
+    encode = np.where(x <= 0.0031308, x * 12.92, 1.055 * np.maximum(x, 0.0031308) ** (1.0 / 2.4) - 0.055)
+    decode = np.where(x <= 0.04045, x / 12.92, ((np.maximum(x, 0.04045) + 0.055) / 1.055) ** 2.4)
+    assert np.array_equal(linear_to_srgb(x), encode.astype(np.float32), equal_nan=True)
+    assert np.array_equal(srgb_to_linear(x), decode.astype(np.float32), equal_nan=True)
+    grid = x[:20001].reshape(3, 59, 113)  # shapes kept; the input is not written to
+    before = grid.copy()
+    assert linear_to_srgb(grid).shape == grid.shape and np.array_equal(grid, before)
+    assert np.ndim(linear_to_srgb(0.5)) == 0 and np.ndim(srgb_to_linear(np.float32(0.5))) == 0
+
+
 @pytest.mark.parametrize("channels", [1, 2, 3, 4])
 @pytest.mark.parametrize("bits", [8, 16])
 def test_png_round_trip(tmp_path, rng, channels, bits):

@@ -76,6 +76,24 @@ def test_write_outputs_dilates_optimized_maps_and_reports_coverage(run, tmp_path
     assert "textures/coverage_0.png" in (tmp_path / "report.html").read_text()
 
 
+def test_report_figures_from_one_encoding_are_the_metrics_of_the_images(rng):
+    # The report encodes each image once for all its figures; they must stay metrics.psnr / ssim.
+    from warptex.metrics import psnr, ssim
+    from warptex.report_views import _displayed, _judge
+
+    renders = rng.random((3, 24, 20, 4)).astype(np.float32) * 1.2 - 0.1  # some out of [0, 1]
+    targets = rng.random((3, 24, 20, 3)).astype(np.float32)
+    compare = rng.random((3, 24, 20)) > 0.3
+    compare[1] = False  # a view with nothing to compare gets no figure and no say in the means
+    per_view, fit = _judge(renders, _displayed(targets, 3), compare)
+    assert per_view[1] is None
+    for v in (0, 2):
+        assert per_view[v] == psnr(renders[v, ..., :3], targets[v], compare[v])
+    kept = [0, 2]
+    assert fit["target_psnr_masked"] == psnr(renders[kept, ..., :3], targets[kept], compare[kept])
+    assert fit["target_ssim_masked"] == ssim(renders[..., :3], targets, compare)
+
+
 def test_report_panels_of_large_views_are_box_filtered_previews(run, tmp_path, monkeypatch):
     """Views above PANEL_MAX get panels shrunk by a whole factor (each pixel the mean of its
     block), while the captions' PSNR stays that of the full-size views."""

@@ -3,6 +3,7 @@ rendering gap, with timings per stage. `warptex bench` and `examples/benchmark.p
 from __future__ import annotations
 
 import platform
+import sys
 import time
 from dataclasses import asdict, dataclass, replace
 
@@ -491,6 +492,8 @@ def bench_main(args) -> None:
         from .engines.opengl.context import renderer_info
 
         out["opengl"] = renderer_info()
+        # Said at once: a run cut short by a time limit still tells which driver rendered.
+        print(f"OpenGL renderer: {out['opengl']}", file=sys.stderr, flush=True)
     for asset in assets:
         for suite in suites:
             t0 = time.perf_counter()

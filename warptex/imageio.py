@@ -28,19 +28,32 @@ MAX_TARGET_VALUE = 65504.0
 
 
 # ----------------------------------------------------------------------------- sRGB
+# Both curves work in place on one float32 buffer (the same float32 operations in the same
+# order as the textbook expression, so the same values): a paper-size report encodes several
+# 36 x 1024^2 stacks, and the temporaries of the plain expression cost as much as the power.
 def srgb_to_linear(x: np.ndarray) -> np.ndarray:
     """Exact piecewise sRGB EOTF (IEC 61966-2-1), elementwise; float32 in, float32 out."""
     x = np.asarray(x, np.float32)
     # the power branch only ever sees values above the knee, so it cannot produce NaN
-    high = ((np.maximum(x, 0.04045) + 0.055) / 1.055) ** 2.4
-    return np.where(x <= 0.04045, x / 12.92, high).astype(np.float32)
+    out = np.array(x)  # a copy, 0-d arrays included (in-place ufuncs need an array)
+    np.maximum(out, np.float32(0.04045), out=out)
+    out += np.float32(0.055)
+    out /= np.float32(1.055)
+    np.power(out, np.float32(2.4), out=out)
+    np.putmask(out, x <= np.float32(0.04045), x / np.float32(12.92))
+    return out
 
 
 def linear_to_srgb(x: np.ndarray) -> np.ndarray:
     """Exact piecewise inverse of `srgb_to_linear`, elementwise; float32 in, float32 out."""
     x = np.asarray(x, np.float32)
-    high = 1.055 * np.maximum(x, 0.0031308) ** (1.0 / 2.4) - 0.055
-    return np.where(x <= 0.0031308, x * 12.92, high).astype(np.float32)
+    out = np.array(x)
+    np.maximum(out, np.float32(0.0031308), out=out)
+    np.power(out, np.float32(1.0 / 2.4), out=out)
+    out *= np.float32(1.055)
+    out -= np.float32(0.055)
+    np.putmask(out, x <= np.float32(0.0031308), x * np.float32(12.92))
+    return out
 
 
 # ----------------------------------------------------------------------------- atomic writes

@@ -80,7 +80,7 @@ def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None, data_rang
 def _psnr_of(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None, data_range: float) -> float:
     """`psnr` of prepared images [V,H,W,C] and mask [V,H,W] bool (or None)."""
     values = []
-    for v in range(a.shape[0]):
+    for v in range(len(a)):
         sq = (a[v] - b[v]) ** 2
         if mask is not None:
             if not mask[v].any():
@@ -106,17 +106,19 @@ def each_view(work, views: int) -> list:
 
 
 def _ssim_maps(a: np.ndarray, b: np.ndarray, data_range: float) -> list[np.ndarray]:
-    """Each view's SSIM map [H,W,C] of prepared images [V,H,W,C], the views in threads."""
+    """Each view's SSIM map [H,W,C] of prepared images [V,H,W,C] (or sequences of [H,W,C]), the
+    views in threads."""
     from skimage.metrics import structural_similarity
 
-    if min(a.shape[1:3]) < 11:
-        raise WarptexError(f"ssim: images must be at least 11x11, got {a.shape[1]}x{a.shape[2]}")
+    height, width = np.shape(a[0])[:2]
+    if min(height, width) < 11:
+        raise WarptexError(f"ssim: images must be at least 11x11, got {height}x{width}")
 
     def one(v):
         return structural_similarity(a[v], b[v], channel_axis=-1, data_range=data_range,
                                      full=True, **_SSIM_OPTIONS)[1]
 
-    return each_view(one, a.shape[0])
+    return each_view(one, len(a))
 
 
 def _ssim_of_maps(maps: list[np.ndarray], mask: np.ndarray | None) -> float:

@@ -66,12 +66,31 @@ def _uses(result, what: str) -> bool:
     return bool(getattr(config, what, True)) if config is not None else True
 
 
-def _psnr(a, b, mask) -> float | None:
-    from .metrics import psnr
+def _displayed(images, views: int) -> list[np.ndarray]:
+    """Each view's RGB as a display shows it (clipped to [0, 1], sRGB, float64: what `metrics`
+    compares), the views in threads. The report encodes the targets once and each render once
+    for all its figures: encoding 36 x 1024^2 views again for every figure cost a paper-size job
+    more than its optimization."""
+    from .metrics import each_view, linear_to_srgb
 
-    if not (np.asarray(mask) > 0.5).any():
-        return None
-    return float(psnr(a[..., :3], b[..., :3], mask))
+    return each_view(lambda v: linear_to_srgb(np.asarray(images[v])[..., :3]).astype(np.float64), views)
+
+
+def _judge(renders, targets_shown, compare) -> tuple[list, dict]:
+    """Each view's PSNR against its target on the object pixels `compare` [V,H,W] bool (None
+    where it selects none), and the mean over views of PSNR / SSIM there: how closely the
+    renders fit targets that may be wrong (with a clean reference, the bench's metrics say more).
+    The figures are `metrics.psnr` / `metrics.ssim` of the same images, computed from one
+    encoding."""
+    from .metrics import _mean_over_views, _psnr_of, _ssim_maps, _ssim_of_maps, each_view
+
+    V = len(compare)
+    shown = _displayed(renders, V)
+    per_view = each_view(lambda v: _psnr_of(shown[v][None], targets_shown[v][None], compare[v][None], 1.0)
+                         if compare[v].any() else None, V)
+    fit = {"target_psnr_masked": float(_mean_over_views([x for x in per_view if x is not None], "psnr")),
+           "target_ssim_masked": float(_ssim_of_maps(_ssim_maps(shown, targets_shown, 1.0), compare))}
+    return [None if x is None else float(x) for x in per_view], fit
 
 
 def _uncertainty_range(runs, masks) -> tuple[float, float] | None:
@@ -130,8 +149,9 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
     s_range = _uncertainty_range(runs, coverage)
 
     views = [{"name": f"view {v}", "rows": [{"label": "inputs", "panels": []}], "psnr": {}} for v in range(V)]
+    targets_shown = _displayed(targets, V)
+    before_psnr, start_fit = _judge(before, targets_shown, compare)
     fit = {"start": {}}
-    before_psnr = [_psnr(before[v], targets[v], compare[v]) for v in range(V)]
     f = preview_factor(cameras.height, cameras.width)
     small_targets = [_shrink(targets[v], f) for v in range(V)]  # each view's panels shrink alike
     small_compare = [_shrink(compare[v], f) > 0.5 for v in range(V)]
@@ -153,13 +173,13 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
         views[v]["psnr"]["before"] = before_psnr[v]
 
     each_view(inputs, V)
-    fit["start"].update(_fit_metrics(before, targets, compare))
+    fit["start"].update(start_fit)
 
     for k, run in enumerate(runs):
         stem = "" if k == len(runs) - 1 else f"{_slug(run.label)}_"
         result = run.result
         after = renderer.render_numpy(cameras, run.textures)
-        fit[run.label] = _fit_metrics(after, targets, compare)
+        after_psnr, fit[run.label] = _judge(after, targets_shown, compare)
         uses_u, uses_g = _uses(result, "use_uncertainty"), _uses(result, "use_deformation")
         uncertainty = np.asarray(result.uncertainty) if uses_u else None
         grids = np.asarray(result.grids) if uses_g else None
@@ -205,7 +225,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
                 panels.append({"kind": "grid", "src": f"warped/grid_{tag}.png"})
             else:
                 panels.append({"kind": "grid", "note": f"{run.label} learns no deformation grids"})
-            views[v]["psnr"][run.label] = _psnr(after[v], targets[v], compare[v])
+            views[v]["psnr"][run.label] = after_psnr[v]
             return {"label": run.label, "panels": panels}
 
         for v, row in enumerate(each_view(outputs, V)):
@@ -233,15 +253,6 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
                     "every view and run (1st to 99th percentile). Dark gray: background.",
         })
     return {"views": views, "legends": legends, "fit": fit}
-
-
-def _fit_metrics(renders, targets, compare) -> dict:
-    """Mean over views of PSNR / SSIM against the targets, object pixels: how closely the renders
-    fit targets that may be wrong (with a clean reference, the bench's metrics say more)."""
-    from .metrics import psnr, ssim
-
-    return {"target_psnr_masked": float(psnr(renders[..., :3], targets[..., :3], compare)),
-            "target_ssim_masked": float(ssim(renders[..., :3], targets[..., :3], compare))}
 
 
 def describe_device(device: str) -> str:
