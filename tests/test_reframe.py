@@ -163,3 +163,25 @@ def test_outline_fit_is_the_same_on_larger_views():
     cams = fibonacci_cameras([0.0, 0.0, 0.0], 1.0, 1, 128, 128)
     shift, zoom, roll = boundary_reframing(cams, own[None], binary_erosion(own > 0.5)[None].astype(np.float32), 3.0)
     assert abs(zoom[0] - 1.0) < 2e-3 and abs(roll[0]) < 2e-3 and np.abs(shift).max() < 0.2
+
+
+def test_reframing_in_threads_is_the_fit_a_view_at_a_time(monkeypatch):
+    """The silhouette fits run the views in threads (metrics.each_view): the same numbers as one
+    view after another, for the centroid shifts, the outline fit and the mismatch."""
+    import warptex.metrics as metrics
+    from warptex.reframe import _mismatch, boundary_reframing, centroid_shifts
+
+    n = 96
+    coverage = np.stack([_ellipse(n), _ellipse(n, 1.02), _ellipse(n, 1.0, 0.03), np.zeros((n, n), np.float32)])
+    masks = np.stack([_ellipse(n, 1.0, 0.0, (2.0, -1.0)), _ellipse(n, 0.97, 0.02), _ellipse(n), _ellipse(n)])
+    cams = fibonacci_cameras([0.0, 0.0, 0.0], 1.0, 4, n, n)
+
+    def fits():
+        return (centroid_shifts(coverage, masks), *boundary_reframing(cams, coverage, masks, 1.5),
+                _mismatch(coverage, masks))
+
+    threaded = fits()
+    monkeypatch.setattr(metrics, "each_view", lambda work, views: [work(v) for v in range(views)])
+    for a, b in zip(threaded, fits()):
+        assert np.array_equal(a, b)
+    assert np.abs(threaded[0][0]).max() > 0.5 and threaded[0][3].tolist() == [0.0, 0.0]  # the fits did move

@@ -138,18 +138,20 @@ def centroid_shifts(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
     one's (coverage [V,H,W]): a reframed camera draws the same silhouette moved, so for a shift
     this is exact up to the frame's edges (hence a few rounds). Views with an empty silhouette or
     an offset beyond SILHOUETTE_MAX_SHIFT get 0."""
+    from .metrics import each_view
+
     V, H, W = coverage.shape
-    shift = np.zeros((V, 2))
     xs, ys = np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64)
-    for v in range(V):
+
+    def one(v):
         a, b = np.asarray(coverage[v], np.float64), np.asarray(masks[v], np.float64)
         if a.sum() < 1 or b.sum() < 1:
-            continue
+            return np.zeros(2)
         centre = lambda w: np.array([w.sum(0) @ xs, w.sum(1) @ ys]) / w.sum()
         t = centre(b) - centre(a)
-        if np.linalg.norm(t) <= SILHOUETTE_MAX_SHIFT * max(H, W):
-            shift[v] = t
-    return shift
+        return t if np.linalg.norm(t) <= SILHOUETTE_MAX_SHIFT * max(H, W) else np.zeros(2)
+
+    return np.array(each_view(one, V), np.float64).reshape(V, 2)
 
 
 SILHOUETTE_BLURS = (3.0, 1.5, 1.0)  # pixels: the similarity rounds, coarse to fine
@@ -200,42 +202,57 @@ def boundary_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray
     SILHOUETTE_MAX_INFLATION) and the zoom stays at 1 (the roll at 0, alike): only a shift moves.
     Returns (shift [V,2],
     zoom [V], roll [V])."""
+    from .metrics import each_view
+
     V, H, W = coverage.shape
     f = _shrink_factor(H, W)
     ys, xs = np.mgrid[0:H // f, 0:W // f].astype(np.float64)
     shift, zoom, roll = np.zeros((V, 2)), np.ones(V), np.zeros(V)
-    for v in range(V):
-        outline = outline_gradients(coverage[v], masks[v], blur)
-        if outline is None:
-            continue
-        ax, ay, residual, band, f = outline
-        # The principal point in the (shrunk) pixels' indices: full-size centre (i + 0.5) f - 0.5.
-        dx, dy = xs[band] - (cameras.cx[v] / f - 0.5), ys[band] - (cameras.cy[v] / f - 0.5)
-        design = np.stack([-ax, -ay, -(ax * dx + ay * dy), -(ay * dx - ax * dy), np.hypot(ax, ay)], axis=1)
-        normal = design.T @ design
-        try:
-            inverse = np.linalg.inv(normal)
-        except np.linalg.LinAlgError:
-            continue
-        p = inverse @ design.T @ residual
-        # Variance inflation: how much of the zoom's (roll's) column the others, the erosion's
-        # above all, already span. Beyond SILHOUETTE_MAX_INFLATION the outline cannot tell them.
-        inflation = np.diag(inverse) * np.diag(normal)
-        keep = [True, True, inflation[2] <= SILHOUETTE_MAX_INFLATION, inflation[3] <= SILHOUETTE_MAX_INFLATION, True]
-        if not all(keep):  # refit without the parameters the outline cannot tell
-            cols = np.flatnonzero(keep)
-            sub = np.linalg.lstsq(design[:, cols], residual, rcond=None)[0]
-            p = np.zeros(5)
-            p[cols] = sub
-        k, turn = p[2], p[3]
-        if abs(np.log1p(k)) > SILHOUETTE_MAX_LOG_ZOOM or abs(turn) > SILHOUETTE_MAX_ROLL:
-            continue
-        shift[v], zoom[v], roll[v] = p[:2] * f, 1.0 + k, turn
+    # The views in threads (numpy releases the GIL): at 36 x 1024^2 the reframing's host work
+    # took about 5 s on one core, a view at a time, where the whole optimization takes 6 s of GPU.
+    for v, fitted in enumerate(each_view(lambda v: _view_reframing(cameras, coverage[v], masks[v], v, blur,
+                                                                   xs, ys), V)):
+        if fitted is not None:
+            shift[v], zoom[v], roll[v] = fitted
     return shift, zoom, roll
 
 
+def _view_reframing(cameras: Cameras, coverage: np.ndarray, mask: np.ndarray, v: int, blur: float,
+                    xs: np.ndarray, ys: np.ndarray):
+    """One view's (shift [2], zoom, roll) of `boundary_reframing`, or None where it stays."""
+    outline = outline_gradients(coverage, mask, blur)
+    if outline is None:
+        return None
+    ax, ay, residual, band, f = outline
+    # The principal point in the (shrunk) pixels' indices: full-size centre (i + 0.5) f - 0.5.
+    dx, dy = xs[band] - (cameras.cx[v] / f - 0.5), ys[band] - (cameras.cy[v] / f - 0.5)
+    design = np.stack([-ax, -ay, -(ax * dx + ay * dy), -(ay * dx - ax * dy), np.hypot(ax, ay)], axis=1)
+    normal = design.T @ design
+    try:
+        inverse = np.linalg.inv(normal)
+    except np.linalg.LinAlgError:
+        return None
+    p = inverse @ design.T @ residual
+    # Variance inflation: how much of the zoom's (roll's) column the others, the erosion's
+    # above all, already span. Beyond SILHOUETTE_MAX_INFLATION the outline cannot tell them.
+    inflation = np.diag(inverse) * np.diag(normal)
+    keep = [True, True, inflation[2] <= SILHOUETTE_MAX_INFLATION, inflation[3] <= SILHOUETTE_MAX_INFLATION, True]
+    if not all(keep):  # refit without the parameters the outline cannot tell
+        cols = np.flatnonzero(keep)
+        sub = np.linalg.lstsq(design[:, cols], residual, rcond=None)[0]
+        p = np.zeros(5)
+        p[cols] = sub
+    k, turn = p[2], p[3]
+    if abs(np.log1p(k)) > SILHOUETTE_MAX_LOG_ZOOM or abs(turn) > SILHOUETTE_MAX_ROLL:
+        return None
+    return p[:2] * f, 1.0 + k, turn
+
+
 def _mismatch(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
-    return np.abs(np.asarray(coverage, np.float64) - masks).sum((1, 2))
+    from .metrics import each_view
+
+    return np.array(each_view(lambda v: np.abs(np.asarray(coverage[v], np.float64) - masks[v]).sum(),
+                              len(masks)), np.float64)
 
 
 def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity: bool = True):
