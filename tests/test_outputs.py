@@ -116,3 +116,25 @@ def test_report_panels_of_large_views_are_box_filtered_previews(run, tmp_path, m
                             backdrop=report_views.BACKDROP)
     np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / "small/views/after_001.png")), expected)
     assert [v["caption"] for v in small["views"]] == [v["caption"] for v in full["views"]]
+
+
+def test_final_maps_in_threads_are_the_maps_one_after_another(monkeypatch):
+    """final_textures fixes each map, and texel_coverage counts each view, in threads
+    (metrics.each_view): the same maps and counts as one at a time."""
+    import warptex.metrics as metrics
+
+    scene = default_scene(texture_size=64)
+    engine = Renderer(scene, shader="lambert", device="cpu")
+    cams = fibonacci_cameras([0.0, 0.0, 0.0], 2.5, 4, 64, 64)
+    textures = engine.textures.copy()
+    rng = np.random.default_rng(3)
+    for name in textures.names():
+        textures.data[name][:] = rng.random(textures.data[name].shape).astype(np.float32)
+    threaded, coverage = final_textures(scene, engine, cams, textures)
+    monkeypatch.setattr(metrics, "each_view", lambda work, views: [work(v) for v in range(views)])
+    serial, coverage_serial = final_textures(scene, engine, cams, textures)
+    for name in textures.names():
+        assert np.array_equal(threaded.data[name], serial.data[name])
+        assert not np.array_equal(threaded.data[name], textures.data[name])  # the gutters were filled
+    assert coverage.keys() == coverage_serial.keys() and all(np.array_equal(coverage[m], coverage_serial[m]) for m in coverage)
+    assert max(int(c.max()) for c in coverage.values()) >= 2  # texels seen by several views

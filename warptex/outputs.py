@@ -33,10 +33,12 @@ def final_textures(scene, engine, cameras, textures, before_textures=None, maps=
 
     from . import seams
 
+    from .metrics import each_view
+
     final = textures.copy()
     before = before_textures if before_textures is not None else engine.textures
     names = [n for n in final.names() if maps is None or n in maps]
-    counts, islands, coverage = {}, {}, {}
+    counts, seens, islands, coverage, jobs = {}, {}, {}, {}, []
     for name in names:  # MAP_NAMES order: base colour first
         layout = final.layouts[name]
         for m in range(len(layout.offsets)):
@@ -45,23 +47,32 @@ def final_textures(scene, engine, cameras, textures, before_textures=None, maps=
             key = (m, int(layout.heights[m]), int(layout.widths[m]))
             if key not in counts:
                 counts[key] = seams.texel_coverage(engine, cameras, layout, m)
-            coverage.setdefault(m, counts[key])
-            seen = ndimage.maximum_filter(counts[key] > 0, size=3, mode="wrap")
-            image = final.image(name, m)
-            start = before.image(name, m) if name in before and before.layouts[name].has(m) else None
-            if fill_unseen:
-                fixed = seams.fill_unseen(image, seen)
-            elif start is not None and start.shape == image.shape:
-                fixed = np.where(seen.reshape(seen.shape + (1,) * (image.ndim - 2)), image, start)
-            else:
-                fixed = image
-            if dilate_gutter:
-                if key not in islands:
+                seens[key] = ndimage.maximum_filter(counts[key] > 0, size=3, mode="wrap")
+                if dilate_gutter:
                     # margin 0: the rim texels just outside the triangles hold the asset's
                     # background where no view reads them; they are gutter, not island.
-                    islands[key] = seams.island_mask(scene, m, key[1], key[2], margin=0.0) | seen
-                fixed = seams.dilate_gutter(fixed, islands[key])
-            image[...] = fixed
+                    islands[key] = seams.island_mask(scene, m, key[1], key[2], margin=0.0) | seens[key]
+            coverage.setdefault(m, counts[key])
+            jobs.append((name, m, key))
+
+    def fix(j):
+        name, m, key = jobs[j]
+        seen = seens[key]
+        image = final.image(name, m)
+        start = before.image(name, m) if name in before and before.layouts[name].has(m) else None
+        if fill_unseen:
+            fixed = seams.fill_unseen(image, seen)
+        elif start is not None and start.shape == image.shape:
+            fixed = np.where(seen.reshape(seen.shape + (1,) * (image.ndim - 2)), image, start)
+        else:
+            fixed = image
+        if dilate_gutter:
+            fixed = seams.dilate_gutter(fixed, islands[key])
+        image[...] = fixed
+
+    # Each map on its own (they share only the read-only coverage and islands), in threads: the
+    # gutter dilation of three 2048^2 maps took 4 s one after another.
+    each_view(fix, len(jobs))
     return final, coverage
 
 

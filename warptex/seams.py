@@ -246,18 +246,24 @@ def texel_coverage(engine, cameras, layout, material: int) -> np.ndarray:
     uv = uvm.uv.numpy().reshape(uvm.views, -1, 2)
     uv_dx = uvm.uv_dx.numpy().reshape(uvm.views, -1, 2)
     uv_dy = uvm.uv_dy.numpy().reshape(uvm.views, -1, 2)
-    count = np.zeros(height * width, np.int32)
-    for v in range(uvm.views):
+    from .metrics import each_view
+
+    def hits(v):  # the texels view v reaches, each once
         sel = np.nonzero(mat[v] == material)[0]
         if len(sel) == 0:
-            continue
+            return np.zeros(0, np.int64)
         _, x, y, _ = footprint_samples(uv[v, sel], uv_dx[v, sel], uv_dy[v, sel], width, height)
         xi = np.floor(x + 0.5).astype(np.int64) % width
         yi = np.floor(y + 0.5).astype(np.int64) % height
         hit = np.zeros(height * width, bool)
         hit[yi * width + xi] = True
-        count += hit
-    return count.reshape(height, width)
+        return np.flatnonzero(hit)
+
+    # The views in threads (numpy releases the GIL): a 36 x 1024^2 set took 5 s a view at a time.
+    reached = each_view(hits, uvm.views)
+    count = np.bincount(np.concatenate(reached), minlength=height * width) if reached else \
+        np.zeros(height * width, np.int64)
+    return count.astype(np.int32).reshape(height, width)
 
 
 def coverage_image(count: np.ndarray, max_count: int | None = None) -> np.ndarray:
