@@ -16,6 +16,7 @@ from scipy import ndimage
 
 from warptex.cameras import load_cameras
 from warptex.cli import main
+from warptex.errors import WarptexError
 from warptex.imageio import read_image, srgb_to_linear
 from warptex.jobs import read_targets
 from warptex.procedural import default_scene
@@ -125,6 +126,22 @@ def test_mask_path_is_the_mask_of_an_rgb_target(data):
     _, masks = read_targets(cameras, frames, data)
     alpha = np.stack([read_image(folder / f"view_{v:03d}.png")[..., 3] for v in range(VIEWS)])
     np.testing.assert_array_equal(masks, (alpha > 127 / 255).astype(np.float32))
+
+
+def test_the_first_bad_frame_is_the_error_though_frames_are_read_in_threads(data):
+    """read_targets reads the frames in threads; with two bad frames the error names the first."""
+    folder = data.parent
+    Image.fromarray(np.zeros((SIZE, SIZE, 4), np.uint8)).save(folder / "empty.png")  # alpha 0 everywhere
+
+    def break_two(frames):
+        frames[1]["file_path"] = "empty.png"
+        frames[2]["file_path"] = "missing.png"
+
+    edit_frames(data, break_two)
+    cameras, frames = load_cameras(data)
+    with pytest.raises(WarptexError) as err:
+        read_targets(cameras, frames, data)
+    assert "empty.png" in str(err.value) and "nothing of this target counts" in str(err.value)
 
 
 def test_render_errors_name_the_file_and_write_nothing(tmp_path, capsys):

@@ -235,15 +235,16 @@ def read_targets(cameras, frames, json_path):
     check_view_pixels(V, W, H, 1, json_file)  # before the [V,H,W,3] allocation
     targets = np.zeros((V, H, W, 3), np.float32)
     masks = np.ones((V, H, W), np.float32)
-    no_alpha = []
-    for v, (frame, raw) in enumerate(zip(frames, raw_frames)):
+    from .metrics import each_view
+
+    def read_frame(v):  # one frame's target and mask into targets[v], masks[v]; True: no alpha, no mask
+        frame, raw = frames[v], raw_frames[v]
         path = frame.get("image_path")
         if path is None:
             raise WarptexError(f"target image not found (frame {v} of {json_file.name})", folder / raw["file_path"])
         original = _image_size(path)
         rgb, alpha = read_target(path, reduce_to=(W, H))
-        if alpha is None and not (isinstance(raw.get("mask_path"), str) and raw["mask_path"]):
-            no_alpha.append(v)
+        lacks_alpha = alpha is None and not (isinstance(raw.get("mask_path"), str) and raw["mask_path"])
         if alpha is None:
             rgb = _fit(rgb, H, W, path, "image", original)
         else:
@@ -271,6 +272,11 @@ def read_targets(cameras, frames, json_path):
                 what = "mask" if isinstance(mask_name, str) and mask_name else "alpha channel (the mask)"
                 raise WarptexError(f"the {what} is 0 at every pixel: nothing of this target counts",
                                    frame.get("mask_path") if what == "mask" else path)
+        return lacks_alpha
+
+    # The frames in threads (PNG decoding and the sRGB curve release the GIL): 36 targets of
+    # 1024^2 took 4 s one after another. The first bad frame in order is the error raised.
+    no_alpha = [v for v, lacks in enumerate(each_view(read_frame, V)) if lacks]
     if no_alpha:
         # Not an error (a full-frame target is legitimate), but the background then counts as
         # object, which is rarely what a generated RGB image means.
