@@ -120,8 +120,8 @@ def test_report_panels_of_large_views_are_box_filtered_previews(run, tmp_path, m
 
 def test_final_maps_in_threads_are_the_maps_one_after_another(monkeypatch):
     """final_textures fixes each map, and texel_coverage counts each view, in threads
-    (metrics.each_view): the same maps and counts as one at a time."""
-    import warptex.metrics as metrics
+    (threads.in_threads): the same maps and counts as one at a time."""
+    import warptex.threads as threads
 
     scene = default_scene(texture_size=64)
     engine = Renderer(scene, shader="lambert", device="cpu")
@@ -131,7 +131,7 @@ def test_final_maps_in_threads_are_the_maps_one_after_another(monkeypatch):
     for name in textures.names():
         textures.data[name][:] = rng.random(textures.data[name].shape).astype(np.float32)
     threaded, coverage = final_textures(scene, engine, cams, textures)
-    monkeypatch.setattr(metrics, "each_view", lambda work, views: [work(v) for v in range(views)])
+    monkeypatch.setattr(threads, "in_threads", lambda work, count: [work(i) for i in range(count)])
     serial, coverage_serial = final_textures(scene, engine, cams, textures)
     for name in textures.names():
         assert np.array_equal(threaded.data[name], serial.data[name])

@@ -166,9 +166,9 @@ def test_outline_fit_is_the_same_on_larger_views():
 
 
 def test_reframing_in_threads_is_the_fit_a_view_at_a_time(monkeypatch):
-    """The silhouette fits run the views in threads (metrics.each_view): the same numbers as one
+    """The silhouette fits run the views in threads (threads.in_threads): the same numbers as one
     view after another, for the centroid shifts, the outline fit and the mismatch."""
-    import warptex.metrics as metrics
+    import warptex.threads as threads
     from warptex.reframe import _mismatch, boundary_reframing, centroid_shifts
 
     n = 96
@@ -181,7 +181,7 @@ def test_reframing_in_threads_is_the_fit_a_view_at_a_time(monkeypatch):
                 _mismatch(coverage, masks))
 
     threaded = fits()
-    monkeypatch.setattr(metrics, "each_view", lambda work, views: [work(v) for v in range(views)])
+    monkeypatch.setattr(threads, "in_threads", lambda work, count: [work(i) for i in range(count)])
     for a, b in zip(threaded, fits()):
         assert np.array_equal(a, b)
     assert np.abs(threaded[0][0]).max() > 0.5 and threaded[0][3].tolist() == [0.0, 0.0]  # the fits did move

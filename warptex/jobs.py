@@ -231,11 +231,11 @@ def read_targets(cameras, frames, json_path):
                            + (f" (frame(s) {without} have no file_path)" if without else ""), json_file)
 
     from .limits import check_view_pixels
+    from .threads import in_threads
 
     check_view_pixels(V, W, H, 1, json_file)  # before the [V,H,W,3] allocation
     targets = np.zeros((V, H, W, 3), np.float32)
     masks = np.ones((V, H, W), np.float32)
-    from .metrics import each_view
 
     def read_frame(v):  # one frame's target and mask into targets[v], masks[v]; True: no alpha, no mask
         frame, raw = frames[v], raw_frames[v]
@@ -276,7 +276,7 @@ def read_targets(cameras, frames, json_path):
 
     # The frames in threads (PNG decoding and the sRGB curve release the GIL): 36 targets of
     # 1024^2 took 4 s one after another. The first bad frame in order is the error raised.
-    no_alpha = [v for v, lacks in enumerate(each_view(read_frame, V)) if lacks]
+    no_alpha = [v for v, lacks in enumerate(in_threads(read_frame, V)) if lacks]
     if no_alpha:
         # Not an error (a full-frame target is legitimate), but the background then counts as
         # object, which is rarely what a generated RGB image means.

@@ -91,24 +91,12 @@ def _psnr_of(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None, data_range: 
     return _mean_over_views(values, "psnr")
 
 
-def each_view(work, views: int) -> list:
-    """[work(v) for v in range(views)], the views in threads: skimage's filters, PNG encoding
-    and most numpy work release the GIL, and view after view a 36 x 1024^2 set took longer to
-    judge and show than the GPU took to optimize it."""
-    from concurrent.futures import ThreadPoolExecutor
-    import os
-
-    workers = min(views, os.cpu_count() or 1)
-    if workers <= 1:
-        return [work(v) for v in range(views)]
-    with ThreadPoolExecutor(workers) as pool:
-        return list(pool.map(work, range(views)))
-
-
 def _ssim_maps(a: np.ndarray, b: np.ndarray, data_range: float) -> list[np.ndarray]:
     """Each view's SSIM map [H,W,C] of prepared images [V,H,W,C] (or sequences of [H,W,C]), the
     views in threads."""
     from skimage.metrics import structural_similarity
+
+    from .threads import in_threads
 
     height, width = np.shape(a[0])[:2]
     if min(height, width) < 11:
@@ -118,7 +106,7 @@ def _ssim_maps(a: np.ndarray, b: np.ndarray, data_range: float) -> list[np.ndarr
         return structural_similarity(a[v], b[v], channel_axis=-1, data_range=data_range,
                                      full=True, **_SSIM_OPTIONS)[1]
 
-    return each_view(one, len(a))
+    return in_threads(one, len(a))
 
 
 def _ssim_of_maps(maps: list[np.ndarray], mask: np.ndarray | None) -> float:

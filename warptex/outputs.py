@@ -32,8 +32,7 @@ def final_textures(scene, engine, cameras, textures, before_textures=None, maps=
     from scipy import ndimage
 
     from . import seams
-
-    from .metrics import each_view
+    from .threads import in_threads
 
     final = textures.copy()
     before = before_textures if before_textures is not None else engine.textures
@@ -72,7 +71,7 @@ def final_textures(scene, engine, cameras, textures, before_textures=None, maps=
 
     # Each map on its own (they share only the read-only coverage and islands), in threads: the
     # gutter dilation of three 2048^2 maps took 4 s one after another.
-    each_view(fix, len(jobs))
+    in_threads(fix, len(jobs))
     return final, coverage
 
 

@@ -138,7 +138,7 @@ def centroid_shifts(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
     one's (coverage [V,H,W]): a reframed camera draws the same silhouette moved, so for a shift
     this is exact up to the frame's edges (hence a few rounds). Views with an empty silhouette or
     an offset beyond SILHOUETTE_MAX_SHIFT get 0."""
-    from .metrics import each_view
+    from .threads import in_threads
 
     V, H, W = coverage.shape
     xs, ys = np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64)
@@ -151,7 +151,7 @@ def centroid_shifts(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
         t = centre(b) - centre(a)
         return t if np.linalg.norm(t) <= SILHOUETTE_MAX_SHIFT * max(H, W) else np.zeros(2)
 
-    return np.array(each_view(one, V), np.float64).reshape(V, 2)
+    return np.array(in_threads(one, V), np.float64).reshape(V, 2)
 
 
 SILHOUETTE_BLURS = (3.0, 1.5, 1.0)  # pixels: the similarity rounds, coarse to fine
@@ -202,7 +202,7 @@ def boundary_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray
     SILHOUETTE_MAX_INFLATION) and the zoom stays at 1 (the roll at 0, alike): only a shift moves.
     Returns (shift [V,2],
     zoom [V], roll [V])."""
-    from .metrics import each_view
+    from .threads import in_threads
 
     V, H, W = coverage.shape
     f = _shrink_factor(H, W)
@@ -210,7 +210,7 @@ def boundary_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray
     shift, zoom, roll = np.zeros((V, 2)), np.ones(V), np.zeros(V)
     # The views in threads (numpy releases the GIL): at 36 x 1024^2 the reframing's host work
     # took about 5 s on one core, a view at a time, where the whole optimization takes 6 s of GPU.
-    for v, fitted in enumerate(each_view(lambda v: _view_reframing(cameras, coverage[v], masks[v], v, blur,
+    for v, fitted in enumerate(in_threads(lambda v: _view_reframing(cameras, coverage[v], masks[v], v, blur,
                                                                    xs, ys), V)):
         if fitted is not None:
             shift[v], zoom[v], roll[v] = fitted
@@ -249,9 +249,9 @@ def _view_reframing(cameras: Cameras, coverage: np.ndarray, mask: np.ndarray, v:
 
 
 def _mismatch(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
-    from .metrics import each_view
+    from .threads import in_threads
 
-    return np.array(each_view(lambda v: np.abs(np.asarray(coverage[v], np.float64) - masks[v]).sum(),
+    return np.array(in_threads(lambda v: np.abs(np.asarray(coverage[v], np.float64) - masks[v]).sum(),
                               len(masks)), np.float64)
 
 

@@ -71,9 +71,10 @@ def _displayed(images, views: int) -> list[np.ndarray]:
     compares), the views in threads. The report encodes the targets once and each render once
     for all its figures: encoding 36 x 1024^2 views again for every figure cost a paper-size job
     more than its optimization."""
-    from .metrics import each_view, linear_to_srgb
+    from .metrics import linear_to_srgb
+    from .threads import in_threads
 
-    return each_view(lambda v: linear_to_srgb(np.asarray(images[v])[..., :3]).astype(np.float64), views)
+    return in_threads(lambda v: linear_to_srgb(np.asarray(images[v])[..., :3]).astype(np.float64), views)
 
 
 def _judge(renders, targets_shown, compare) -> tuple[list, dict]:
@@ -82,11 +83,12 @@ def _judge(renders, targets_shown, compare) -> tuple[list, dict]:
     renders fit targets that may be wrong (with a clean reference, the bench's metrics say more).
     The figures are `metrics.psnr` / `metrics.ssim` of the same images, computed from one
     encoding."""
-    from .metrics import _mean_over_views, _psnr_of, _ssim_maps, _ssim_of_maps, each_view
+    from .metrics import _mean_over_views, _psnr_of, _ssim_maps, _ssim_of_maps
+    from .threads import in_threads
 
     V = len(compare)
     shown = _displayed(renders, V)
-    per_view = each_view(lambda v: _psnr_of(shown[v][None], targets_shown[v][None], compare[v][None], 1.0)
+    per_view = in_threads(lambda v: _psnr_of(shown[v][None], targets_shown[v][None], compare[v][None], 1.0)
                          if compare[v].any() else None, V)
     fit = {"target_psnr_masked": float(_mean_over_views([x for x in per_view if x is not None], "psnr")),
            "target_ssim_masked": float(_ssim_of_maps(_ssim_maps(shown, targets_shown, 1.0), compare))}
@@ -133,7 +135,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
     Returns {"views": [...], "legends": [...], "fit": {run label: {metric: value}}} where each view
     is {"name", "caption", "rows": [{"label", "panels": [{"kind", "src" | "note"}]}]}.
     """
-    from .metrics import each_view
+    from .threads import in_threads
     from .plots import deformation_grid_image, difference_image, save_preview, uncertainty_heatmap
 
     out = Path(out)
@@ -172,7 +174,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
         panels.append({"kind": "before_difference", "src": f"views/diff_before_{tag}.png"})
         views[v]["psnr"]["before"] = before_psnr[v]
 
-    each_view(inputs, V)
+    in_threads(inputs, V)
     fit["start"].update(start_fit)
 
     for k, run in enumerate(runs):
@@ -228,7 +230,7 @@ def write_view_panels(out, renderer, cameras, targets, masks, runs, before_textu
             views[v]["psnr"][run.label] = after_psnr[v]
             return {"label": run.label, "panels": panels}
 
-        for v, row in enumerate(each_view(outputs, V)):
+        for v, row in enumerate(in_threads(outputs, V)):
             views[v]["rows"].append(row)
         del after
 

@@ -246,7 +246,7 @@ def texel_coverage(engine, cameras, layout, material: int) -> np.ndarray:
     uv = uvm.uv.numpy().reshape(uvm.views, -1, 2)
     uv_dx = uvm.uv_dx.numpy().reshape(uvm.views, -1, 2)
     uv_dy = uvm.uv_dy.numpy().reshape(uvm.views, -1, 2)
-    from .metrics import each_view
+    from .threads import in_threads
 
     def hits(v):  # the texels view v reaches, each once
         sel = np.nonzero(mat[v] == material)[0]
@@ -260,7 +260,7 @@ def texel_coverage(engine, cameras, layout, material: int) -> np.ndarray:
         return np.flatnonzero(hit)
 
     # The views in threads (numpy releases the GIL): a 36 x 1024^2 set took 5 s a view at a time.
-    reached = each_view(hits, uvm.views)
+    reached = in_threads(hits, uvm.views)
     count = np.bincount(np.concatenate(reached), minlength=height * width) if reached else \
         np.zeros(height * width, np.int64)
     return count.astype(np.int32).reshape(height, width)
