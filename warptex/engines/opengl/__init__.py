@@ -25,7 +25,17 @@ SHADERS = {"unlit": 0, "lambert": 1, "standard": 2}
 MAX_LIGHTS = 8  # the GLSL uniform arrays' size
 MAX_TARGET_SIZE = 8192  # the side of the tiled framebuffer one pass renders into
 MAX_VIEWS = 64  # views per pass: the size of the shaders' per-view uniform arrays (scene.vert)
+MAX_CACHED_BYTES = 4 << 30
+"""GL memory the framebuffers kept between calls may hold (`_target`), the least recently used
+released first, the last used always kept: the paper workload's render and uv passes of its 36
+training and 8 held-out views of 1024^2 take 3.6 GB."""
+READ_THROUGH_PBO = False
+"""Read the tiles back through a pixel buffer object (`_read_back`). On llvmpipe the buffer is
+plain memory and the read one more copy (slower, gl_host.txt); on NVIDIA's driver a read into a
+buffer object is usually the fast path (a DMA into driver memory, then one copy out), where
+glReadPixels into pageable memory measured ~1.2 GB/s: left off until timed there."""
 GL_CLIP_DISTANCE0 = 0x3000
+UPLOAD_COMPARE_CHUNK = 1 << 18  # floats per step of `_equal`: an L2-sized slice of the maps
 SAMPLED_MAPS = MAP_NAMES + FIXED_MAP_NAMES
 """Every map the GLSL shaders sample, texture unit = index: the optimizable ones (base colour,
 roughness, metallic, emissive; `textures`) and the fixed normal and occlusion maps, as the Warp
@@ -72,6 +82,46 @@ def _set(program, name, value) -> None:
     """Set a uniform the GLSL compiler kept (unused ones are optimized away)."""
     if name in program:
         program[name].value = value
+
+
+def _equal(a: np.ndarray, b: np.ndarray) -> bool:
+    """np.array_equal(a, b) of two flat float32 arrays, a chunk at a time: a changed map (an
+    optimizer step moves most texels) is told apart at its first differing chunk, and an
+    unchanged one is compared without a map-sized temporary."""
+    if a.shape != b.shape:
+        return False
+    step = UPLOAD_COMPARE_CHUNK
+    return all(np.array_equal(a[i:i + step], b[i:i + step]) for i in range(0, a.size, step))
+
+
+def _zeroed(columns: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """`np.where(textured, columns, 0)` bit for bit, in one pass over a strided column: `columns`
+    is an unsigned-integer view of the floats, `keep` all ones where textured and zero
+    elsewhere (zero bits are +0.0)."""
+    return np.bitwise_and(columns, keep)
+
+
+class _Target:
+    """A pass's framebuffer (`draw`), the one its frames are read from (`read`: the resolved
+    copy when multisampled, else `draw`) and every GL object of both, to release them."""
+
+    def __init__(self, ctx, size, samples, attachments):
+        color = [ctx.renderbuffer(size, 4, samples=samples, dtype="f4") for _ in range(attachments)]
+        depth = ctx.depth_renderbuffer(size, samples=samples)
+        self.draw = ctx.framebuffer(color, depth)
+        self.objects = [self.draw, *color, depth]
+        self.read = self.draw
+        self.nbytes = size[0] * size[1] * max(samples, 1) * (16 * attachments + 4)
+        if samples:
+            resolved = [ctx.renderbuffer(size, 4, dtype="f4") for _ in range(attachments)]
+            self.read = ctx.framebuffer(resolved)
+            self.objects += [self.read, *resolved]
+            self.nbytes += size[0] * size[1] * 16 * attachments
+
+    def release(self) -> None:
+        for obj in self.objects:  # the framebuffers first, then what they were attached to
+            obj.release()
+        self.objects = []
 
 
 class OpenGLEngine:
@@ -140,6 +190,8 @@ class OpenGLEngine:
             self._upload(n, fixed[n])
         self._asset_loaded = {n: True for n in MAP_NAMES}  # the GL textures hold the asset's map
         self._uvmaps = BatchCache()  # a reframing's candidates are kept one at a time (batch_cache)
+        self._targets = {}  # (size, samples, attachments) -> _Target, least recently used first
+        self._pbo = None  # READ_THROUGH_PBO's buffer, grown to the largest pass read
 
     # -- set-up ---------------------------------------------------------------------------------
     def _geometry(self, scene) -> None:
@@ -195,6 +247,7 @@ class OpenGLEngine:
         layout = self._layouts[name]
         if layout.size == 0:
             return
+        # One read-back of a device array (a CPU one is viewed); numpy is taken as it is.
         flat = flat.numpy() if isinstance(flat, wp.array) else np.asarray(flat, np.float32)
         flat = flat.reshape(-1)
         if flat.size != layout.size:
@@ -207,25 +260,31 @@ class OpenGLEngine:
             w, h = int(layout.widths[m]), int(layout.heights[m])
             data = flat[o:o + w * h * C]
             last = self._uploaded[name][m]
-            if last is not None and np.array_equal(last, data):
+            if last is not None and _equal(last, data):
                 continue
             tex = self._gl_maps[name][m]
             if tex is None:
                 tex = self.ctx.texture((w, h), C, dtype="f4")
                 tex.repeat_x = tex.repeat_y = True  # wrap addressing
                 self._gl_maps[name][m] = tex
-            # Row 0 of the map (v = 0, glTF's top) is the GL texture's first row, t = 0.
-            tex.write(np.ascontiguousarray(data, np.float32).tobytes())
+            # Row 0 of the map (v = 0, glTF's top) is the GL texture's first row, t = 0. A float32
+            # slice is written as it is (moderngl reads the buffer; no bytes copy of the map).
+            tex.write(np.ascontiguousarray(data, np.float32))
             tex.build_mipmaps(0, 1000)  # allocates the chain; the driver's filter for 2^n sizes
             if not (_power_of_two(w) and _power_of_two(h)):
                 # Drivers filter odd sizes their own way (Mesa: a linear blit, measured cosine 0.81
                 # between the scatter and the engine's Jacobian on a 9 x 7 map); the scatter
                 # transposes the 2x2 box chain, so the levels are overwritten with it.
                 for level, image in enumerate(box_mip_chain(data.reshape(h, w, C))[1:], start=1):
-                    tex.write(np.ascontiguousarray(image, np.float32).tobytes(), level=level)
+                    tex.write(np.ascontiguousarray(image, np.float32), level=level)
             tex.filter = (self.ctx.LINEAR_MIPMAP_LINEAR, self.ctx.LINEAR)
             tex.anisotropy = self.anisotropy
-            self._uploaded[name][m] = data.copy()
+            # Kept to compare the next map with (the caller's array may change in place), in the
+            # same buffer each time: a fresh map-sized copy per upload costs its page faults.
+            if last is None or last.shape != data.shape or last.dtype != data.dtype:
+                self._uploaded[name][m] = data.copy()
+            else:
+                np.copyto(last, data)
 
     def _bind_material(self, program, m) -> None:
         mat = self.scene.materials[m]
@@ -265,8 +324,8 @@ class OpenGLEngine:
         vao = self._vao[id(program)]
         for start, n, cols, rows in self._passes(V, W, H):
             size = (cols * W, rows * H)
-            color = [ctx.renderbuffer(size, 4, samples=samples, dtype="f4") for _ in range(attachments)]
-            fbo = ctx.framebuffer(color, ctx.depth_renderbuffer(size, samples=samples))
+            target = self._target(size, samples, attachments)
+            fbo = target.draw
             fbo.use()
             ctx.enable(ctx.DEPTH_TEST)
             for plane in range(4):
@@ -279,6 +338,8 @@ class OpenGLEngine:
             fbo.viewport = (0, 0) + size
             # The uv pass's background is material -1 (its other attachments are masked later).
             fbo.clear(0.0, 0.0, -1.0 if program is self._uvmap else 0.0, 0.0, depth=1.0)
+            # View i's tile: column i % cols, row i // cols (window y = image row), which is where
+            # `_read_back` reads it from.
             i = np.arange(n)
             tiles = np.zeros((MAX_VIEWS, 4), np.float32)
             tiles[:n, 0], tiles[:n, 1] = W / size[0], H / size[1]
@@ -295,20 +356,50 @@ class OpenGLEngine:
                 self._bind_material(program, m)
                 vao.render(ctx.TRIANGLES, vertices=count, first=first, instances=n)
             if samples:
-                resolved = [ctx.renderbuffer(size, 4, dtype="f4") for _ in range(attachments)]
-                target = ctx.framebuffer(resolved)
-                ctx.copy_framebuffer(target, fbo)
-                read_fbo = target
-            else:
-                read_fbo = fbo
+                ctx.copy_framebuffer(target.read, fbo)
             for a in range(attachments):
-                raw = np.frombuffer(read_fbo.read(viewport=(0, 0) + size, components=4, attachment=a, dtype="f4"),
-                                    np.float32).reshape(rows, H, cols, W, 4)
-                views = raw.transpose(0, 2, 1, 3, 4).reshape(rows * cols, H, W, 4)
-                out[a][start:start + n] = views[:n]
-            for obj in (*color, fbo) + ((*resolved, target) if samples else ()):
-                obj.release()
+                self._read_back(target.read, a, out[a][start:start + n], cols, W, H)
         return out
+
+    def _target(self, size, samples, attachments) -> _Target:
+        """The framebuffers of a pass, kept between calls by (size, samples, attachments): made per
+        pass they cost more than the draw on llvmpipe (~0.1 s per 200 MB attachment, cleared as
+        they are allocated); every pass clears what it draws into, so a kept one renders the
+        same frames. The most recently used are kept, up to MAX_CACHED_BYTES."""
+        key = (size, samples, attachments)
+        target = self._targets.pop(key, None)
+        if target is None:
+            target = _Target(self.ctx, size, samples, attachments)
+        self._targets[key] = target  # a dict keeps insertion order: the most recent last
+        while len(self._targets) > 1 and sum(t.nbytes for t in self._targets.values()) > MAX_CACHED_BYTES:
+            self._targets.pop(next(iter(self._targets))).release()
+        return target
+
+    def _read_back(self, fbo, attachment, views, cols, W, H) -> None:
+        """Read a pass's tiles of one attachment into `views` ([n,H,W,4] float32, contiguous):
+        view i's tile straight into views[i] (a sub-rectangle of glReadPixels is packed row after
+        row, i.e. as [H,W,4]), so there is neither a bytes object nor a transpose of the tile
+        grid; a single column of tiles (cols == 1) is one read. The tile grid itself is left as
+        it is: a view's frame depends in its last bits on where its tile lies (clip-space
+        placement), and these frames are the engine's numbers."""
+        n = len(views)
+        tile = H * W * 4 * 4  # bytes of one view
+        if cols == 1:
+            reads = [((0, 0, W, n * H), slice(0, n))]
+        else:
+            reads = [(((i % cols) * W, (i // cols) * H, W, H), slice(i, i + 1)) for i in range(n)]
+        if READ_THROUGH_PBO:
+            if self._pbo is None or self._pbo.size < n * tile:
+                if self._pbo is not None:
+                    self._pbo.release()
+                self._pbo = self.ctx.buffer(reserve=n * tile)
+            for rect, views_in in reads:
+                fbo.read_into(self._pbo, rect, components=4, attachment=attachment, dtype="f4",
+                              write_offset=views_in.start * tile)
+            self._pbo.read_into(views, size=n * tile)
+            return
+        for rect, views_in in reads:
+            fbo.read_into(views[views_in], rect, components=4, attachment=attachment, dtype="f4")
 
     # -- the engine protocol --------------------------------------------------------------------
     def render(self, cameras, textures=None) -> np.ndarray:
@@ -348,26 +439,37 @@ class OpenGLEngine:
         if "uvm" in slot:
             return slot["uvm"]
         uv, deriv, lod = self._draw(self._uvmap, cameras, 3, 0)
-        material = np.rint(uv[..., 2]).astype(np.int32).reshape(-1)
-        coverage = uv[..., 3].reshape(-1).copy()
+        # Each attachment as [V*H*W, 4], its columns viewed as unsigned integers, a float pair as
+        # one uint64: every array below is one pass over strided memory into a contiguous one.
+        uv, deriv, lod = (a.reshape(-1, 4) for a in (uv, deriv, lod))
+        material = np.rint(uv[:, 2]).astype(np.int32)
+        coverage = uv[:, 3].copy()
         if self.supersample > 1 or self.msaa:  # the anti-aliased alpha, as the frame carries it
             coverage = self.render(cameras)[..., 3].reshape(-1).copy()
         d = self.device
 
-        textured = material >= 0
+        textured = material >= 0  # uv, derivatives and lods are 0 elsewhere
+        keep64 = np.negative(textured.astype(np.uint64))  # all ones where textured
+        keep32 = np.negative(textured.astype(np.uint32))
 
-        def vec2(a):
-            a = np.where(textured[:, None], a.reshape(-1, 2), 0.0).astype(np.float32)
-            return wp.array(a, dtype=wp.vec2, device=d)
+        def vec2(pairs, column):
+            a = _zeroed(pairs.view(np.uint64)[:, column], keep64).view(np.float32).reshape(-1, 2)
+            return wp.array(a, dtype=wp.vec2, device=d, copy=False)  # a CPU device aliases `a`
 
-        lod = {name: wp.array(np.where(textured, lod[..., i].reshape(-1), 0.0).astype(np.float32), dtype=float,
-                              device=d) for i, name in enumerate(MAP_NAMES)}
-        uvm = UVMap(wp.array(material, dtype=wp.int32, device=d), vec2(uv[..., :2]), vec2(deriv[..., :2]),
-                    vec2(deriv[..., 2:]), wp.array(coverage, dtype=float, device=d), len(cameras), cameras.height,
-                    cameras.width, lod)
+        lod = {name: wp.array(_zeroed(lod.view(np.uint32)[:, i], keep32).view(np.float32), dtype=float, device=d,
+                              copy=False) for i, name in enumerate(MAP_NAMES)}
+        uvm = UVMap(wp.array(material, dtype=wp.int32, device=d, copy=False), vec2(uv, 0), vec2(deriv, 0),
+                    vec2(deriv, 1), wp.array(coverage, dtype=float, device=d, copy=False), len(cameras),
+                    cameras.height, cameras.width, lod)
         slot["uvm"] = uvm
         return uvm
 
     def release_caches(self) -> None:
-        """Drop the cached uv maps."""
+        """Drop the cached uv maps and release the kept framebuffers (and read-back buffer)."""
         self._uvmaps.clear()
+        for target in self._targets.values():
+            target.release()
+        self._targets.clear()
+        if self._pbo is not None:
+            self._pbo.release()
+            self._pbo = None
