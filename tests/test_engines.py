@@ -56,6 +56,24 @@ def test_opengl_frames_match_the_warp_engine(scene, cameras, device, shader, ton
     np.testing.assert_array_equal(gl.render(cameras, {"base_color": gl.textures["base_color"]}), b)
 
 
+@pytest.mark.parametrize("name, options", [("warp", {}), ("warp", {"supersample": 2}), ("opengl", {}),
+                                           ("opengl", {"msaa": 4})])
+def test_a_renders_alpha_is_its_uv_maps_coverage(scene, cameras, device, name, options):
+    """The optimizer's silhouette reframing takes each candidate's coverage from a render's alpha
+    (optimize.py, `coverage_of`): it must be the uv map's coverage to the bit, so that the
+    reframing is the same as when it asked for uv maps."""
+    engine = make_engine(name, scene, shader="lambert", lights=POINT_RIG, device=device, **options)
+    frame = engine.render(cameras)
+    alpha = (frame.numpy() if hasattr(frame, "numpy") else np.asarray(frame))[..., 3].reshape(-1)
+    coverage = engine.uv_map(cameras).coverage
+    coverage = coverage.numpy() if hasattr(coverage, "numpy") else np.asarray(coverage)
+    if not options:
+        assert 0.0 < alpha.mean() < 1.0 and set(np.unique(alpha)) <= {0.0, 1.0}
+    else:
+        assert ((alpha > 0) & (alpha < 1)).sum() > 20  # anti-aliased edges
+    np.testing.assert_array_equal(alpha, coverage.reshape(-1))
+
+
 def test_opengl_uv_map_is_the_engines(scene, cameras, device):
     warp = make_engine("warp", scene, shader="unlit", lights=POINT_RIG, device=device).uv_map(cameras)
     gl = make_engine("opengl", scene, shader="unlit", lights=POINT_RIG, device=device).uv_map(cameras)

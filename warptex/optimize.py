@@ -27,7 +27,7 @@ from .deformation import DeformationGrids
 from .matte import moved_mattes, outline_erosions, shared_erosion
 from .reframe import carry_offsets, fit_shift, fit_silhouettes, inverse_maps, node_weights, reframing_of, select_views
 from .kernels.deformation import move_field
-from .kernels.elementwise import channel_leak, fill_per_view
+from .kernels.elementwise import alpha_channel, channel_leak, fill_per_view
 from .kernels.loss import pixel_log_variance
 from .textures import MAP_NAMES, MAP_RANGE, Textures
 
@@ -160,9 +160,14 @@ class _ViewBatch:
         seen = {}  # the last cameras' coverage on the host: one read-back where nothing moves
 
         def coverage_of(c):
+            # A candidate's coverage is its render's alpha, which is the uv map's coverage in both
+            # engines (tests/test_engines.py): a render is the cheaper pass where an engine's uv
+            # map is a readback of several attachments (OpenGL at 36 x 1024^2: 0.5 against 4.8 s).
             if seen.get("cameras") is not c:
-                seen.update(cameras=c, coverage=_as_pixels(engine.uv_map(c).coverage, device, wp.float32, self.P,
-                                                           "coverage").numpy().reshape(V, H, W))
+                frame = _as_pixels(engine.render(c), device, wp.vec4, self.P, "render")
+                alpha = wp.empty(self.P, dtype=float, device=device)
+                wp.launch(alpha_channel, dim=self.P, device=device, inputs=[frame], outputs=[alpha])
+                seen.update(cameras=c, coverage=alpha.numpy().reshape(V, H, W))
             return seen["coverage"]
 
         if mattes is not None and config.reframe_silhouettes != "off":
