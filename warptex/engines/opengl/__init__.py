@@ -380,8 +380,10 @@ class OpenGLEngine:
         view i's tile straight into views[i] (a sub-rectangle of glReadPixels is packed row after
         row, i.e. as [H,W,4]), so there is neither a bytes object nor a transpose of the tile
         grid; a single column of tiles (cols == 1) is one read. The tile grid itself is left as
-        it is: a view's frame depends in its last bits on where its tile lies (clip-space
-        placement), and these frames are the engine's numbers."""
+        it is: a view's frame depends on where its tile lies (clip-space placement: rounding,
+        and which edge pixels a triangle covers; one column instead of the grid moved pixels by
+        up to 0.0014 on llvmpipe and 0.4 at a few edge pixels on NVIDIA, gl_host.txt), and these
+        frames are the engine's numbers."""
         n = len(views)
         tile = H * W * 4 * 4  # bytes of one view
         if cols == 1:
