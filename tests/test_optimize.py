@@ -289,11 +289,12 @@ def test_views_per_step_batches(renderer):
     np.testing.assert_array_equal(again.textures["base_color"], res.textures["base_color"])  # seeded
 
 
-@pytest.mark.parametrize("estimator", ["sampled", "texel"])
-def test_unseen_texels_keep_their_start_exactly(estimator):
+@pytest.mark.parametrize("estimator, blur", [("sampled", 0.0), ("texel", 0.0), ("sampled", 3.0)])
+def test_unseen_texels_keep_their_start_exactly(estimator, blur):
     """Issue 10 (5): texels that no pixel of any view samples (summed footprint weight W_t = 0)
     end bit for bit where they started, under the robust default preset with corrupted targets;
-    the seen ones moved."""
+    the seen ones moved. With the texture gradient blurred (coarse-to-fine steps) too: the blur
+    is over the seen texels only."""
     import warp as wp
 
     from warptex.estimator import FiniteDifferenceEstimator
@@ -306,7 +307,8 @@ def test_unseen_texels_keep_their_start_exactly(estimator):
                      corruption=CorruptionConfig(box_count_range=(1, 2), elastic_amplitude=1.0),
                      degrade=DegradeConfig(flat=True))
     res = optimize(renderer, case.train, case.targets, case.masks,
-                   preset("multiphase", steps=40, maps=("base_color",), estimator=estimator),
+                   preset("multiphase", steps=40, maps=("base_color",), estimator=estimator,
+                          texture_gradient_blur=blur),
                    textures=case.start_textures)
     layout = case.start_textures.layouts["base_color"]
     uvm = renderer.uv_map(case.train)

@@ -139,6 +139,11 @@ def _add_optimize(sub):
                    help="the most a view's inliers' level may be, as one pixel's squared linear-RGB error summed over "
                         "channels (default 1e-3; 0: none; --preset paper: none): where a third or more of a view is "
                         "hallucinated its median error is an outlier's; scale it with the square of HDR targets' brightness")
+    p.add_argument("--gradient-blur", type=_nonnegative_float, default=None, metavar="TEXELS",
+                   help="coarse-to-fine texture steps: blur each map's gradient over the seen texels by a Gaussian of "
+                        "this many texels at the start, falling to 0 halfway (default 0: off). 4 gained 0.2-3.5 dB "
+                        "on corrupted targets with 12 views of 128^2 and a 256^2 map, and cost clean targets up to "
+                        "11 dB at 89-93 dB; not measured with more views (README, Rates)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "

@@ -307,6 +307,18 @@ class OptimizeConfig:
     lr_decay: float = 0.002
     """Final fraction of the texture rate (cosine decay; 1.0 = constant, as the paper): 2e-4 at the
     end, which averages out the finite-difference noise a constant rate leaves in the texture."""
+    texture_gradient_blur: float = 0.0
+    """Coarse-to-fine texture steps: each map's texel gradient is blurred in texture space by a
+    Gaussian of this many texels (over the seen texels only, kernels/smoothing.py) at the first
+    step, the width falling linearly to 0 at `texture_gradient_blur_until` of the steps; 0 = off
+    (the default). Measured at the quick size only (a 256^2 map, 12 x 128^2 views, 2-core CPU,
+    session 18, docs/results/session18/experiments/): 4 texels to 50% lifted the standard
+    corruption's mean train PSNR over three draws from 30.48 / 31.69 / 44.09 dB to 30.64 / 32.26
+    / 47.58 (bundled / Spot / Suzanne) and cost clean targets 0.5-11 dB at 89-93 dB; not yet
+    measured where more views see each texel (24 x 512^2, where the defaults are already the best
+    rate of the sweep), so it is not a default."""
+    texture_gradient_blur_until: float = 0.5
+    """Fraction of `steps` at which the texture gradient's blur has fallen to 0."""
     adam_betas: tuple[float, float] = (0.9, 0.999)
     """Adam's beta1, beta2 (every optimized quantity)."""
     adam_eps: float = 1e-8
@@ -349,6 +361,10 @@ class OptimizeConfig:
             raise WarptexError(f"grid_coarse_blur must be >= 0, got {self.grid_coarse_blur}")
         if len(self.phase_split) != 3 or min(self.phase_split) < 0 or sum(self.phase_split) <= 0:
             raise WarptexError(f"phase_split must be three non-negative fractions, got {self.phase_split}")
+        if not self.texture_gradient_blur >= 0:
+            raise WarptexError(f"texture_gradient_blur must be >= 0 texels (0: off), got {self.texture_gradient_blur}")
+        if not 0.0 < self.texture_gradient_blur_until <= 1.0:
+            raise WarptexError(f"texture_gradient_blur_until must be in (0, 1], got {self.texture_gradient_blur_until}")
 
     def grid_nodes(self, height: int, width: int) -> int:
         """The grid size used for images of this size (`grid_size`, or its automatic value)."""

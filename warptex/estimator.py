@@ -10,6 +10,7 @@ from .kernels import loss as loss_kernels
 from .kernels import perturb as perturb_kernels
 from .kernels import sampled as sampled_kernels
 from .kernels import scatter as scatter_kernels
+from .kernels import smoothing as smoothing_kernels
 from .texture_set import MipTables
 from .textures import MapLayout
 
@@ -308,6 +309,26 @@ class FiniteDifferenceEstimator:
                           int(step), int(map_id), *tables, 0, self.min_weight], outputs=[t.grad, t.grad_weight])
         t.weight_ready = True
         return t.grad
+
+    def smooth_gradient(self, name, grad: wp.array, sigma: float) -> wp.array:
+        """The map's texel gradient blurred in texture space over the seen texels (a normalized
+        Gaussian of `sigma` texels, kernels/smoothing.py): coarse-to-fine texture steps. Texels
+        no view sees stay at 0. Returns a buffer owned by the estimator."""
+        t = self.maps[name]
+        if getattr(t, "smooth", None) is None:
+            n = max(t.grad.shape[0] // t.channels, 1)
+            t.smooth = (wp.zeros_like(t.grad), wp.zeros(n, dtype=float, device=self.device), wp.zeros_like(t.grad))
+        numerator, denominator, out = t.smooth
+        tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
+        radius = max(1, int(np.ceil(3.0 * sigma)))
+        dim = (t.rows, t.level_texels[0] if t.max_levels else 1)
+        wp.launch(smoothing_kernels.blur_axis_masked, dim=dim, device=self.device,
+                  inputs=[grad, denominator, t.grad_weight, *tables, 0, float(sigma), radius, 1, 0],
+                  outputs=[numerator, denominator])
+        wp.launch(smoothing_kernels.blur_axis_masked, dim=dim, device=self.device,
+                  inputs=[numerator, denominator, t.grad_weight, *tables, 1, float(sigma), radius, 0, 1],
+                  outputs=[out, denominator])
+        return out
 
     def _sampled_gradient(self, name, t, response3: wp.array, weight: wp.array, seed, step, map_id) -> wp.array:
         """The sampled estimator (kernels/sampled.py): S^T r per channel, times zeta_c, over W_t.

@@ -563,6 +563,15 @@ def _level_size(config, level: int, height: int, width: int) -> int:
     return max(2, config.grid_nodes(height, width) >> (config.grid_levels - 1 - level))
 
 
+def _gradient_blur(config, step) -> float:
+    """Width in texels of the texture gradient's blur at `step` (config.texture_gradient_blur,
+    falling linearly to 0 at texture_gradient_blur_until of the steps); below a tenth of a
+    texel the blur is no blur and is skipped."""
+    frac = step / max(config.steps - 1, 1)
+    sigma = config.texture_gradient_blur * max(0.0, 1.0 - frac / config.texture_gradient_blur_until)
+    return sigma if sigma >= 0.1 else 0.0
+
+
 def _step(step, phase: Phase, config, names, params, image, render, timed, estimator, loss, grids,
           coverage, s, s_adam, tex_adam, grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale):
     """One iteration of Algorithm 1: grid update (alignment), then each map in turn."""
@@ -622,6 +631,9 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
         total = value if total is None else total
         grad = timed("scatter", estimator.texture_gradient, name, loss.d3 if channels else loss.d, weight,
                      config.seed, step, map_id)
+        sigma = _gradient_blur(config, step)
+        if sigma > 0:
+            grad = timed("scatter", estimator.smooth_gradient, name, grad, sigma)
         timed("adam", tex_adam[name].step, grad, config.texture_lr * lr_scale)
     # The maps changed: the next step (and the next map's baseline) needs a fresh render. The
     # old renders go first, so the engine can reuse their memory (one frame batch is 600 MB at

@@ -23,6 +23,7 @@ STAGE_OF = (
     ("scatter_response", "scatter"), ("scatter_footprints", "scatter"), ("perturbation_mip_level", "scatter"),
     ("accumulate_down", "scatter"), ("gather_gradient", "scatter"), ("memset", "scatter"),
     ("scatter_sampled", "scatter"), ("gather_sampled", "scatter"),  # the sampled estimator's
+    ("blur_axis_masked", "scatter"),  # the texture gradient's blur (texture_gradient_blur), before "blur_axis"
     ("view_error_histogram", "loss"), ("colour_moments", "loss"),  # the refits every colour_every steps
     ("perturb", "perturb"), ("adam_step", "adam"),
     ("grid_", "grid"), ("laplacian_smoothness", "grid"), ("warp_targets", "grid"), ("multiply", "grid"),

@@ -211,3 +211,22 @@ def sampled_gradient(response, material, uv, uv_dx, uv_dy, weight, layout, seed,
         g = np.where(wt[:, None] > 0, g / np.maximum(wt, min_weight)[:, None].clip(1e-300), 0.0)
         grad[off: off + w0 * h0 * C] = g.reshape(-1)
     return grad
+
+
+def blur_gradient_masked(grad: np.ndarray, seen: np.ndarray, sigma: float, radius: int) -> np.ndarray:
+    """numpy twin of kernels/smoothing.blur_axis_masked (both passes) on one material's map:
+    grad [H, W, C], seen [H, W] bool -> seen * (G * (grad seen)) / (G * seen), G the separable
+    Gaussian of `sigma` texels with taps -radius..radius, wrap addressing, x first."""
+    g = np.asarray(grad, np.float64)
+    s = np.asarray(seen, np.float64)
+    taps = np.arange(-radius, radius + 1)
+    weights = np.exp(-(taps.astype(np.float64) ** 2) / (2.0 * sigma * sigma))
+
+    def along(a, axis):
+        return sum(w * np.roll(a, -int(k), axis=axis) for k, w in zip(taps, weights))
+
+    num = along(along(g * s[..., None], 1), 0)
+    den = along(along(s, 1), 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where((s > 0)[..., None] & (den > 0)[..., None], num / den[..., None], 0.0)
+    return out
