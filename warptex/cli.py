@@ -141,9 +141,9 @@ def _add_optimize(sub):
                         "hallucinated its median error is an outlier's; scale it with the square of HDR targets' brightness")
     p.add_argument("--gradient-blur", type=_nonnegative_float, default=None, metavar="TEXELS",
                    help="coarse-to-fine texture steps: blur each map's gradient over the seen texels by a Gaussian of "
-                        "this many texels at the start, falling to 0 halfway (default 0: off). 4 gained 0.2-3.5 dB "
+                        "this many texels at the start, falling to 0 halfway (default 0: off). 4 gained 0.15-3.5 dB "
                         "on corrupted targets with 12 views of 128^2 and a 256^2 map, and cost clean targets up to "
-                        "11 dB at 89-93 dB; not measured with more views (README, Rates)")
+                        "11 dB at 89-96 dB; with more views per texel barely measured (README, Rates)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "

@@ -311,12 +311,12 @@ class OptimizeConfig:
     """Coarse-to-fine texture steps: each map's texel gradient is blurred in texture space by a
     Gaussian of this many texels (over the seen texels only, kernels/smoothing.py) at the first
     step, the width falling linearly to 0 at `texture_gradient_blur_until` of the steps; 0 = off
-    (the default). Measured at the quick size only (a 256^2 map, 12 x 128^2 views, 2-core CPU,
+    (the default). Measured at the quick size (a 256^2 map, 12 x 128^2 views, 2-core CPU,
     session 18, docs/results/session18/experiments/): 4 texels to 50% lifted the standard
-    corruption's mean train PSNR over three draws from 30.48 / 31.69 / 44.09 dB to 30.64 / 32.26
-    / 47.58 (bundled / Spot / Suzanne) and cost clean targets 0.5-11 dB at 89-93 dB; not yet
-    measured where more views see each texel (24 x 512^2, where the defaults are already the best
-    rate of the sweep), so it is not a default."""
+    corruption's mean train PSNR over three draws from 30.48 / 31.69 / 44.09 dB to 30.63 / 32.26
+    / 47.56 (bundled / Spot / Suzanne), and moved clean targets by -11.5 to +2.7 dB (at 89-96 dB);
+    where more views see each texel (24 x 512^2, where the defaults are already the best rate of
+    the sweep) one draw was run (Spot: 42.48 -> 42.67 dB), so it is not yet a default."""
     texture_gradient_blur_until: float = 0.5
     """Fraction of `steps` at which the texture gradient's blur has fallen to 0."""
     adam_betas: tuple[float, float] = (0.9, 0.999)
