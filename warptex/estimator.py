@@ -183,6 +183,7 @@ class _MapTables(MipTables):
         self.perturbed = wp.zeros(max(layout.size, 1), dtype=float, device=device)
         self.weight_ready = False
         self.lod = None  # the uv map's per-pixel level of detail of this map (FiniteDifferenceEstimator._lod)
+        self.smooth = None  # smooth_gradient's (numerator, denominator, out), allocated at first use
 
 
 class FiniteDifferenceEstimator:
@@ -315,7 +316,7 @@ class FiniteDifferenceEstimator:
         Gaussian of `sigma` texels, kernels/smoothing.py): coarse-to-fine texture steps. Texels
         no view sees stay at 0. Returns a buffer owned by the estimator."""
         t = self.maps[name]
-        if getattr(t, "smooth", None) is None:
+        if t.smooth is None:
             n = max(t.grad.shape[0] // t.channels, 1)
             t.smooth = (wp.zeros_like(t.grad), wp.zeros(n, dtype=float, device=self.device), wp.zeros_like(t.grad))
         numerator, denominator, out = t.smooth

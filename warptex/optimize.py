@@ -109,6 +109,21 @@ def _as_pixels(array, device, dtype, count: int, what: str):
     return flat
 
 
+def _render_alpha(frame, device, count: int) -> np.ndarray:
+    """[count] float32 on the host: the 4th channel (coverage) of an engine's render. A frame on
+    the device gives up only its alpha (one launch, a quarter of the read-back); a numpy frame
+    (an engine that reads back, OpenGL) is sliced where it is, not uploaded to be read back."""
+    if isinstance(frame, wp.array):
+        frame = _as_pixels(frame, device, wp.vec4, count, "render")
+        alpha = wp.empty(count, dtype=float, device=device)
+        wp.launch(alpha_channel, dim=count, device=device, inputs=[frame], outputs=[alpha])
+        return alpha.numpy()
+    a = np.asarray(frame, np.float32)
+    if a.size != 4 * count:
+        raise WarptexError(f"the engine's render has {a.size // 4} pixels, expected {count}")
+    return np.ascontiguousarray(a.reshape(count, 4)[:, 3])
+
+
 def _check_inputs(cameras, targets, masks):
     """Shapes only; the values (NaN / inf, mask range) are checked on the device after the
     upload (DeformationGrids), which is much cheaper than host passes at 36 x 1024^2.
@@ -164,10 +179,7 @@ class _ViewBatch:
             # engines (tests/test_engines.py): a render is the cheaper pass where an engine's uv
             # map is a readback of several attachments (OpenGL at 36 x 1024^2: 0.5 against 4.8 s).
             if seen.get("cameras") is not c:
-                frame = _as_pixels(engine.render(c), device, wp.vec4, self.P, "render")
-                alpha = wp.empty(self.P, dtype=float, device=device)
-                wp.launch(alpha_channel, dim=self.P, device=device, inputs=[frame], outputs=[alpha])
-                seen.update(cameras=c, coverage=alpha.numpy().reshape(V, H, W))
+                seen.update(cameras=c, coverage=_render_alpha(engine.render(c), device, self.P).reshape(V, H, W))
             return seen["coverage"]
 
         if mattes is not None and config.reframe_silhouettes != "off":
