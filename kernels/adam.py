@@ -18,9 +18,14 @@ def adam_step(
     t: int,  # 1-based step count, for the bias correction
     lo: float,  # clamp to [lo, hi] after the update; lo > hi means no clamp
     hi: float,
+    agreement_sum: wp.array(dtype=float),  # [n] sum_p c_p of the evidence (power > 0 only)
+    agreement_spread: wp.array(dtype=float),  # [n] sum_p |c_p|, same weights (power > 0 only)
+    power: float,  # 0: a plain Adam step
 ):
-    """Launch dim = n. param -= lr * m_hat / (sqrt(v_hat) + eps), m_hat = m / (1 - beta1^t),
-    v_hat = v / (1 - beta2^t); then clamp when lo <= hi (textures keep their valid range)."""
+    """Launch dim = n. param -= a * lr * m_hat / (sqrt(v_hat) + eps), m_hat = m / (1 - beta1^t),
+    v_hat = v / (1 - beta2^t); then clamp when lo <= hi (textures keep their valid range).
+    a = 1, or with power > 0 the agreement of the element's evidence, (|sum| / spread)^power
+    (1 where spread is 0): the moments see the whole gradient, only the step is scaled."""
     i = wp.tid()
     g = grad[i]
     mi = beta1 * m[i] + (1.0 - beta1) * g
@@ -29,7 +34,12 @@ def adam_step(
     v[i] = vi
     m_hat = mi / (1.0 - wp.pow(beta1, float(t)))
     v_hat = vi / (1.0 - wp.pow(beta2, float(t)))
-    p = param[i] - lr * m_hat / (wp.sqrt(v_hat) + eps)
+    a = float(1.0)
+    if power > 0.0:
+        spread = wp.abs(agreement_spread[i])
+        if spread > 0.0:
+            a = wp.pow(wp.min(wp.abs(agreement_sum[i]) / spread, 1.0), power)
+    p = param[i] - a * lr * m_hat / (wp.sqrt(v_hat) + eps)
     if lo <= hi:
         p = wp.clamp(p, lo, hi)
     param[i] = p

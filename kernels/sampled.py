@@ -62,6 +62,7 @@ def scatter_sampled(
     level_height: wp.array2d(dtype=wp.int32),
     levels: wp.array(dtype=wp.int32),  # [M] 0 = no such map
     channels: int,
+    absolute: int,  # 1: scatter |r_p| (per channel) instead, the spread of the texels' evidence
     accumulator: wp.array(dtype=wp.vec3),  # [mip.size // C] out, accumulated: zero it first
 ):
     """S_p^T r_p on the pyramid: (1 - f) times the bilinear weights at level l = floor(lambda),
@@ -76,6 +77,8 @@ def scatter_sampled(
     r = response[p]
     if r[0] == 0.0 and r[1] == 0.0 and r[2] == 0.0:
         return
+    if absolute != 0:
+        r = wp.vec3(wp.abs(r[0]), wp.abs(r[1]), wp.abs(r[2]))
     lam = wp.clamp(lod[p], 0.0, float(n_levels - 1))
     lv = int(wp.floor(lam))
     f = lam - float(lv)

@@ -289,12 +289,13 @@ def test_views_per_step_batches(renderer):
     np.testing.assert_array_equal(again.textures["base_color"], res.textures["base_color"])  # seeded
 
 
-@pytest.mark.parametrize("estimator, blur", [("sampled", 0.0), ("texel", 0.0), ("sampled", 3.0)])
-def test_unseen_texels_keep_their_start_exactly(estimator, blur):
+@pytest.mark.parametrize("estimator, blur, agreement", [("sampled", 0.0, 0.0), ("texel", 0.0, 0.0),
+                                                       ("sampled", 3.0, 0.0), ("sampled", 0.0, 2.0)])
+def test_unseen_texels_keep_their_start_exactly(estimator, blur, agreement):
     """Issue 10 (5): texels that no pixel of any view samples (summed footprint weight W_t = 0)
     end bit for bit where they started, under the robust default preset with corrupted targets;
     the seen ones moved. With the texture gradient blurred (coarse-to-fine steps) too: the blur
-    is over the seen texels only."""
+    is over the seen texels only; and with agreement-scaled steps (an unseen texel's spread is 0)."""
     import warp as wp
 
     from warptex.estimator import FiniteDifferenceEstimator
@@ -308,7 +309,7 @@ def test_unseen_texels_keep_their_start_exactly(estimator, blur):
                      degrade=DegradeConfig(flat=True))
     res = optimize(renderer, case.train, case.targets, case.masks,
                    preset("multiphase", steps=40, maps=("base_color",), estimator=estimator,
-                          texture_gradient_blur=blur),
+                          texture_gradient_blur=blur, texture_step_agreement=agreement),
                    textures=case.start_textures)
     layout = case.start_textures.layouts["base_color"]
     uvm = renderer.uv_map(case.train)

@@ -390,14 +390,14 @@ def test_footprint_weighted_estimator_is_close(device, rng):
 from warptex.kernels import sampled as SP  # noqa: E402
 
 
-def _sampled(layout, device, response3, material, uv, lod, weight_sum, step, min_weight):
+def _sampled(layout, device, response3, material, uv, lod, weight_sum, step, min_weight, absolute=0):
     """scatter_sampled + gather_sampled as the optimizer launches them."""
     buf = TextureSetBuffer(layout, device)
     tables = [buf.level_offset, buf.level_width, buf.level_height, buf.levels]
     acc = wp.zeros(buf.mip.size // layout.channels, dtype=wp.vec3, device=device)
     grad = wp.zeros(layout.size, dtype=float, device=device)
     wp.launch(SP.scatter_sampled, dim=material.shape[0], device=device,
-              inputs=[response3, material, uv, lod, *tables, layout.channels], outputs=[acc])
+              inputs=[response3, material, uv, lod, *tables, layout.channels, absolute], outputs=[acc])
     wp.launch(SP.gather_sampled, dim=(buf.levels.shape[0], buf._level_texels[0]), device=device,
               inputs=[acc, weight_sum, SEED, step, MAP_ID, *tables, layout.channels, min_weight], outputs=[grad])
     return grad.numpy()
@@ -425,6 +425,16 @@ def test_sampled_scatter_matches_reference(name, device, rng):
                                     min_weight=0.05, lod=reported)
         np.testing.assert_allclose(grad, expect, rtol=1e-5, atol=1e-5 * np.abs(expect).max())
         assert np.abs(expect).max() > 0.1
+        # The spread of the same evidence (absolute): the scatter of |r_p|, and the agreement
+        # |grad| / spread is at most 1, below 1 where a texel's pixels pull both ways.
+        spread = _sampled(layout, device, _v(response3, wp.vec3, device), arrs[1], arrs[2], lod,
+                          _v(gw, float, device), step, 0.05, absolute=1)
+        expect_spread = R.sampled_gradient(np.abs(response3), pix[1], pix[2], pix[3], pix[4], pix[5], layout, SEED,
+                                           step, MAP_ID, min_weight=0.05, lod=reported)
+        np.testing.assert_allclose(spread, expect_spread, rtol=1e-5, atol=1e-5 * np.abs(expect_spread).max())
+        seen = np.abs(spread) > 1e-6
+        ratio = np.abs(grad[seen]) / np.abs(spread[seen])
+        assert ratio.max() <= 1.0 + 1e-5 and ratio.min() < 0.5
 
 
 def test_perturb_channels_matches_reference(device, rng):

@@ -17,8 +17,12 @@ class Adam:
         self.lo, self.hi = float(lo), float(hi)  # lo > hi: no clamp
         self.t = 0
 
-    def step(self, grad: wp.array, lr: float) -> None:
+    def step(self, grad: wp.array, lr: float, agreement=None, power: float = 0.0) -> None:
+        """One step; `agreement` = (sum, spread) of the evidence per element with `power` > 0
+        scales each element's step by (|sum| / spread)^power (kernels/adam.py)."""
         self.t += 1
+        agree_sum, spread = agreement if agreement is not None and power > 0 else (grad, grad)
         wp.launch(adam_step, dim=self.param.shape[0], device=self.param.device,
                   inputs=[self.param, grad, self.m, self.v, float(lr), self.beta1, self.beta2, self.eps,
-                          self.t, self.lo, self.hi])
+                          self.t, self.lo, self.hi, agree_sum, spread,
+                          float(power) if agreement is not None else 0.0])

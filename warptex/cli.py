@@ -144,6 +144,11 @@ def _add_optimize(sub):
                         "this many texels at the start, falling to 0 halfway (default 0: off). 4 gained 0.15-3.5 dB "
                         "on corrupted targets with 12 views of 128^2 and a 256^2 map, and cost clean targets up to "
                         "11 dB at 89-96 dB; with more views per texel barely measured (README, Rates)")
+    p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
+                   help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
+                        "see it to this power at the start, falling to 0 halfway (default 0: off; 2 measured). "
+                        "With 12 views of 128^2 and a 256^2 map, 2 gained 0.27-2.9 dB on corrupted targets (Suzanne the most) "
+                        "and moved clean ones by -1.7 to +0.6 dB at 89-101 dB (README, Rates)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "

@@ -319,6 +319,22 @@ class OptimizeConfig:
     the sweep) one draw was run (Spot: 42.48 -> 42.67 dB), so it is not yet a default."""
     texture_gradient_blur_until: float = 0.5
     """Fraction of `steps` at which the texture gradient's blur has fallen to 0."""
+    texture_step_agreement: float = 0.0
+    """Agreement-scaled texture steps: each texel's Adam step is scaled by a^k, a = |sum_p c_p| /
+    sum_p |c_p| the agreement of the pixels that see it (c_p a pixel's share of the texel's
+    gradient; 1 where they all pull one way, near 0 where they pull against each other), k this
+    power at the first step, falling linearly to 0 at `texture_step_agreement_until` of the steps;
+    0 = off. Where views disagree about a texel (a hallucinated box against a clean view, a warped
+    edge) the texel waits while the uncertainty and the grids learn which view to trust, instead
+    of taking the mean of the disagreement in the first steps; consistent texels move at the full
+    rate. The sampled estimator only (the texel estimator's responses mix a pixel's taps).
+    Measured at the quick size (12 x 128^2 views, a 256^2 map, 2-core CPU, session 19, k = 2 to
+    half the run, docs/method.md): the standard corruption's mean train PSNR over three draws
+    30.48 / 31.69 / 44.09 -> 30.75 / 32.17 / 47.01 dB (bundled / Spot / Suzanne), clean targets
+    -1.7 to +0.6 dB (at 89-101 dB); at 24 x 512^2 (one draw) Spot 42.48 -> 41.94, Suzanne
+    54.70 -> 54.38, so it is not a default."""
+    texture_step_agreement_until: float = 0.5
+    """Fraction of `steps` at which the agreement's power has fallen to 0."""
     adam_betas: tuple[float, float] = (0.9, 0.999)
     """Adam's beta1, beta2 (every optimized quantity)."""
     adam_eps: float = 1e-8
@@ -365,6 +381,11 @@ class OptimizeConfig:
             raise WarptexError(f"texture_gradient_blur must be >= 0 texels (0: off), got {self.texture_gradient_blur}")
         if not 0.0 < self.texture_gradient_blur_until <= 1.0:
             raise WarptexError(f"texture_gradient_blur_until must be in (0, 1], got {self.texture_gradient_blur_until}")
+        if not self.texture_step_agreement >= 0:
+            raise WarptexError(f"texture_step_agreement must be >= 0 (0: off), got {self.texture_step_agreement}")
+        if not 0.0 < self.texture_step_agreement_until <= 1.0:
+            raise WarptexError("texture_step_agreement_until must be in (0, 1], got "
+                               f"{self.texture_step_agreement_until}")
 
     def grid_nodes(self, height: int, width: int) -> int:
         """The grid size used for images of this size (`grid_size`, or its automatic value)."""

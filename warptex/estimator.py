@@ -184,6 +184,12 @@ class _MapTables(MipTables):
         self.weight_ready = False
         self.lod = None  # the uv map's per-pixel level of detail of this map (FiniteDifferenceEstimator._lod)
         self.smooth = None  # smooth_gradient's (numerator, denominator, out), allocated at first use
+        self.spread = None  # sum_p |c_p| per texel (texture_gradient with spread), allocated at first use
+
+    def spread_buffer(self) -> wp.array:
+        if self.spread is None:
+            self.spread = wp.zeros_like(self.grad)
+        return self.spread
 
 
 class FiniteDifferenceEstimator:
@@ -259,8 +265,11 @@ class FiniteDifferenceEstimator:
                               t.level_height, t.levels, t.channels, t.texel_response.shape[0], listed, position],
                       outputs=[t.footprint_pixel, t.footprint_targets])
 
-    def texture_gradient(self, name, response: wp.array, weight: wp.array, seed, step, map_id) -> wp.array:
+    def texture_gradient(self, name, response: wp.array, weight: wp.array, seed, step, map_id,
+                         spread: bool = False) -> wp.array:
         """Scatter `response` (d_p, already times the pixel weight) into the map's texel gradient.
+        With `spread` (the sampled estimator only) the same scatter of |d_p| also fills
+        `maps[name].spread`: |grad| / spread is how far the pixels that see a texel agree.
 
         The first call also accumulates the static texel weights W_t (the general scatter and
         the ancestor-walking gather); later calls take the fast forms: the static footprint lists
@@ -268,7 +277,7 @@ class FiniteDifferenceEstimator:
         and the coarse levels summed top-down once per step instead of walked by every texel."""
         t = self.maps[name]
         if self.sampled:
-            return self._sampled_gradient(name, t, response, weight, seed, step, map_id)
+            return self._sampled_gradient(name, t, response, weight, seed, step, map_id, spread)
         uvm = self.uv_map
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
         lod = self._lod(name, t)
@@ -331,7 +340,8 @@ class FiniteDifferenceEstimator:
                   outputs=[out, denominator])
         return out
 
-    def _sampled_gradient(self, name, t, response3: wp.array, weight: wp.array, seed, step, map_id) -> wp.array:
+    def _sampled_gradient(self, name, t, response3: wp.array, weight: wp.array, seed, step, map_id,
+                          spread: bool = False) -> wp.array:
         """The sampled estimator (kernels/sampled.py): S^T r per channel, times zeta_c, over W_t.
         W_t comes from the texel scatter's weight pass, once (its gradient output is discarded)."""
         uvm = self.uv_map
@@ -340,11 +350,15 @@ class FiniteDifferenceEstimator:
         if not t.weight_ready:  # W_t only: the texel gradient it also forms is not used
             self._general_scatter(t, lod, weight, weight, seed, step, map_id)
             t.accumulator3 = wp.zeros(t.texel_weight.shape[0], dtype=wp.vec3, device=self.device)
-        t.accumulator3.zero_()
-        wp.launch(sampled_kernels.scatter_sampled, dim=response3.shape[0], device=self.device,
-                  inputs=[response3, uvm.material, uvm.uv, lod, *tables], outputs=[t.accumulator3])
-        wp.launch(sampled_kernels.gather_sampled, dim=(t.rows, t.level_texels[0] if t.max_levels else 1),
-                  device=self.device,
-                  inputs=[t.accumulator3, t.grad_weight, int(seed), int(step), int(map_id), *tables, self.min_weight],
-                  outputs=[t.grad])
+        gather_dim = (t.rows, t.level_texels[0] if t.max_levels else 1)
+        for absolute, out in ((0, t.grad), (1, t.spread_buffer() if spread else None)):
+            if out is None:
+                continue
+            t.accumulator3.zero_()
+            wp.launch(sampled_kernels.scatter_sampled, dim=response3.shape[0], device=self.device,
+                      inputs=[response3, uvm.material, uvm.uv, lod, *tables, absolute], outputs=[t.accumulator3])
+            wp.launch(sampled_kernels.gather_sampled, dim=gather_dim, device=self.device,
+                      inputs=[t.accumulator3, t.grad_weight, int(seed), int(step), int(map_id), *tables,
+                              self.min_weight],
+                      outputs=[out])
         return t.grad

@@ -584,6 +584,16 @@ def _gradient_blur(config, step) -> float:
     return sigma if sigma >= 0.1 else 0.0
 
 
+def _step_agreement(config, step) -> float:
+    """The power of the agreement scaling of the texture steps at `step`
+    (config.texture_step_agreement, falling linearly to 0 at texture_step_agreement_until of the
+    steps); below 0.01 it is no scaling and is skipped."""
+    frac = step / max(config.steps - 1, 1)
+    until = max(config.texture_step_agreement_until, 1e-9)
+    power = config.texture_step_agreement * max(0.0, 1.0 - frac / until)
+    return power if power >= 0.01 else 0.0
+
+
 def _step(step, phase: Phase, config, names, params, image, render, timed, estimator, loss, grids,
           coverage, s, s_adam, tex_adam, grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale):
     """One iteration of Algorithm 1: grid update (alignment), then each map in turn."""
@@ -641,12 +651,15 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
                       int(config.use_uncertainty), config.eps_stab, config.eps, config.central,
                       s_adam if phase.uncertainty else None, config.uncertainty_lr, channels)
         total = value if total is None else total
+        power = _step_agreement(config, step) if estimator.sampled else 0.0
         grad = timed("scatter", estimator.texture_gradient, name, loss.d3 if channels else loss.d, weight,
-                     config.seed, step, map_id)
+                     config.seed, step, map_id, power > 0)
+        raw = grad  # the agreement is the unblurred evidence's
         sigma = _gradient_blur(config, step)
         if sigma > 0:
             grad = timed("scatter", estimator.smooth_gradient, name, grad, sigma)
-        timed("adam", tex_adam[name].step, grad, config.texture_lr * lr_scale)
+        agreement = (raw, estimator.maps[name].spread) if power > 0 else None
+        timed("adam", tex_adam[name].step, grad, config.texture_lr * lr_scale, agreement, power)
     # The maps changed: the next step (and the next map's baseline) needs a fresh render. The
     # old renders go first, so the engine can reuse their memory (one frame batch is 600 MB at
     # 36 x 1024^2).

@@ -69,11 +69,16 @@ def view_sums(loss, target_weight, views):
     return np.asarray(loss, np.float64).reshape(views, -1).sum(1), np.asarray(target_weight, np.float64).reshape(views, -1).sum(1)
 
 
-def adam(param, grad, m, v, lr, beta1, beta2, eps, t, lo, hi):
-    """Returns updated (param, m, v), float64."""
+def adam(param, grad, m, v, lr, beta1, beta2, eps, t, lo, hi, agreement_sum=None, spread=None, power=0.0):
+    """Returns updated (param, m, v), float64; with power > 0 each step times
+    min(|agreement_sum| / |spread|, 1)^power (1 where spread is 0)."""
     m = beta1 * m + (1 - beta1) * grad
     v = beta2 * v + (1 - beta2) * grad * grad
-    p = param - lr * (m / (1 - beta1**t)) / (np.sqrt(v / (1 - beta2**t)) + eps)
+    a = 1.0
+    if power > 0:
+        s = np.abs(spread)
+        a = np.where(s > 0, np.minimum(np.abs(agreement_sum) / np.where(s > 0, s, 1.0), 1.0) ** power, 1.0)
+    p = param - a * lr * (m / (1 - beta1**t)) / (np.sqrt(v / (1 - beta2**t)) + eps)
     return (np.clip(p, lo, hi) if lo <= hi else p), m, v
 
 
