@@ -47,12 +47,12 @@ def test_adam_agreement_scales_the_step_only(power, device, rng):
     v = wp.zeros(n, dtype=float, device=device)
     rp, rm, rv = p0.copy(), np.zeros(n), np.zeros(n)
     lr, b1, b2, eps = (float(np.float32(x)) for x in (0.05, 0.9, 0.999, 1e-8))
+    f32 = lambda a: wp.array(a, dtype=float, device=device)  # noqa: E731
     for t in range(1, 6):
         g = rng.normal(0, 1, n).astype(np.float32)
         spread = (np.abs(g) * rng.uniform(1.0, 20.0, n)).astype(np.float32)
         spread[:5] = 0.0  # unseen: a plain step
         spread[5:9] = np.abs(g[5:9]) * 0.5  # rounding above 1 is held at 1
-        f32 = lambda a: wp.array(a, dtype=float, device=device)  # noqa: E731
         wp.launch(adam_step, dim=n, device=device,
                   inputs=[param, f32(g), m, v, lr, b1, b2, eps, t, 0.0, 1.0, f32(g), f32(spread), power])
         rp, rm, rv = R.adam(rp, g.astype(np.float64), rm, rv, lr, b1, b2, eps, t, 0.0, 1.0, g.astype(np.float64),
@@ -68,7 +68,6 @@ def test_adam_agreement_scales_the_step_only(power, device, rng):
     g = np.ones(n, np.float32)
     spread = np.full(n, 4.0, np.float32)
     spread[:5] = 0.0
-    f32 = lambda a: wp.array(a, dtype=float, device=device)  # noqa: E731
     wp.launch(adam_step, dim=n, device=device, inputs=[plain, f32(g), m2, v2, lr, b1, b2, eps, 1, 0.0, 1.0,
                                                         f32(g), f32(g), 0.0])
     wp.launch(adam_step, dim=n, device=device, inputs=[scaled, f32(g), m3, v3, lr, b1, b2, eps, 1, 0.0, 1.0,

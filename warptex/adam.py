@@ -21,8 +21,8 @@ class Adam:
         """One step; `agreement` = (sum, spread) of the evidence per element with `power` > 0
         scales each element's step by (|sum| / spread)^power (kernels/adam.py)."""
         self.t += 1
-        agree_sum, spread = agreement if agreement is not None and power > 0 else (grad, grad)
+        if agreement is None or power <= 0:
+            agreement, power = (grad, grad), 0.0  # not read by the kernel
         wp.launch(adam_step, dim=self.param.shape[0], device=self.param.device,
                   inputs=[self.param, grad, self.m, self.v, float(lr), self.beta1, self.beta2, self.eps,
-                          self.t, self.lo, self.hi, agree_sum, spread,
-                          float(power) if agreement is not None else 0.0])
+                          self.t, self.lo, self.hi, *agreement, float(power)])

@@ -351,9 +351,8 @@ class FiniteDifferenceEstimator:
             self._general_scatter(t, lod, weight, weight, seed, step, map_id)
             t.accumulator3 = wp.zeros(t.texel_weight.shape[0], dtype=wp.vec3, device=self.device)
         gather_dim = (t.rows, t.level_texels[0] if t.max_levels else 1)
-        for absolute, out in ((0, t.grad), (1, t.spread_buffer() if spread else None)):
-            if out is None:
-                continue
+        # The gradient, then (with `spread`) the same scatter and gather of |r_p| into t.spread.
+        for absolute, out in [(0, t.grad)] + ([(1, t.spread_buffer())] if spread else []):
             t.accumulator3.zero_()
             wp.launch(sampled_kernels.scatter_sampled, dim=response3.shape[0], device=self.device,
                       inputs=[response3, uvm.material, uvm.uv, lod, *tables, absolute], outputs=[t.accumulator3])

@@ -575,23 +575,24 @@ def _level_size(config, level: int, height: int, width: int) -> int:
     return max(2, config.grid_nodes(height, width) >> (config.grid_levels - 1 - level))
 
 
-def _gradient_blur(config, step) -> float:
-    """Width in texels of the texture gradient's blur at `step` (config.texture_gradient_blur,
-    falling linearly to 0 at texture_gradient_blur_until of the steps); below a tenth of a
-    texel the blur is no blur and is skipped."""
+def _fading(start: float, until: float, config, step, below: float) -> float:
+    """`start` at step 0, falling linearly to 0 at `until` of the steps; under `below` it is 0
+    (no blur, no scaling: the work is skipped)."""
     frac = step / max(config.steps - 1, 1)
-    sigma = config.texture_gradient_blur * max(0.0, 1.0 - frac / config.texture_gradient_blur_until)
-    return sigma if sigma >= 0.1 else 0.0
+    value = start * max(0.0, 1.0 - frac / until)
+    return value if value >= below else 0.0
+
+
+def _gradient_blur(config, step) -> float:
+    """Width in texels of the texture gradient's blur at `step` (config.texture_gradient_blur);
+    below a tenth of a texel the blur is no blur."""
+    return _fading(config.texture_gradient_blur, config.texture_gradient_blur_until, config, step, 0.1)
 
 
 def _step_agreement(config, step) -> float:
     """The power of the agreement scaling of the texture steps at `step`
-    (config.texture_step_agreement, falling linearly to 0 at texture_step_agreement_until of the
-    steps); below 0.01 it is no scaling and is skipped."""
-    frac = step / max(config.steps - 1, 1)
-    until = max(config.texture_step_agreement_until, 1e-9)
-    power = config.texture_step_agreement * max(0.0, 1.0 - frac / until)
-    return power if power >= 0.01 else 0.0
+    (config.texture_step_agreement); below 0.01 it is no scaling."""
+    return _fading(config.texture_step_agreement, config.texture_step_agreement_until, config, step, 0.01)
 
 
 def _step(step, phase: Phase, config, names, params, image, render, timed, estimator, loss, grids,
