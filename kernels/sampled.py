@@ -18,9 +18,15 @@ channels mix, E[zeta_c zeta_c'] = delta(c, c')). The paper's independent sign pe
 the other taps of a pixel in its estimate as noise the size of the signal; measured on the
 bundled asset, that noise held the clean fit 35 dB below the exact gradient (docs/results).
 
-Launch order per step and map: zero `accumulator` [mip.size // C] vec3, scatter_sampled (dim =
-P), gather_sampled (dim = (M, max_m width_m * height_m)). W_t comes from the texel estimator's
-first scatter (kernels/scatter.scatter_response + gather_gradient: the same sums).
+Launch order per step and map: zero `accumulator` [mip.size // C] vec4 (rgb and an unused
+fourth lane), scatter_sampled (dim = P), gather_sampled (dim = (M, max_m width_m * height_m)).
+W_t comes from the texel estimator's first scatter (kernels/scatter.scatter_response +
+gather_gradient: the same sums).
+
+Why vec4: the scatter is bound by its atomics (8 taps x 3 channels per covered pixel, about
+400 M a step at the paper's size: 3.9 ms on an H100, 9% of its bandwidth). Compute capability
+9.0 adds one atomic add of a 16-byte float4; a texel's tap is then one atomic instead of three.
+Older cards add the three channels one by one; the CPU backend runs a launch on one thread.
 """
 import warp as wp
 
@@ -30,8 +36,28 @@ from .scatter import _bilinear_taps, ancestor_step
 wp.set_module_options({"enable_backward": False})
 
 
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+#if __CUDA_ARCH__ >= 900
+    atomicAdd(reinterpret_cast<float4*>(&accumulator.data[index]), make_float4(value[0], value[1], value[2], 0.0f));
+#else
+    float* p = reinterpret_cast<float*>(&accumulator.data[index]);
+    atomicAdd(p, value[0]);
+    atomicAdd(p + 1, value[1]);
+    atomicAdd(p + 2, value[2]);
+#endif
+#else
+    float* p = reinterpret_cast<float*>(&accumulator.data[index]);
+    p[0] += value[0];
+    p[1] += value[1];
+    p[2] += value[2];
+#endif
+""")
+def _atomic_add_rgb(accumulator: wp.array(dtype=wp.vec4), index: int, value: wp.vec3): ...
+
+
 @wp.func
-def _add_bilinear(accumulator: wp.array(dtype=wp.vec3), base: int, w: int, h: int, u: float, v: float,
+def _add_bilinear(accumulator: wp.array(dtype=wp.vec4), base: int, w: int, h: int, u: float, v: float,
                   r: wp.vec3):
     """r times the bilinear weights of (u, v) into the four taps of a w x h level (wrapped; a
     1-wide level gets both weights on its one texel, as the engine's sampler reads it twice)."""
@@ -42,13 +68,13 @@ def _add_bilinear(accumulator: wp.array(dtype=wp.vec3), base: int, w: int, h: in
     w01 = (1.0 - tx) * ty
     w11 = tx * ty
     if w00 > 0.0:
-        wp.atomic_add(accumulator, base + y0 * w + x0, r * w00)
+        _atomic_add_rgb(accumulator, base + y0 * w + x0, r * w00)
     if w10 > 0.0:
-        wp.atomic_add(accumulator, base + y0 * w + x1, r * w10)
+        _atomic_add_rgb(accumulator, base + y0 * w + x1, r * w10)
     if w01 > 0.0:
-        wp.atomic_add(accumulator, base + y1 * w + x0, r * w01)
+        _atomic_add_rgb(accumulator, base + y1 * w + x0, r * w01)
     if w11 > 0.0:
-        wp.atomic_add(accumulator, base + y1 * w + x1, r * w11)
+        _atomic_add_rgb(accumulator, base + y1 * w + x1, r * w11)
 
 
 @wp.kernel(enable_backward=False)
@@ -63,7 +89,7 @@ def scatter_sampled(
     levels: wp.array(dtype=wp.int32),  # [M] 0 = no such map
     channels: int,
     absolute: int,  # 1: scatter |r_p| (per channel) instead, the spread of the texels' evidence
-    accumulator: wp.array(dtype=wp.vec3),  # [mip.size // C] out, accumulated: zero it first
+    accumulator: wp.array(dtype=wp.vec4),  # [mip.size // C] out (rgb; .w unused), accumulated: zero it first
 ):
     """S_p^T r_p on the pyramid: (1 - f) times the bilinear weights at level l = floor(lambda),
     f times those at l + 1, exactly the engine's trilinear read. Launch dim = P."""
@@ -94,7 +120,7 @@ def scatter_sampled(
 
 @wp.kernel(enable_backward=False)
 def gather_sampled(
-    accumulator: wp.array(dtype=wp.vec3),  # [mip.size // C] from scatter_sampled
+    accumulator: wp.array(dtype=wp.vec4),  # [mip.size // C] from scatter_sampled
     texel_weight_sum: wp.array(dtype=float),  # [layout.size // C] W_t (kernels/scatter.gather_gradient)
     seed: int,
     step: int,

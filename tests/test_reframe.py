@@ -169,7 +169,8 @@ def test_reframing_in_threads_is_the_fit_a_view_at_a_time(monkeypatch):
     """The silhouette fits run the views in threads (threads.in_threads): the same numbers as one
     view after another, for the centroid shifts, the outline fit and the mismatch."""
     import warptex.threads as threads
-    from warptex.reframe import _mismatch, boundary_reframing, centroid_shifts
+    from warptex.reframe import boundary_reframing, centroid_shifts
+    from warptex.silhouettes import Silhouettes
 
     n = 96
     coverage = np.stack([_ellipse(n), _ellipse(n, 1.02), _ellipse(n, 1.0, 0.03), np.zeros((n, n), np.float32)])
@@ -178,7 +179,7 @@ def test_reframing_in_threads_is_the_fit_a_view_at_a_time(monkeypatch):
 
     def fits():
         return (centroid_shifts(coverage, masks), *boundary_reframing(cams, coverage, masks, 1.5),
-                _mismatch(coverage, masks))
+                Silhouettes.of_arrays(coverage, masks).mismatch)
 
     threaded = fits()
     monkeypatch.setattr(threads, "in_threads", lambda work, count: [work(i) for i in range(count)])

@@ -394,7 +394,7 @@ def _sampled(layout, device, response3, material, uv, lod, weight_sum, step, min
     """scatter_sampled + gather_sampled as the optimizer launches them."""
     buf = TextureSetBuffer(layout, device)
     tables = [buf.level_offset, buf.level_width, buf.level_height, buf.levels]
-    acc = wp.zeros(buf.mip.size // layout.channels, dtype=wp.vec3, device=device)
+    acc = wp.zeros(buf.mip.size // layout.channels, dtype=wp.vec4, device=device)
     grad = wp.zeros(layout.size, dtype=float, device=device)
     wp.launch(SP.scatter_sampled, dim=material.shape[0], device=device,
               inputs=[response3, material, uv, lod, *tables, layout.channels, absolute], outputs=[acc])
@@ -504,6 +504,7 @@ def test_summed_channel_responses_are_unbiased(device, rng):
     each draw, with the per-channel signs taking them out on average."""
     one, expected = _sampled_vs_dense(device, np.random.default_rng(7), 2, 1, True)
     many, same = _sampled_vs_dense(device, np.random.default_rng(7), 2, 64, True)
-    np.testing.assert_array_equal(same, expected)  # the same problem
+    # The same problem (to the order of the float atomics in W_t, which on CUDA varies by run).
+    np.testing.assert_allclose(same, expected, rtol=1e-5, atol=1e-7)
     assert _cosine(one, expected) < 0.95
     assert _cosine(many, expected) > 0.99

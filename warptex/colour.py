@@ -28,29 +28,30 @@ colour cast but a failed fit: the view keeps its previous map."""
 
 
 def _unpack(m: np.ndarray):
-    """One view's moments -> (X [4,4], Y [4,3], sum w ||I||^2)."""
-    xx = np.zeros((4, 4))
-    xx[_IU] = m[:10]
-    xx = xx + np.triu(xx, 1).T
-    return xx, m[10:22].reshape(4, 3), (m[22] if len(m) > 22 else 0.0)
+    """Moments [..., 23] -> (X [..., 4, 4], Y [..., 4, 3], sum w ||I||^2 [...]), for one view or
+    all of them at once (the refits run every 10 steps, and a loop over the views in Python was
+    most of a refit's host time at 36 views)."""
+    m = np.asarray(m, np.float64)
+    xx = np.zeros(m.shape[:-1] + (4, 4))
+    xx[..., _IU[0], _IU[1]] = m[..., :10]
+    xx[..., _IU[1], _IU[0]] = m[..., :10]
+    ii = m[..., 22] if m.shape[-1] > 22 else np.zeros(m.shape[:-1])
+    return xx, m[..., 10:22].reshape(m.shape[:-1] + (4, 3)), ii
 
 
 def _pack(xx, xy, ii) -> np.ndarray:
-    return np.concatenate([xx[_IU], xy.reshape(-1), [ii]])
+    return np.concatenate([xx[..., _IU[0], _IU[1]], xy.reshape(xy.shape[:-2] + (12,)), np.asarray(ii)[..., None]], -1)
 
 
 def untransform_moments(moments: np.ndarray, transforms: np.ndarray) -> np.ndarray:
     """Moments of targets seen through their maps (x' = H x, H = [A | c; 0 1]) -> the moments of
     the untransformed targets: X = H^-1 X' H^-T, Y = H^-1 Y'. Exact, so no untransformed copy of
     the targets is kept on the device."""
-    out = np.array(moments, np.float64)
-    for v in range(len(out)):
-        xx, xy, ii = _unpack(out[v])
-        h = np.eye(4)
-        h[:3] = transforms[v]
-        hi = np.linalg.inv(h)
-        out[v] = _pack(hi @ xx @ hi.T, hi @ xy, ii)
-    return out
+    xx, xy, ii = _unpack(moments)
+    h = np.repeat(np.eye(4)[None], len(xx), 0)
+    h[:, :3] = transforms
+    hi = np.linalg.inv(h)
+    return _pack(hi @ xx @ np.swapaxes(hi, 1, 2), hi @ xy, ii)
 
 
 def solve_transforms(moments: np.ndarray, shrinkage: float, offset: bool = True,
@@ -65,33 +66,36 @@ def solve_transforms(moments: np.ndarray, shrinkage: float, offset: bool = True,
     V = moments.shape[0]
     out = np.repeat(_IDENTITY[None], V, 0)
     k = 4 if offset else 3
-    for v in range(V):
-        xx, xy, _ = _unpack(moments[v])
-        n = xx[3, 3]
-        if not n > 0:
-            continue
-        for r in range(3):
-            pull = np.full(k, cross * n)
-            pull[r] = shrinkage * n
-            if offset:  # the offset is not a cross term: pulled toward 0 like a gain toward 1
-                pull[3] = shrinkage * n
-            rhs = xy[:k, r].copy()
-            rhs[r] += shrinkage * n
-            try:
-                out[v, r, :k] = np.linalg.solve(xx[:k, :k] + np.diag(pull), rhs)
-            except np.linalg.LinAlgError:
-                out[v, r] = _IDENTITY[r]
+    xx, xy, _ = _unpack(moments)
+    n = xx[:, 3, 3]
+    # pull[r] on the diagonal of channel r's system: the gain toward 1 and (with offset) the
+    # offset toward 0 by `shrinkage`, the cross terms toward 0 by `cross`.
+    pull = np.full((3, k), cross)
+    pull[np.arange(3), np.arange(3)] = shrinkage
+    if offset:  # the offset is not a cross term: pulled toward 0 like a gain toward 1
+        pull[:, 3] = shrinkage
+    pull = n[:, None, None] * pull[None]  # [V,3,k]
+    systems = xx[:, None, :k, :k] + pull[..., None] * np.eye(k)  # [V,3,k,k]
+    rhs = np.swapaxes(xy[:, :k, :3], 1, 2).copy()  # [V,3,k]
+    rhs[:, np.arange(3), np.arange(3)] += shrinkage * n[:, None]
+    fitted = n > 0
+    try:
+        out[fitted, :, :k] = np.linalg.solve(systems[fitted], rhs[fitted][..., None])[..., 0]
+    except np.linalg.LinAlgError:  # a singular view: each system on its own, the identity where singular
+        for v in np.flatnonzero(fitted):
+            for r in range(3):
+                try:
+                    out[v, r, :k] = np.linalg.solve(systems[v, r], rhs[v, r])
+                except np.linalg.LinAlgError:
+                    out[v, r] = _IDENTITY[r]
     return out
 
 
 def residual_energy(moments: np.ndarray, transforms: np.ndarray) -> np.ndarray:
     """[V] sum_p w_p ||[A | c] x_p - I_p||^2 of each view's map, from its moments."""
-    out = np.zeros(len(moments))
-    for v in range(len(moments)):
-        xx, xy, ii = _unpack(moments[v])
-        b = transforms[v]
-        out[v] = np.trace(b @ xx @ b.T) - 2.0 * np.trace(b @ xy) + ii
-    return out
+    xx, xy, ii = _unpack(moments)
+    b = np.asarray(transforms, np.float64)
+    return np.trace(b @ xx @ np.swapaxes(b, 1, 2), axis1=1, axis2=2) - 2.0 * np.trace(b @ xy, axis1=1, axis2=2) + ii
 
 
 def select_transforms(moments: np.ndarray, shrinkage: float, cross_shrinkage: float, offset: bool,

@@ -349,15 +349,16 @@ class FiniteDifferenceEstimator:
         lod = self._lod(name, t)
         if not t.weight_ready:  # W_t only: the texel gradient it also forms is not used
             self._general_scatter(t, lod, weight, weight, seed, step, map_id)
-            t.accumulator3 = wp.zeros(t.texel_weight.shape[0], dtype=wp.vec3, device=self.device)
+            # vec4: one 16-byte atomic per tap on compute capability 9.0 (kernels/sampled.py)
+            t.sampled_accumulator = wp.zeros(t.texel_weight.shape[0], dtype=wp.vec4, device=self.device)
         gather_dim = (t.rows, t.level_texels[0] if t.max_levels else 1)
         # The gradient, then (with `spread`) the same scatter and gather of |r_p| into t.spread.
         for absolute, out in [(0, t.grad)] + ([(1, t.spread_buffer())] if spread else []):
-            t.accumulator3.zero_()
+            t.sampled_accumulator.zero_()
             wp.launch(sampled_kernels.scatter_sampled, dim=response3.shape[0], device=self.device,
-                      inputs=[response3, uvm.material, uvm.uv, lod, *tables, absolute], outputs=[t.accumulator3])
+                      inputs=[response3, uvm.material, uvm.uv, lod, *tables, absolute], outputs=[t.sampled_accumulator])
             wp.launch(sampled_kernels.gather_sampled, dim=gather_dim, device=self.device,
-                      inputs=[t.accumulator3, t.grad_weight, int(seed), int(step), int(map_id), *tables,
+                      inputs=[t.sampled_accumulator, t.grad_weight, int(seed), int(step), int(map_id), *tables,
                               self.min_weight],
                       outputs=[out])
         return t.grad

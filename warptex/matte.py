@@ -20,7 +20,7 @@ import numpy as np
 import warp as wp
 
 from .kernels import matte as kernels
-from .reframe import outline_gradients
+from .reframe import as_silhouettes, outline_gradients
 
 MATTE_BLUR = 1.0
 """Pixels (of the views shrunk to at most SILHOUETTE_FIT_SIDE) the outlines are blurred by for the fit."""
@@ -39,14 +39,16 @@ MATTE_MAX_PX = 3.0
 """Erosions beyond this are not a matte's edge: left alone (and the kernel's window stays small)."""
 
 
-def outline_erosions(coverage: np.ndarray, masks: np.ndarray, blur: float = MATTE_BLUR) -> np.ndarray:
+def outline_erosions(coverage, masks, blur: float = MATTE_BLUR) -> np.ndarray:
     """[V] each view's erosion of the target's outline against the rendered one, in pixels
     (negative: the target's silhouette is smaller), by least squares on the blurred outlines with
     a shift: B(y) ~ A(y) - grad A . t + e |grad A| (reframe.boundary_reframing's model without
-    zoom and roll). Views without an outline get 0."""
+    zoom and roll). `coverage` and `masks`: [V,H,W] or their Silhouettes. Views without an
+    outline get 0."""
+    coverage, masks = as_silhouettes(coverage), as_silhouettes(masks)
     out = np.zeros(len(coverage))
     for v in range(len(coverage)):
-        outline = outline_gradients(coverage[v], masks[v], blur)
+        outline = outline_gradients(coverage.shrunk[v], masks.shrunk[v], blur, coverage.factor)
         if outline is None:
             continue
         ax, ay, residual, _, f = outline

@@ -25,7 +25,8 @@ from .colour import ViewColourTransforms
 from .cameras import Cameras
 from .deformation import DeformationGrids
 from .matte import moved_mattes, outline_erosions, shared_erosion
-from .reframe import carry_offsets, fit_shift, fit_silhouettes, inverse_maps, node_weights, reframing_of, select_views
+from .reframe import carry_offsets, fit_shift, fit_silhouettes, inverse_maps, reframing_of, select_views
+from .silhouettes import Silhouettes, device_node_weights
 from .kernels.deformation import move_field
 from .kernels.elementwise import alpha_channel, channel_leak, fill_per_view
 from .kernels.loss import pixel_log_variance
@@ -109,19 +110,19 @@ def _as_pixels(array, device, dtype, count: int, what: str):
     return flat
 
 
-def _render_alpha(frame, device, count: int) -> np.ndarray:
-    """[count] float32 on the host: the 4th channel (coverage) of an engine's render. A frame on
-    the device gives up only its alpha (one launch, a quarter of the read-back); a numpy frame
-    (an engine that reads back, OpenGL) is sliced where it is, not uploaded to be read back."""
+def _render_coverage(frame, device, count: int) -> wp.array:
+    """[count] float32 on the device: the 4th channel (coverage) of an engine's render, one launch
+    for a frame on the device; a numpy frame (an engine that reads back, OpenGL) gives up its
+    alpha to be uploaded, so that the silhouettes are summed where the mattes are (Silhouettes)."""
     if isinstance(frame, wp.array):
         frame = _as_pixels(frame, device, wp.vec4, count, "render")
         alpha = wp.empty(count, dtype=float, device=device)
         wp.launch(alpha_channel, dim=count, device=device, inputs=[frame], outputs=[alpha])
-        return alpha.numpy()
+        return alpha
     a = np.asarray(frame, np.float32)
     if a.size != 4 * count:
         raise WarptexError(f"the engine's render has {a.size // 4} pixels, expected {count}")
-    return np.ascontiguousarray(a.reshape(count, 4)[:, 3])
+    return wp.array(np.ascontiguousarray(a.reshape(count, 4)[:, 3]), dtype=float, device=device)
 
 
 def _check_inputs(cameras, targets, masks):
@@ -168,18 +169,21 @@ class _ViewBatch:
         mattes = None
         outlines = config.reframe_silhouettes != "off" or config.grid_solver == "gauss_newton"
         if config.use_deformation and self.grids.has_silhouette and outlines:
-            mattes = self.grids.mask.numpy().reshape(V, H, W)
+            # Summed on the device: at 36 x 1024^2 a full-size matte or coverage read back and
+            # passed over on the host cost about 0.3 s, a dozen times in a run's setup.
+            mattes = Silhouettes.of_device(self.grids.mask, V, H, W)
             # A mask of the whole frame (an RGB target without alpha) has no outline to align on.
-            if not bool(((mattes < 0.5).mean((1, 2)) >= OUTLINE_MIN_BACKGROUND).all()):
+            if not bool((mattes.background >= OUTLINE_MIN_BACKGROUND).all()):
                 self.grids.has_silhouette, mattes = False, None
-        seen = {}  # the last cameras' coverage on the host: one read-back where nothing moves
+        seen = {}  # the last cameras' silhouettes: one summary where nothing moves
 
         def coverage_of(c):
             # A candidate's coverage is its render's alpha, which is the uv map's coverage in both
             # engines (tests/test_engines.py): a render is the cheaper pass where an engine's uv
             # map is a readback of several attachments (OpenGL at 36 x 1024^2: 0.5 against 4.8 s).
             if seen.get("cameras") is not c:
-                seen.update(cameras=c, coverage=_render_alpha(engine.render(c), device, self.P).reshape(V, H, W))
+                seen.update(cameras=c, coverage=Silhouettes.of_device(_render_coverage(engine.render(c), device, self.P),
+                                                                      V, H, W, self.grids.mask))
             return seen["coverage"]
 
         if mattes is not None and config.reframe_silhouettes != "off":
@@ -188,8 +192,9 @@ class _ViewBatch:
         uvm = engine.uv_map(cameras)
         self.coverage = _as_pixels(uvm.coverage, device, wp.float32, self.P, "coverage")
         if mattes is not None and config.grid_solver == "gauss_newton" and (config.grid_outline_blur > 0 or config.grid_coarse_blur > 0):
-            covered = seen["coverage"] if seen.get("cameras") is cameras else self.coverage.numpy().reshape(V, H, W)
-            if (np.abs(covered - mattes).sum((1, 2)) > 0).any():  # matching silhouettes: nothing to measure
+            covered = seen["coverage"] if seen.get("cameras") is cameras else \
+                Silhouettes.of_device(self.coverage, V, H, W, self.grids.mask)
+            if (covered.mismatch > 0).any():  # matching silhouettes: nothing to measure
                 self.matte_erosion = shared_erosion(outline_erosions(covered, mattes))
                 # The coarse levels then compare outlines cut alike; the finest level keeps the
                 # masked comparison (DeformationGrids.fine_outline).
@@ -228,7 +233,7 @@ class _ViewBatch:
         shift) into its camera (config.recentre_cameras, warptex/reframe.py); True if any camera
         moved."""
         V, H, W = len(self.cameras), self.cameras.height, self.cameras.width
-        weights = node_weights(self.coverage.numpy().reshape(V, H, W), self.grids.g)
+        weights = device_node_weights(self.coverage, V, H, W, self.grids.g)
         # Gated relative to all the camera would carry: a view recentred before takes its residual too.
         proposal, size, spread, carried = fit_shift(self.cameras, self.caller_cameras, self.grids.offsets_numpy(), weights)
         move = (size >= RECENTRE_MIN_PX) & (spread <= RECENTRE_MAX_SPREAD * carried)

@@ -23,6 +23,7 @@ import numpy as np
 
 from .cameras import Cameras
 from .deformation import _axis_weights
+from .silhouettes import Silhouettes
 
 def node_positions(height: int, width: int, g: int) -> np.ndarray:
     """[g,g,2] (x, y) pixel-index positions of the nodes ('align corners')."""
@@ -133,66 +134,44 @@ SILHOUETTE_MAX_ROLL = 0.2  # radians
 SILHOUETTE_MAX_SHIFT = 0.1  # of the image's larger side
 
 
-def centroid_shifts(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
-    """[V,2] the offset of each target silhouette's centroid (masks [V,H,W]) from the rendered
-    one's (coverage [V,H,W]): a reframed camera draws the same silhouette moved, so for a shift
-    this is exact up to the frame's edges (hence a few rounds). Views with an empty silhouette or
-    an offset beyond SILHOUETTE_MAX_SHIFT get 0."""
-    from .threads import in_threads
-
-    V, H, W = coverage.shape
-    xs, ys = np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64)
-
-    def one(v):
-        a, b = np.asarray(coverage[v], np.float64), np.asarray(masks[v], np.float64)
-        if a.sum() < 1 or b.sum() < 1:
-            return np.zeros(2)
-        centre = lambda w: np.array([w.sum(0) @ xs, w.sum(1) @ ys]) / w.sum()
-        t = centre(b) - centre(a)
-        return t if np.linalg.norm(t) <= SILHOUETTE_MAX_SHIFT * max(H, W) else np.zeros(2)
-
-    return np.array(in_threads(one, V), np.float64).reshape(V, 2)
+def centroid_shifts(coverage: Silhouettes, masks: Silhouettes) -> np.ndarray:
+    """[V,2] the offset of each target silhouette's centroid from the rendered one's: a reframed
+    camera draws the same silhouette moved, so for a shift this is exact up to the frame's edges
+    (hence a few rounds). Views with an empty silhouette or an offset beyond
+    SILHOUETTE_MAX_SHIFT get 0."""
+    coverage, masks = as_silhouettes(coverage), as_silhouettes(masks)
+    H, W = coverage.height, coverage.width
+    empty = (coverage.mass < 1) | (masks.mass < 1)
+    t = masks.moment / np.maximum(masks.mass, 1e-300)[:, None] - coverage.moment / np.maximum(coverage.mass, 1e-300)[:, None]
+    far = np.linalg.norm(t, axis=1) > SILHOUETTE_MAX_SHIFT * max(H, W)
+    return np.where((empty | far)[:, None], 0.0, t)
 
 
 SILHOUETTE_BLURS = (3.0, 1.5, 1.0)  # pixels: the similarity rounds, coarse to fine
-SILHOUETTE_FIT_SIDE = 256  # pixels a side the outline fit works at (larger views are averaged down)
 SILHOUETTE_MAX_INFLATION = 10.0  # a zoom or roll 90% spanned by the shift and erosion stays out
 
 
-def _shrink_factor(height: int, width: int) -> int:
-    return max(1, -(-max(height, width) // SILHOUETTE_FIT_SIDE))
+def as_silhouettes(images, mattes=None) -> Silhouettes:
+    """`images` itself if it is a Silhouettes, else its host summary (Silhouettes.of_arrays)."""
+    return images if isinstance(images, Silhouettes) else Silhouettes.of_arrays(images, mattes)
 
 
-def shrink_views(*images: np.ndarray) -> tuple[list[np.ndarray], int]:
-    """Images [H,W] box-averaged by the whole factor f that brings them to at most
-    SILHOUETTE_FIT_SIDE a side (float64), and f. A few global parameters of an outline need no
-    more pixels (a 1024^2 view took 0.3 s a round at full size on two cores); blurs are then in
-    those pixels."""
-    H, W = np.shape(images[0])
-    f = _shrink_factor(H, W)
-    h, w = H // f, W // f
-    shrink = lambda x: np.asarray(x, np.float64)[:h * f, :w * f].reshape(h, f, w, f).mean((1, 3)) if f > 1 \
-        else np.asarray(x, np.float64)
-    return [shrink(x) for x in images], f
-
-
-def outline_gradients(coverage: np.ndarray, mask: np.ndarray, blur: float):
-    """One view's outlines for a least-squares fit B ~ A - grad A . d + ...: both silhouettes
-    ([H,W]) shrunk (shrink_views) and blurred by `blur` px, then on the band where the rendered
-    one has a gradient, (grad A x, grad A y, B - A, the band [h,w] bool, the shrink factor);
-    None where the band has fewer than 16 pixels (no outline)."""
+def outline_gradients(coverage: np.ndarray, mask: np.ndarray, blur: float, factor: int):
+    """One view's outlines for a least-squares fit B ~ A - grad A . d + ...: both shrunk
+    silhouettes ([h,w], Silhouettes.shrunk) blurred by `blur` px, then on the band where the
+    rendered one has a gradient, (grad A x, grad A y, B - A, the band [h,w] bool, the shrink
+    factor); None where the band has fewer than 16 pixels (no outline)."""
     from scipy.ndimage import gaussian_filter
 
-    (a, b), f = shrink_views(coverage, mask)
-    a, b = gaussian_filter(a, blur), gaussian_filter(b, blur)
+    a, b = gaussian_filter(coverage, blur), gaussian_filter(mask, blur)
     gy, gx = np.gradient(a)
     band = np.hypot(gx, gy) > 1e-4
     if band.sum() < 16:
         return None
-    return gx[band], gy[band], (b - a)[band], band, f
+    return gx[band], gy[band], (b - a)[band], band, factor
 
 
-def boundary_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray, blur: float):
+def boundary_reframing(cameras: Cameras, coverage: Silhouettes, masks: Silhouettes, blur: float):
     """Each view's shift, zoom and roll that take the rendered silhouette onto the target's, by
     one Gauss-Newton step on the blurred silhouettes, with an erosion of the outline (the
     silhouette grown or shrunk along its normal, as a matte's edge is) as a fifth, nuisance
@@ -204,23 +183,23 @@ def boundary_reframing(cameras: Cameras, coverage: np.ndarray, masks: np.ndarray
     zoom [V], roll [V])."""
     from .threads import in_threads
 
-    V, H, W = coverage.shape
-    f = _shrink_factor(H, W)
-    ys, xs = np.mgrid[0:H // f, 0:W // f].astype(np.float64)
+    coverage, masks = as_silhouettes(coverage), as_silhouettes(masks)
+    V, h, w = coverage.shrunk.shape
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.float64)
     shift, zoom, roll = np.zeros((V, 2)), np.ones(V), np.zeros(V)
     # The views in threads (numpy releases the GIL): at 36 x 1024^2 the reframing's host work
     # took about 5 s on one core, a view at a time, where the whole optimization takes 6 s of GPU.
-    for v, fitted in enumerate(in_threads(lambda v: _view_reframing(cameras, coverage[v], masks[v], v, blur,
-                                                                   xs, ys), V)):
+    for v, fitted in enumerate(in_threads(lambda v: _view_reframing(cameras, coverage.shrunk[v], masks.shrunk[v], v,
+                                                                   blur, coverage.factor, xs, ys), V)):
         if fitted is not None:
             shift[v], zoom[v], roll[v] = fitted
     return shift, zoom, roll
 
 
-def _view_reframing(cameras: Cameras, coverage: np.ndarray, mask: np.ndarray, v: int, blur: float,
+def _view_reframing(cameras: Cameras, coverage: np.ndarray, mask: np.ndarray, v: int, blur: float, factor: int,
                     xs: np.ndarray, ys: np.ndarray):
     """One view's (shift [2], zoom, roll) of `boundary_reframing`, or None where it stays."""
-    outline = outline_gradients(coverage, mask, blur)
+    outline = outline_gradients(coverage, mask, blur, factor)
     if outline is None:
         return None
     ax, ay, residual, band, f = outline
@@ -248,17 +227,12 @@ def _view_reframing(cameras: Cameras, coverage: np.ndarray, mask: np.ndarray, v:
     return p[:2] * f, 1.0 + k, turn
 
 
-def _mismatch(coverage: np.ndarray, masks: np.ndarray) -> np.ndarray:
-    from .threads import in_threads
-
-    return np.array(in_threads(lambda v: np.abs(np.asarray(coverage[v], np.float64) - masks[v]).sum(),
-                              len(masks)), np.float64)
-
-
-def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity: bool = True):
-    """Reframe each view whose target silhouette (masks [V,H,W]) is the rendered one shifted and,
-    with `similarity`, zoomed and turned about the principal point: `coverage_of(cameras)`
-    [V,H,W] is the engine's coverage. The centroids give the shift (a few rounds); then three
+def fit_silhouettes(coverage_of, cameras: Cameras, masks, similarity: bool = True):
+    """Reframe each view whose target silhouette (masks [V,H,W], or their Silhouettes) is the
+    rendered one shifted and, with `similarity`, zoomed and turned about the principal point:
+    `coverage_of(cameras)` is the engine's coverage, [V,H,W] on the host, or its Silhouettes
+    with the mismatch against the same masks (Silhouettes.of_device: nothing full-size comes
+    back to the host). The centroids give the shift (a few rounds); then three
     Gauss-Newton rounds on the blurred outlines, coarse to fine (`boundary_reframing`), add the
     zoom and roll where the outline tells them from an erosion. A view moves only where that
     clearly explains the mismatch (to SILHOUETTE_CLEAR of it for the shift, to
@@ -271,9 +245,12 @@ def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity
     Measured with a zoom from the silhouettes' areas and no erosion term (bundled asset, quick
     size, clean colours with the mask eroded / dilated by 1 px): 30.85 / 30.72 dB, against 47.13
     / 85.01 with the shift alone, and the same 47.13 / 85.01 with the erosion term."""
-    masks = np.clip(np.asarray(masks, np.float64), 0.0, 1.0)
+    if not isinstance(masks, Silhouettes):
+        images, host_coverage = np.clip(np.asarray(masks, np.float64), 0.0, 1.0), coverage_of
+        masks = Silhouettes.of_arrays(images)
+        coverage_of = lambda c: Silhouettes.of_arrays(host_coverage(c), images)  # noqa: E731
     before = coverage_of(cameras)
-    start = _mismatch(before, masks)
+    start = before.mismatch
     current, coverage = cameras, before
     for _ in range(SILHOUETTE_ROUNDS):
         shift = centroid_shifts(coverage, masks)
@@ -282,7 +259,7 @@ def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity
         current = current.reframed(shift)
         coverage = coverage_of(current)
     shifted = current
-    moved = (_mismatch(coverage, masks) <= SILHOUETTE_CLEAR * start) & (start > 0)
+    moved = (coverage.mismatch <= SILHOUETTE_CLEAR * start) & (start > 0)
     out = select_views(moved, shifted, cameras)
     if similarity and (start > 0).any():  # the shift is near; zoom and roll where the outline tells them
         for blur in SILHOUETTE_BLURS:
@@ -293,7 +270,7 @@ def fit_silhouettes(coverage_of, cameras: Cameras, masks: np.ndarray, similarity
         # masks (mismatch ratios down to 0.43-0.49 over 108 elastic views of 2-8 px on three
         # assets; shifts, turns and 2 px zooms 0-0.09, 8 px zooms up to 0.4), and with 0.5 those
         # views cost Suzanne's elastic 8 px row 2.1 dB (docs/results/session10/experiments).
-        similar = (_mismatch(coverage, masks) <= SILHOUETTE_CLEAR_SIMILARITY * start) & (start > 0)
+        similar = (coverage.mismatch <= SILHOUETTE_CLEAR_SIMILARITY * start) & (start > 0)
         out = select_views(similar, current, out)
         moved |= similar
     return out if moved.any() else cameras
