@@ -26,7 +26,8 @@ gather_gradient: the same sums).
 Why vec4: the scatter is bound by its atomics (8 taps x 3 channels per covered pixel, about
 400 M a step at the paper's size: 3.9 ms on an H100, 9% of its bandwidth). Compute capability
 9.0 adds one atomic add of a 16-byte float4; a texel's tap is then one atomic instead of three.
-Older cards add the three channels one by one; the CPU backend runs a launch on one thread.
+Older cards add the three channels one by one; the CPU backend adds them plainly, as Warp's own
+atomic_add does there.
 """
 import warp as wp
 

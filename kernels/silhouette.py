@@ -3,8 +3,8 @@ pixel row its mass, first moment, mismatch against a matte and background count;
 averaged down for the outline fit; the coverage each grid node gathers.
 
 Why kernels: at 36 x 1024^2 each full-size coverage or matte read back to the host was 151 MB
-(about 0.13 s each into pageable memory on an H200, a dozen per run) and the host's float64
-passes over it took seconds more; these summaries are a few MB. Sums run in float64 in a fixed
+(13 a run, 1.76 GB in 1.12 s into pageable memory on an H100) and the host's float64 passes over
+them took seconds more; these summaries are a few MB a call. Sums run in float64 in a fixed
 order (a thread per row, node column or shrunk pixel), so they are deterministic.
 
 Conventions: per-pixel arrays are flat [P = V*H*W], p = (v*H + y)*W + x, as in deformation.py.

@@ -170,7 +170,7 @@ class _ViewBatch:
         outlines = config.reframe_silhouettes != "off" or config.grid_solver == "gauss_newton"
         if config.use_deformation and self.grids.has_silhouette and outlines:
             # Summed on the device: at 36 x 1024^2 a full-size matte or coverage read back and
-            # passed over on the host cost about 0.3 s, a dozen times in a run's setup.
+            # passed over on the host cost 0.1-0.3 s, about a dozen times in a run's setup.
             mattes = Silhouettes.of_device(self.grids.mask, V, H, W)
             # A mask of the whole frame (an RGB target without alpha) has no outline to align on.
             if not bool((mattes.background >= OUTLINE_MIN_BACKGROUND).all()):

@@ -135,7 +135,8 @@ SILHOUETTE_MAX_SHIFT = 0.1  # of the image's larger side
 
 
 def centroid_shifts(coverage: Silhouettes, masks: Silhouettes) -> np.ndarray:
-    """[V,2] the offset of each target silhouette's centroid from the rendered one's: a reframed
+    """[V,2] the offset of each target silhouette's centroid from the rendered one's (both
+    Silhouettes, or [V,H,W] arrays summarized on the host): a reframed
     camera draws the same silhouette moved, so for a shift this is exact up to the frame's edges
     (hence a few rounds). Views with an empty silhouette or an offset beyond
     SILHOUETTE_MAX_SHIFT get 0."""
@@ -172,7 +173,8 @@ def outline_gradients(coverage: np.ndarray, mask: np.ndarray, blur: float, facto
 
 
 def boundary_reframing(cameras: Cameras, coverage: Silhouettes, masks: Silhouettes, blur: float):
-    """Each view's shift, zoom and roll that take the rendered silhouette onto the target's, by
+    """Each view's shift, zoom and roll that take the rendered silhouette onto the target's (both
+    Silhouettes, or [V,H,W] arrays), by
     one Gauss-Newton step on the blurred silhouettes, with an erosion of the outline (the
     silhouette grown or shrunk along its normal, as a matte's edge is) as a fifth, nuisance
     parameter: B(y) ~ A(y) - grad A . d(y) + e |grad A|, d(y) = t + k (y - c) + roll J (y - c).
