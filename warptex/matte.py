@@ -20,7 +20,8 @@ import numpy as np
 import warp as wp
 
 from .kernels import matte as kernels
-from .reframe import as_silhouettes, outline_gradients
+from .reframe import outline_gradients
+from .silhouettes import as_silhouettes
 
 MATTE_BLUR = 1.0
 """Pixels (of the views shrunk to at most SILHOUETTE_FIT_SIDE) the outlines are blurred by for the fit."""
@@ -48,12 +49,12 @@ def outline_erosions(coverage, masks, blur: float = MATTE_BLUR) -> np.ndarray:
     coverage, masks = as_silhouettes(coverage), as_silhouettes(masks)
     out = np.zeros(len(coverage))
     for v in range(len(coverage)):
-        outline = outline_gradients(coverage.shrunk[v], masks.shrunk[v], blur, coverage.factor)
+        outline = outline_gradients(coverage.shrunk[v], masks.shrunk[v], blur)
         if outline is None:
             continue
-        ax, ay, residual, _, f = outline
+        ax, ay, residual, _ = outline
         design = np.stack([-ax, -ay, np.hypot(ax, ay)], axis=1)
-        out[v] = np.linalg.lstsq(design, residual, rcond=None)[0][2] * f
+        out[v] = np.linalg.lstsq(design, residual, rcond=None)[0][2] * coverage.factor
     return out
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from .cameras import Cameras
 from .deformation import _axis_weights
-from .silhouettes import Silhouettes
+from .silhouettes import Silhouettes, as_silhouettes
 
 def node_positions(height: int, width: int, g: int) -> np.ndarray:
     """[g,g,2] (x, y) pixel-index positions of the nodes ('align corners')."""
@@ -152,16 +152,11 @@ SILHOUETTE_BLURS = (3.0, 1.5, 1.0)  # pixels: the similarity rounds, coarse to f
 SILHOUETTE_MAX_INFLATION = 10.0  # a zoom or roll 90% spanned by the shift and erosion stays out
 
 
-def as_silhouettes(images, mattes=None) -> Silhouettes:
-    """`images` itself if it is a Silhouettes, else its host summary (Silhouettes.of_arrays)."""
-    return images if isinstance(images, Silhouettes) else Silhouettes.of_arrays(images, mattes)
-
-
-def outline_gradients(coverage: np.ndarray, mask: np.ndarray, blur: float, factor: int):
+def outline_gradients(coverage: np.ndarray, mask: np.ndarray, blur: float):
     """One view's outlines for a least-squares fit B ~ A - grad A . d + ...: both shrunk
     silhouettes ([h,w], Silhouettes.shrunk) blurred by `blur` px, then on the band where the
-    rendered one has a gradient, (grad A x, grad A y, B - A, the band [h,w] bool, the shrink
-    factor); None where the band has fewer than 16 pixels (no outline)."""
+    rendered one has a gradient, (grad A x, grad A y, B - A, the band [h,w] bool); None where the
+    band has fewer than 16 pixels (no outline)."""
     from scipy.ndimage import gaussian_filter
 
     a, b = gaussian_filter(coverage, blur), gaussian_filter(mask, blur)
@@ -169,7 +164,7 @@ def outline_gradients(coverage: np.ndarray, mask: np.ndarray, blur: float, facto
     band = np.hypot(gx, gy) > 1e-4
     if band.sum() < 16:
         return None
-    return gx[band], gy[band], (b - a)[band], band, factor
+    return gx[band], gy[band], (b - a)[band], band
 
 
 def boundary_reframing(cameras: Cameras, coverage: Silhouettes, masks: Silhouettes, blur: float):
@@ -198,13 +193,14 @@ def boundary_reframing(cameras: Cameras, coverage: Silhouettes, masks: Silhouett
     return shift, zoom, roll
 
 
-def _view_reframing(cameras: Cameras, coverage: np.ndarray, mask: np.ndarray, v: int, blur: float, factor: int,
+def _view_reframing(cameras: Cameras, coverage: np.ndarray, mask: np.ndarray, v: int, blur: float, f: int,
                     xs: np.ndarray, ys: np.ndarray):
-    """One view's (shift [2], zoom, roll) of `boundary_reframing`, or None where it stays."""
-    outline = outline_gradients(coverage, mask, blur, factor)
+    """One view's (shift [2], zoom, roll) of `boundary_reframing` on its views shrunk by f, or None
+    where it stays."""
+    outline = outline_gradients(coverage, mask, blur)
     if outline is None:
         return None
-    ax, ay, residual, band, f = outline
+    ax, ay, residual, band = outline
     # The principal point in the (shrunk) pixels' indices: full-size centre (i + 0.5) f - 0.5.
     dx, dy = xs[band] - (cameras.cx[v] / f - 0.5), ys[band] - (cameras.cy[v] / f - 0.5)
     design = np.stack([-ax, -ay, -(ax * dx + ay * dy), -(ay * dx - ax * dy), np.hypot(ax, ay)], axis=1)

@@ -100,6 +100,11 @@ class Silhouettes:
                    height, width, r[:, :, 2].sum(1) if mattes is not None else None)
 
 
+def as_silhouettes(images, mattes=None) -> Silhouettes:
+    """`images` itself if it is a Silhouettes, else its host summary (Silhouettes.of_arrays)."""
+    return images if isinstance(images, Silhouettes) else Silhouettes.of_arrays(images, mattes)
+
+
 def device_node_weights(coverage: wp.array, views: int, height: int, width: int, g: int) -> np.ndarray:
     """[V,g,g] the coverage (flat [V*H*W] on the device) each grid node gathers through its
     bilinear weights: reframe.node_weights without reading the coverage back."""
