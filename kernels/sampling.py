@@ -25,39 +25,80 @@ class TextureSet:
     channels: int
 
 
-@wp.kernel(enable_backward=False)
-def build_mip_level(ts: TextureSet, level: int):
-    """Level `level` of every material from level `level - 1` (2x2 box, child index clamped).
+MIP_LEVELS_PER_LAUNCH = 2
+"""Most levels `build_mip_levels` makes in one launch: a level-(first + k) texel reads 4^(k+1)
+texels of level first - 1 in one thread, so each level a launch adds a pass over the source and
+the deepest level's threads a serial chain of loads. Measured at the paper's workload against a
+launch per level, each pair in one call on one H100 (docs/performance.md "Session 21"): four
+levels a launch from level 0 on raised the render stage from 3.31 to 3.64 ms a step, four a
+launch from 512^2 sources on to 3.42 (the deepest threads' 256 loads a channel; 0.2-0.4 s on the
+wall), two a launch from 512^2 on 3.30 -> 3.28 (wall time level). Four a launch did lift the
+quick size's host-bound steps (455 -> 511, 466 -> 541 steps/s), two did not measurably (477 ->
+507, 497 -> 480): two keeps the paper's workload where it was with 14 mip launches a step
+instead of 22."""
 
-    Launch dim = (M, max over materials of level_width * level_height at `level`); level >= 1.
-    """
-    m, i = wp.tid()
-    if level >= ts.levels[m]:
+MIP_GROUP_SOURCE_TEXELS = 512 * 512
+"""Levels are made several a launch only from a source level of at most this many texels: on a
+larger one the extra pass costs more GPU time than the launch it saves."""
+
+
+@wp.func
+def _stored(ts: TextureSet, m: int, lv: int, x: int, y: int, c: int) -> float:
+    return ts.texels[ts.level_offset[m, lv] + (y * ts.level_width[m, lv] + x) * ts.channels + c]
+
+
+@wp.func
+def _children(ts: TextureSet, m: int, lv: int, x: int, y: int) -> wp.vec4i:
+    """(x0, x1, y0, y1) of texel (x, y) of level lv in level lv - 1: a 2x2 box, the child index
+    clamped. Clamping only matters when the parent is 1 texel wide/high along an axis (the other
+    axis still halves); odd sizes otherwise drop their last row/column, as sizes round down."""
+    pw = ts.level_width[m, lv - 1]
+    ph = ts.level_height[m, lv - 1]
+    return wp.vec4i(2 * x, wp.min(2 * x + 1, pw - 1), 2 * y, wp.min(2 * y + 1, ph - 1))
+
+
+@wp.func
+def _box1(ts: TextureSet, m: int, lv: int, x: int, y: int, c: int) -> float:
+    """Texel (x, y) of level lv from the stored level lv - 1: 0.25 (t00 + t10 + t01 + t11), in that order."""
+    k = _children(ts, m, lv, x, y)
+    s = _stored(ts, m, lv - 1, k[0], k[2], c) + _stored(ts, m, lv - 1, k[1], k[2], c) \
+        + _stored(ts, m, lv - 1, k[0], k[3], c) + _stored(ts, m, lv - 1, k[1], k[3], c)
+    return 0.25 * s
+
+
+@wp.func
+def _box2(ts: TextureSet, m: int, lv: int, x: int, y: int, c: int) -> float:
+    k = _children(ts, m, lv, x, y)
+    s = _box1(ts, m, lv - 1, k[0], k[2], c) + _box1(ts, m, lv - 1, k[1], k[2], c) \
+        + _box1(ts, m, lv - 1, k[0], k[3], c) + _box1(ts, m, lv - 1, k[1], k[3], c)
+    return 0.25 * s
+
+
+@wp.kernel(enable_backward=False)
+def build_mip_levels(ts: TextureSet, first: int):
+    """Levels first .. first + count - 1 (count <= MIP_LEVELS_PER_LAUNCH) of every material from the stored level
+    first - 1, each texel by the same sums in the same order as a launch per level would take
+    them (the 0.25 scalings are exact, so the chain is the level-by-level one bit for bit:
+    tests/test_sampling.py against the float32 reference).
+
+    Launch dim = (M, count, max over materials of the texels of level `first`)."""
+    m, k, i = wp.tid()
+    lv = first + k
+    if lv >= ts.levels[m]:
         return
-    w = ts.level_width[m, level]
-    if i >= w * ts.level_height[m, level]:
+    w = ts.level_width[m, lv]
+    if i >= w * ts.level_height[m, lv]:
         return
     x = i % w
     y = i // w
-    pw = ts.level_width[m, level - 1]
-    ph = ts.level_height[m, level - 1]
-    # Clamping only matters when the parent is 1 texel wide/high along an axis (the other axis
-    # still halves); odd sizes otherwise drop their last row/column, as sizes round down.
-    x0 = 2 * x
-    x1 = wp.min(2 * x + 1, pw - 1)
-    y0 = 2 * y
-    y1 = wp.min(2 * y + 1, ph - 1)
-    c_count = ts.channels
-    src = ts.level_offset[m, level - 1]
-    dst = ts.level_offset[m, level] + i * c_count
-    for c in range(c_count):
-        s = (
-            ts.texels[src + (y0 * pw + x0) * c_count + c]
-            + ts.texels[src + (y0 * pw + x1) * c_count + c]
-            + ts.texels[src + (y1 * pw + x0) * c_count + c]
-            + ts.texels[src + (y1 * pw + x1) * c_count + c]
-        )
-        ts.texels[dst + c] = 0.25 * s
+    dst = ts.level_offset[m, lv] + i * ts.channels
+    for c in range(ts.channels):
+        value = float(0.0)
+        if k == 0:
+            value = _box1(ts, m, lv, x, y, c)
+        else:  # k == 1: MIP_LEVELS_PER_LAUNCH is 2
+            value = _box2(ts, m, lv, x, y, c)
+        ts.texels[dst + c] = value
 
 
 @wp.func

@@ -35,7 +35,7 @@ down), wrap addressing, texel centres at (i + 0.5) / size (docs/engines.md).
 
 Level-0 Z is never stored: it is regenerated from (seed, step, map_id); only its coarse levels
 Zbar (a third of the map's size) are built per step by `perturbation_mip_level`, the same box
-filter as the engine's build_mip_level.
+filter as the engine's build_mip_levels.
 
 Launch order per step and map (mip = warptex.textures.mip_layout(layout), C = channels):
     zero texel_response [mip.size // C] (and texel_weight, when it is recomputed)
@@ -238,7 +238,7 @@ def perturbation_mip_level(
     channels: int,
     perturbation_mip: wp.array(dtype=float),  # [mip.size] out at `level` (level-0 slots unused)
 ):
-    """Zbar^level = 2x2 box of Zbar^(level-1), child index clamped: the engine's build_mip_level
+    """Zbar^level = 2x2 box of Zbar^(level-1), child index clamped: the engine's build_mip_levels
     applied to Z. Launch dim = (M, max_m level_width[m, level] * level_height[m, level])."""
     m, i = wp.tid()
     if level >= levels[m]:

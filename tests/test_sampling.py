@@ -79,6 +79,34 @@ def test_mips_match_reference(name, device, rng):
     np.testing.assert_allclose(buf2.numpy(), chain, rtol=0, atol=1e-6)
 
 
+def test_mips_a_few_levels_a_launch_are_the_level_by_level_chain(device, rng):
+    """build_mip_levels makes up to MIP_LEVELS_PER_LAUNCH levels a launch (one a launch from a
+    large source level), each texel by the sums a launch per level takes, in their order: the
+    chain is the float32 reference's bit for bit, on chains of more levels than one launch
+    makes, odd sizes and 1-texel-wide levels included."""
+    from warptex.kernels.sampling import MIP_LEVELS_PER_LAUNCH
+
+    assert MIP_LEVELS_PER_LAUNCH > 1
+    for name in ("base_color", "roughness"):
+        layout = make_layout(name, [(300, 1000), (33, 1), None, (1, 19), (64, 64)])
+        flat = rng.random(layout.size).astype(np.float32)
+        buf = TextureSetBuffer(layout, device)
+        launches = buf.mip_launches()
+        assert launches[0] == (1, 1) and (2, MIP_LEVELS_PER_LAUNCH) in launches  # both kinds of launch
+        assert sum(count for _, count in launches) == buf.max_levels - 1
+        buf.upload(flat)
+        chain32, mip = ref.build_mips(flat, layout, np.float32)
+        np.testing.assert_array_equal(buf.numpy(), chain32)
+        np.testing.assert_allclose(buf.numpy(), ref.build_mips(flat, layout)[0], rtol=0, atol=1e-6)
+
+
+def test_mip_launches_at_the_papers_map(device):
+    """A 2048^2 map: levels 1 and 2 a launch each (their sources are 2048^2 and 1024^2), then
+    two a launch: 7 launches instead of 11."""
+    buf = TextureSetBuffer(make_layout("base_color", [(2048, 2048)]), device)
+    assert buf.mip_launches() == [(1, 1), (2, 1), (3, 2), (5, 2), (7, 2), (9, 2), (11, 1)]
+
+
 def random_queries(rng, n, mip):
     material = rng.integers(-1, len(mip.levels), n).astype(np.int32)
     uv = rng.uniform(-2.0, 3.0, (n, 2)).astype(np.float32)  # wraps several times

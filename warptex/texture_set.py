@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from warptex.kernels.sampling import TextureSet, build_mip_level
+from warptex.kernels.sampling import MIP_GROUP_SOURCE_TEXELS, MIP_LEVELS_PER_LAUNCH, TextureSet, build_mip_levels
 from warptex.textures import MapLayout, mip_layout
 
 
@@ -91,14 +91,27 @@ class TextureSetBuffer:
         wp.copy(self.texels, src, dest_offset=0, src_offset=0, count=size)
         self.build_mips()
 
+    def mip_launches(self) -> list[tuple[int, int]]:
+        """(first level, level count) of each build_mip_levels launch: one level a launch from a
+        source level larger than MIP_GROUP_SOURCE_TEXELS, then up to MIP_LEVELS_PER_LAUNCH."""
+        launches, first = [], 1
+        while first < self.max_levels:
+            count = 1
+            if self._level_texels[first - 1] <= MIP_GROUP_SOURCE_TEXELS:
+                count = min(MIP_LEVELS_PER_LAUNCH, self.max_levels - first)
+            launches.append((first, count))
+            first += count
+        return launches
+
     def build_mips(self) -> None:
-        """Rebuild levels 1.. from level 0 (one launch per level, all materials at once)."""
+        """Rebuild levels 1.. from level 0, all materials at once, the small levels several a
+        launch (build_mip_levels; the chain of one launch per level bit for bit)."""
         m_count = max(len(self.layout.offsets), 1)
-        for lv in range(1, self.max_levels):
+        for first, count in self.mip_launches():
             wp.launch(
-                build_mip_level,
-                dim=(m_count, self._level_texels[lv]),
-                inputs=[self.struct, lv],
+                build_mip_levels,
+                dim=(m_count, count, self._level_texels[first]),
+                inputs=[self.struct, first],
                 device=self.device,
             )
 

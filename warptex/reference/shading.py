@@ -14,11 +14,12 @@ TOON_BANDS, RIM_START, RIM_END, RIM_STRENGTH = 3.0, 0.6, 0.75, 0.5
 
 # --- mips and sampling -------------------------------------------------------------------------
 
-def build_mips(flat: np.ndarray, layout: MapLayout) -> tuple[np.ndarray, MipLayout]:
-    """Full mip chain [mip.size] of the flat map [layout.size] (2x2 box, child index clamped)."""
+def build_mips(flat: np.ndarray, layout: MapLayout, dtype=np.float64) -> tuple[np.ndarray, MipLayout]:
+    """Full mip chain [mip.size] of the flat map [layout.size] (2x2 box, child index clamped), in
+    `dtype` (float32: the engine's chain bit for bit, the same sums in the same order)."""
     mip = mip_layout(layout)
     c = layout.channels
-    chain = np.zeros(mip.size, np.float64)
+    chain = np.zeros(mip.size, dtype)
     chain[: layout.size] = flat
     for m in range(len(layout.offsets)):
         for lv in range(1, mip.levels[m]):
@@ -30,7 +31,7 @@ def build_mips(flat: np.ndarray, layout: MapLayout) -> tuple[np.ndarray, MipLayo
             y0 = 2 * np.arange(h)
             x1 = np.minimum(x0 + 1, pw - 1)
             y1 = np.minimum(y0 + 1, ph - 1)
-            child = 0.25 * (parent[y0][:, x0] + parent[y0][:, x1] + parent[y1][:, x0] + parent[y1][:, x1])
+            child = dtype(0.25) * (parent[y0][:, x0] + parent[y0][:, x1] + parent[y1][:, x0] + parent[y1][:, x1])
             o = mip.level_offset[m, lv]
             chain[o : o + w * h * c] = child.reshape(-1)
     return chain, mip

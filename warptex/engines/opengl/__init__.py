@@ -53,7 +53,7 @@ def _power_of_two(n: int) -> bool:
 def box_mip_chain(image: np.ndarray) -> list[np.ndarray]:
     """Levels 0.. of the 2x2 box chain of an [h, w, C] image, down to 1 x 1: sizes halve rounding
     down (odd sizes drop their last row / column), a 1-wide axis is kept (kernels/sampling's
-    build_mip_level, what the scatter transposes)."""
+    kernels/sampling.build_mip_levels, what the scatter transposes)."""
     levels = [np.asarray(image, np.float32)]
     while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
         a = levels[-1].astype(np.float64)
