@@ -149,6 +149,11 @@ def _add_optimize(sub):
                         "see it to this power at the start, falling to 0 halfway (default 0: off; 2 measured). "
                         "With 12 views of 128^2 and a 256^2 map, 2 gained 0.27-2.9 dB on corrupted targets (Suzanne the most) "
                         "and moved clean ones by -1.7 to +0.6 dB at 89-101 dB (README, Rates)")
+    p.add_argument("--colour-init", default=None, choices=("identity", "overlap"),
+                   help="where the per-view colour maps start: identity (the default), or overlap: each view's "
+                        "per-channel gain to the other views' colours where they see the same texels, from the "
+                        "targets alone, so views with an exposure or colour cast do not pull the texture before "
+                        "the maps are first fitted (opt-in; README, Per-view colour casts)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "

@@ -165,6 +165,11 @@ class ViewColourTransforms:
         self.current = median_gauge(fitted)
         self.transforms.assign(self.current.reshape(-1).astype(np.float32))
 
+    def start_from(self, transforms: np.ndarray) -> None:
+        """Set every view's map ([V,3,4], e.g. colour_overlap.overlap_maps) before the first refit."""
+        self.current = np.asarray(transforms, np.float64).reshape(self.V, 3, 4).copy()
+        self.transforms.assign(self.current.reshape(-1).astype(np.float32))
+
     def numpy(self) -> np.ndarray:
         """[V,3,4] float32 per-view [A | c]."""
         return self.current.astype(np.float32).copy()

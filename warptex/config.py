@@ -246,6 +246,11 @@ class OptimizeConfig:
     at 37.63 dB on Spot (tint 0.021); at 5%, 69.22 (tint 0.001), and on the standard corruption
     Spot's exposure casts cost 0.69 dB instead of 3.79; Suzanne's white balance casts lost 2.3
     dB there (quick size, CPU; README "Per-view colour casts", docs/results/session14/)."""
+    colour_init: str = "identity"
+    """Where the per-view colour maps start: "identity", or "overlap" (opt-in): from the targets
+    alone, each view's per-channel gain to the views' median colour in the texture cells several
+    views see (warptex/colour_overlap.py), so a cast view does not pull the texture toward its
+    cast before the maps are first fitted (README "Per-view colour casts", session 21)."""
     colour_every: int = 10
     """Refit the colour maps every this many steps."""
     colour_shrinkage: float = 1e-6
@@ -377,6 +382,8 @@ class OptimizeConfig:
             raise WarptexError(f"grid_coarse_blur must be >= 0, got {self.grid_coarse_blur}")
         if len(self.phase_split) != 3 or min(self.phase_split) < 0 or sum(self.phase_split) <= 0:
             raise WarptexError(f"phase_split must be three non-negative fractions, got {self.phase_split}")
+        if self.colour_init not in ("identity", "overlap"):
+            raise WarptexError(f"colour_init must be 'identity' or 'overlap', got {self.colour_init!r}")
         if not self.texture_gradient_blur >= 0:
             raise WarptexError(f"texture_gradient_blur must be >= 0 texels (0: off), got {self.texture_gradient_blur}")
         if not 0.0 < self.texture_gradient_blur_until <= 1.0:

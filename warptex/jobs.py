@@ -322,7 +322,8 @@ def optimize_job(args) -> int:
                                       reframe_silhouettes=getattr(args, "reframe", None),
                                       inlier_ceiling=getattr(args, "inlier_ceiling", None),
                                       texture_gradient_blur=getattr(args, "gradient_blur", None),
-                                      texture_step_agreement=getattr(args, "step_agreement", None)).items()
+                                      texture_step_agreement=getattr(args, "step_agreement", None),
+                                      colour_init=getattr(args, "colour_init", None)).items()
                  if v is not None}
     if getattr(args, "inlier_quantile", None) is not None:
         overrides.update(inlier_quantiles(args.inlier_quantile))

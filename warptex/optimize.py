@@ -22,6 +22,7 @@ from .errors import WarptexError
 from .estimator import FiniteDifferenceEstimator, PixelLoss
 from .adam import Adam
 from .colour import ViewColourTransforms
+from .colour_overlap import cells_for, overlap_maps
 from .cameras import Cameras
 from .deformation import DeformationGrids
 from .matte import moved_mattes, outline_erosions, shared_erosion
@@ -215,6 +216,16 @@ class _ViewBatch:
             self.grids.colour = ViewColourTransforms(V, H * W, device, config.colour_shrinkage,
                                                      config.colour_offset, config.colour_cross_shrinkage,
                                                      config.colour_min_cross_gain)
+            if config.colour_init == "overlap":
+                # The maps start from the views' overlap (colour_overlap.py), on the host: at 36 x
+                # 1024^2 that reads back ~1.2 GB (uv, material, coverage, mask, target); opt-in.
+                def host(a, *shape):
+                    return np.asarray(a.numpy() if hasattr(a, "numpy") else a).reshape(V, H * W, *shape)
+
+                material = host(uvm.material)
+                valid = (host(self.coverage) > 0.5) & (host(self.grids.mask) > 0.5)
+                self.grids.colour.start_from(overlap_maps(host(uvm.uv, 2), material, valid, host(self.grids.target, 3),
+                                                          int(material.max()) + 1, cells_for(H, W)))
         self.image = None
 
     def _outline_mattes(self, device) -> None:

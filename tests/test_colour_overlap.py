@@ -1,0 +1,118 @@
+"""The colour maps' start from the views' overlap (warptex/colour_overlap.py): gains recovered
+from targets alone, despite hallucinated boxes and views that see different parts of a textured
+surface; views that share nothing keep the identity; the optimizer starts from them."""
+import numpy as np
+
+from warptex.colour_overlap import cell_colours, cells_for, overlap_gains, overlap_maps
+from warptex.config import OptimizeConfig, preset
+from warptex.optimize import optimize
+
+CELLS = 8
+
+
+def _surface(u, v):
+    """A textured albedo over the uv square: each view's mean colour depends on where it looks."""
+    return np.stack([0.2 + 0.6 * u, 0.1 + 0.5 * v * v, 0.6 - 0.4 * u * v], -1)
+
+
+def _views(rng, gains, pixels=4000, box=True):
+    """Per view, pixels over a window of 6 x 6 of the 8 x 8 cells of the uv square (views overlap
+    but see different parts), their target the surface times the view's gains, and where `box` a
+    compact region of them (1.5 x 1.5 cells) a saturated colour, as a hallucinated box is."""
+    V = len(gains)
+    uv = np.empty((V, pixels, 2))
+    target = np.empty((V, pixels, 3))
+    for k in range(V):
+        lo = rng.integers(0, 3, 2) / CELLS
+        uv[k] = lo + rng.uniform(0, 6 / CELLS, (pixels, 2))
+        target[k] = _surface(uv[k, :, 0], uv[k, :, 1]) * np.asarray(gains[k])
+        if box:
+            corner = lo + rng.uniform(0, 4.5 / CELLS, 2)
+            inside = ((uv[k] >= corner) & (uv[k] < corner + 1.5 / CELLS)).all(-1)
+            target[k, inside] = rng.uniform(0, 1, 3)
+    material = np.zeros((V, pixels), np.int32)
+    valid = np.ones((V, pixels), bool)
+    return uv, material, valid, target
+
+
+def test_gains_recovered_despite_boxes_and_content(rng):
+    gains = np.ones((12, 3))  # a third of the views cast, as the bench's colour suite does
+    gains[1] = 2.0 ** 0.8  # exposure up
+    gains[4] = (0.8, 1.0, 1.2)  # white balance
+    gains[7] = 2.0 ** -0.6
+    gains[10] = 2.0 ** -1.0
+    uv, material, valid, target = _views(rng, gains)
+    est = overlap_gains(cell_colours(uv, material, valid, target, CELLS, 1))
+    np.testing.assert_allclose(est * gains, 1.0, atol=0.03)  # the gain brings each view to the consensus
+    maps = overlap_maps(uv, material, valid, target, 1, CELLS)
+    assert maps.shape == (12, 3, 4)
+    np.testing.assert_allclose(maps[:, :, :3] - np.eye(3) * (1.0 / gains)[:, None, :], 0.0, atol=0.03)
+    assert np.all(maps[:, :, 3] == 0.0) and np.all(maps[:, [0, 0, 1, 1, 2, 2], [1, 2, 0, 2, 0, 1]] == 0.0)
+
+
+def test_mean_colour_would_have_been_wrong(rng):
+    """What the median over shared cells is for: the views' own mean colours differ by what
+    part of the surface they see, here by more than the casts' tolerance."""
+    gains = np.ones((6, 3))
+    uv, material, valid, target = _views(rng, gains, box=False)
+    means = target.mean(1)
+    assert np.abs(means / np.median(means, 0) - 1).max() > 0.05
+    np.testing.assert_allclose(overlap_gains(cell_colours(uv, material, valid, target, CELLS, 1)), 1.0, atol=0.01)
+
+
+def test_cells_follow_the_views_pixels():
+    assert [cells_for(h, w) for h, w in ((64, 64), (128, 128), (100, 300), (1024, 1024), (4, 4))] == [64, 128, 128, 512, 8]
+
+
+def test_views_that_share_nothing_keep_the_identity(rng):
+    V, P = 3, 500
+    uv = np.stack([np.column_stack([rng.uniform(k / 3, (k + 1) / 3 - 0.01, P), rng.uniform(0, 1, P)]) for k in range(V)])
+    target = rng.uniform(0.1, 0.9, (V, P, 3)) * np.array([1.0, 2.0, 0.5])[:, None, None]
+    maps = overlap_maps(uv, np.zeros((V, P), np.int32), np.ones((V, P), bool), target, 1, CELLS)
+    np.testing.assert_array_equal(maps, np.repeat(np.eye(3, 4)[None], V, 0))
+
+
+def test_materials_and_background_keep_apart(rng):
+    """Two materials with the same uv square are different cells; background pixels count nowhere."""
+    uv = np.tile(rng.uniform(0, 1, (1, 2000, 2)), (2, 1, 1))
+    material = np.tile(rng.integers(-1, 2, (1, 2000)).astype(np.int32), (2, 1))
+    target = np.where((material == 1)[..., None], 0.8, 0.2) * np.ones(3)
+    colours = cell_colours(uv, material, np.ones((2, 2000), bool), target, CELLS, 2)
+    seen = np.isfinite(colours[..., 0])
+    assert np.allclose(colours[:, : CELLS * CELLS][seen[:, : CELLS * CELLS]], 0.2)
+    assert np.allclose(colours[:, CELLS * CELLS:][seen[:, CELLS * CELLS:]], 0.8)
+
+
+def test_optimizer_starts_from_the_overlap_maps():
+    """Before the first refit (colour_start of the steps; here after the run) the optimizer holds
+    the overlap maps: each cast view's map takes out much of its exposure cast (12 views of 64^2,
+    64 cells a side, measured: 0.52-0.61 of it in log units on view 4, 0.91-0.98 on views 1, 7
+    and 10; the refits fit the rest), the others stay within 3% of the identity (at most 2.4%);
+    `identity` (the default) starts at the identity."""
+    from warptex.bench_quality import _cast_views
+    from warptex.engine import Renderer
+    from warptex.lights import default_light_rig
+    from warptex.procedural import default_scene
+    from warptex.synthetic import make_case
+
+    renderer = Renderer(default_scene(texture_size=64, stand=False), shader="lambert", device="cpu",
+                        lights=default_light_rig("none"))
+    case = make_case(renderer, views=12, resolution=64, heldout=1, seed=0)
+    targets = _cast_views(case.clean_train[..., :3], "exposure")  # views 1, 4, 7 and 10 cast
+    assert OptimizeConfig().colour_init == "identity"
+    for init in ("identity", "overlap"):
+        res = optimize(renderer, case.train, targets, case.masks,
+                       preset("multiphase", steps=2, maps=("base_color",), colour_init=init, colour_start=0.99),
+                       textures=case.start_textures)
+        maps = res.colour_transforms
+        if init == "identity":
+            np.testing.assert_array_equal(maps, np.repeat(np.eye(3, 4, dtype=np.float32)[None], 12, 0))
+            continue
+        for v in range(12):
+            m = case.masks[v] > 0.5
+            cast = np.log(targets[v][m].sum(0) / case.clean_train[v, ..., :3][m].sum(0))  # log gain per channel
+            left = cast + np.log(np.diag(maps[v, :, :3]))  # what the start map leaves of it
+            if v % 3 == 1:
+                assert np.all(np.abs(cast) > 0.3) and np.all(np.abs(left) < 0.6 * np.abs(cast)), (v, cast, left)
+            else:
+                np.testing.assert_allclose(left, 0.0, atol=0.03)

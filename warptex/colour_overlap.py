@@ -1,0 +1,84 @@
+"""A start for the per-view colour maps from the targets alone (`OptimizeConfig.colour_init`
+"overlap"), before the texture holds anything.
+
+Until the maps are first fitted (`colour_start`), a view with an exposure or colour cast pulls
+the texture toward its cast, and its pixels weigh as outliers; the first fits, made while the
+texture is still far off, then start from there. Measured on Suzanne (draw 2 of the standard
+corruption, exposure casts in a third of the views, quick size): maps started at the casts'
+exact inverses end at 45.29 dB, the identity start at 38.80 (docs/results/session21/
+experiments/results.txt items 6 and 9).
+
+The views see the same surface through the uv map: each view's target colours are averaged per
+cell of the texture (material, and a `cells` x `cells` grid of its uv square, as fine as the
+views' pixels go: `cells_for`), and in the cells that at least `min_views` views see, each
+view's colour is compared with the cells' median over the views. Coarse cells mix the shading
+and detail inside them, which views see differently: on Suzanne's clean targets (quick size)
+32 cells gave uncast views gains up to 0.109 off in log units, 128 at most 0.008. A view's gain per channel is the median over its shared cells of log(consensus /
+own colour): a median of ratios, so hallucinated boxes and misregistered edges (a few cells,
+far off) do not pull it, and a view's content does not either (a view's mean colour is mostly
+which part of the object it sees: a start from it cost Spot 6 dB, item 8). The maps are
+diagonal (exposure, white balance); a hue cast gets its cross terms from the refits.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .colour import _IDENTITY, median_gauge
+
+
+def cells_for(height: int, width: int) -> int:
+    """Cells per side of the uv square: the power of two nearest below the views' side (about a
+    pixel's footprint), between 8 and 512 (the per-view table is V x cells^2 x 3 floats)."""
+    return int(min(512, max(8, 2 ** int(np.floor(np.log2(max(np.sqrt(height * width), 1.0)))))))
+
+
+def cell_colours(uv: np.ndarray, material: np.ndarray, valid: np.ndarray, target: np.ndarray, cells: int,
+                 materials: int, min_pixels: int = 1) -> np.ndarray:
+    """[V, materials*cells^2, 3] mean target colour of each view in each texture cell (NaN where
+    the view has fewer than `min_pixels` valid pixels there). uv [V,P,2] (wrapped into [0, 1)),
+    material [V,P] (-1: background), valid [V,P] bool, target [V,P,3]."""
+    V = uv.shape[0]
+    n_cells = max(materials, 1) * cells * cells
+    frac = np.mod(uv, 1.0)
+    ix = np.clip((frac[..., 0] * cells).astype(np.int64), 0, cells - 1)
+    iy = np.clip((frac[..., 1] * cells).astype(np.int64), 0, cells - 1)
+    index = (np.maximum(material, 0).astype(np.int64) * cells + iy) * cells + ix
+    out = np.full((V, n_cells, 3), np.nan)
+    for v in range(V):
+        ok = valid[v] & (material[v] >= 0)
+        c = index[v][ok]
+        count = np.bincount(c, minlength=n_cells)
+        seen = count >= min_pixels
+        for k in range(3):
+            sums = np.bincount(c, np.asarray(target[v][ok, k], np.float64), minlength=n_cells)
+            out[v, seen, k] = sums[seen] / count[seen]
+    return out
+
+
+def overlap_gains(colours: np.ndarray, min_views: int = 3, min_cells: int = 8, floor: float = 1e-4) -> np.ndarray:
+    """[V,3] per-view, per-channel gains that bring each view's cell colours to the cells' median
+    over the views (the median log ratio over the view's shared cells); 1 for a view with fewer
+    than `min_cells` shared cells. Colours below `floor` (black, clipped) are left out."""
+    V = colours.shape[0]
+    seen = np.isfinite(colours).all(-1)
+    shared = seen.sum(0) >= min_views
+    gains = np.ones((V, 3))
+    if not shared.any():
+        return gains
+    consensus = np.nanmedian(np.where(seen[..., None], colours, np.nan)[:, shared], 0)  # [S,3]
+    for v in range(V):
+        own = colours[v, shared]
+        ok = seen[v, shared] & (own > floor).all(-1) & (consensus > floor).all(-1)
+        if ok.sum() < min_cells:
+            continue
+        gains[v] = np.exp(np.median(np.log(consensus[ok]) - np.log(own[ok]), 0))
+    return gains
+
+
+def overlap_maps(uv, material, valid, target, materials: int, cells: int) -> np.ndarray:
+    """[V,3,4] diagonal per-view maps [diag(gains) | 0] from the views' overlap, with the views'
+    median map factored out (colour.median_gauge), as ViewColourTransforms holds them."""
+    gains = overlap_gains(cell_colours(uv, material, valid, target, cells, materials))
+    maps = np.repeat(_IDENTITY[None], len(gains), 0)
+    maps[:, np.arange(3), np.arange(3)] = gains
+    return median_gauge(maps)
