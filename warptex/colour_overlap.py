@@ -13,10 +13,11 @@ cell of the texture (material, and a `cells` x `cells` grid of its uv square, as
 views' pixels go: `cells_for`), and in the cells that at least `min_views` views see, each
 view's colour is compared with the cells' median over the views. Coarse cells mix the shading
 and detail inside them, which views see differently: on Suzanne's clean targets (quick size)
-32 cells gave uncast views gains up to 0.109 off in log units, 128 at most 0.008. A view's gain per channel is the median over its shared cells of log(consensus /
-own colour): a median of ratios, so hallucinated boxes and misregistered edges (a few cells,
+32 cells a side gave uncast views gains up to 0.109 off in log units, 128 at most 0.008. A
+view's gain per channel is the median over its shared cells of log(consensus / own colour): a
+median of ratios, so hallucinated boxes and misregistered edges (a few cells,
 far off) do not pull it, and a view's content does not either (a view's mean colour is mostly
-which part of the object it sees: a start from it cost Spot 6 dB, item 8). The maps are
+which part of the object it sees: a start from it cost Spot 6 dB, results.txt item 8). The maps are
 diagonal (exposure, white balance); a hue cast gets its cross terms from the refits.
 """
 from __future__ import annotations
