@@ -1,6 +1,13 @@
 """One profiled fresh run of the speed suite's paper workload: the grid kernels' CUDA activity
 time and the train PSNR (for the register budget of grid_row_normal_equations, env GRID_LB).
-usage: python grid_lb.py cuda:0"""
+usage: python grid_lb.py cuda:0
+
+The register budget is read by an experiment-only edit of kernels/deformation.py (not in main):
+    import os as _os
+    _LB = tuple(int(x) for x in _os.environ["GRID_LB"].split(",")) if _os.environ.get("GRID_LB") else None
+    @wp.kernel(enable_backward=False, **({"launch_bounds": _LB} if _LB else {}))
+    def grid_row_normal_equations(...
+with WARP_CACHE_PATH set per budget, so that a cached module of another budget is not reused."""
 import json, sys
 from dataclasses import replace
 from warptex import bench
