@@ -37,6 +37,8 @@ quick size's host-bound steps (455 -> 511, 466 -> 541 steps/s), two did not meas
 507, 497 -> 480): two keeps the paper's workload where it was with 14 mip launches a step
 instead of 22."""
 
+assert MIP_LEVELS_PER_LAUNCH in (1, 2)  # build_mip_levels has a sum for the first two levels only
+
 MIP_GROUP_SOURCE_TEXELS = 512 * 512
 """Levels are made several a launch only from a source level of at most this many texels: on a
 larger one the extra pass costs more GPU time than the launch it saves."""
@@ -76,10 +78,10 @@ def _box2(ts: TextureSet, m: int, lv: int, x: int, y: int, c: int) -> float:
 
 @wp.kernel(enable_backward=False)
 def build_mip_levels(ts: TextureSet, first: int):
-    """Levels first .. first + count - 1 (count <= MIP_LEVELS_PER_LAUNCH) of every material from the stored level
-    first - 1, each texel by the same sums in the same order as a launch per level would take
-    them (the 0.25 scalings are exact, so the chain is the level-by-level one bit for bit:
-    tests/test_sampling.py against the float32 reference).
+    """Levels first .. first + count - 1 (count <= MIP_LEVELS_PER_LAUNCH) of every material from
+    the stored level first - 1, each texel by the same sums in the same order as a launch per
+    level would take them (the 0.25 scalings are exact, so the chain is the level-by-level one bit
+    for bit: tests/test_sampling.py against the float32 reference).
 
     Launch dim = (M, count, max over materials of the texels of level `first`)."""
     m, k, i = wp.tid()

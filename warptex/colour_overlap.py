@@ -43,17 +43,17 @@ def cell_colours(uv: np.ndarray, material: np.ndarray, valid: np.ndarray, target
     frac = np.mod(uv, 1.0)
     ix = np.clip((frac[..., 0] * cells).astype(np.int64), 0, cells - 1)
     iy = np.clip((frac[..., 1] * cells).astype(np.int64), 0, cells - 1)
-    index = (np.maximum(material, 0).astype(np.int64) * cells + iy) * cells + ix
-    out = np.full((V, n_cells, 3), np.nan)
-    for v in range(V):
-        ok = valid[v] & (material[v] >= 0)
-        c = index[v][ok]
-        count = np.bincount(c, minlength=n_cells)
-        seen = count >= min_pixels
-        for k in range(3):
-            sums = np.bincount(c, np.asarray(target[v][ok, k], np.float64), minlength=n_cells)
-            out[v, seen, k] = sums[seen] / count[seen]
-    return out
+    # One table for all views: cell c of view v is entry v * n_cells + c.
+    index = ((np.maximum(material, 0).astype(np.int64) * cells + iy) * cells + ix) + np.arange(V)[:, None] * n_cells
+    ok = valid & (material >= 0)
+    c = index[ok]
+    count = np.bincount(c, minlength=V * n_cells)
+    sums = np.stack([np.bincount(c, np.asarray(target[..., k][ok], np.float64), minlength=V * n_cells)
+                     for k in range(3)], -1)
+    out = np.full((V * n_cells, 3), np.nan)
+    seen = count >= min_pixels
+    out[seen] = sums[seen] / count[seen, None]
+    return out.reshape(V, n_cells, 3)
 
 
 def overlap_gains(colours: np.ndarray, min_views: int = 3, min_cells: int = 8, floor: float = 1e-4) -> np.ndarray:
@@ -67,12 +67,12 @@ def overlap_gains(colours: np.ndarray, min_views: int = 3, min_cells: int = 8, f
     if not shared.any():
         return gains
     consensus = np.nanmedian(np.where(seen[..., None], colours, np.nan)[:, shared], 0)  # [S,3]
-    for v in range(V):
-        own = colours[v, shared]
-        ok = seen[v, shared] & (own > floor).all(-1) & (consensus > floor).all(-1)
-        if ok.sum() < min_cells:
-            continue
-        gains[v] = np.exp(np.median(np.log(consensus[ok]) - np.log(own[ok]), 0))
+    own = colours[:, shared]  # [V,S,3]
+    ok = seen[:, shared] & (own > floor).all(-1) & (consensus > floor).all(-1)[None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(ok[..., None], np.log(consensus)[None] - np.log(own), np.nan)
+    enough = ok.sum(1) >= min_cells
+    gains[enough] = np.exp(np.nanmedian(ratio[enough], 1))
     return gains
 
 

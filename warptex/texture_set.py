@@ -63,6 +63,7 @@ class TextureSetBuffer:
         self.levels = tables.levels
         self.max_levels = tables.max_levels
         self._level_texels = tables.level_texels
+        self._mip_launches = self._plan_mip_launches()  # the layout is fixed: planned once, not per render
 
         ts = TextureSet()
         ts.texels = self.texels
@@ -91,9 +92,7 @@ class TextureSetBuffer:
         wp.copy(self.texels, src, dest_offset=0, src_offset=0, count=size)
         self.build_mips()
 
-    def mip_launches(self) -> list[tuple[int, int]]:
-        """(first level, level count) of each build_mip_levels launch: one level a launch from a
-        source level larger than MIP_GROUP_SOURCE_TEXELS, then up to MIP_LEVELS_PER_LAUNCH."""
+    def _plan_mip_launches(self) -> list[tuple[int, int]]:
         launches, first = [], 1
         while first < self.max_levels:
             count = 1
@@ -103,11 +102,16 @@ class TextureSetBuffer:
             first += count
         return launches
 
+    def mip_launches(self) -> list[tuple[int, int]]:
+        """(first level, level count) of each build_mip_levels launch: one level a launch from a
+        source level larger than MIP_GROUP_SOURCE_TEXELS, then up to MIP_LEVELS_PER_LAUNCH."""
+        return list(self._mip_launches)
+
     def build_mips(self) -> None:
         """Rebuild levels 1.. from level 0, all materials at once, the small levels several a
         launch (build_mip_levels; the chain of one launch per level bit for bit)."""
         m_count = max(len(self.layout.offsets), 1)
-        for first, count in self.mip_launches():
+        for first, count in self._mip_launches:
             wp.launch(
                 build_mip_levels,
                 dim=(m_count, count, self._level_texels[first]),
