@@ -292,3 +292,36 @@ def test_fused_gauss_newton_step_matches_reference(g, gain, device, rng):
     got = dg.offsets_numpy()
     np.testing.assert_allclose(got, exp, rtol=1e-4, atol=1e-5)
     assert np.abs(got - grids).max() > 1e-3  # the step moved something
+
+
+def test_prior_pulls_the_refit_toward_where_the_maps_started():
+    """colour_prior: a second ridge toward the maps' start (the overlap start). With no prior the
+    fit is the old one bit for bit; a strong one keeps the start; in between, between the two."""
+    rng = np.random.default_rng(5)
+    render = rng.uniform(0.05, 0.6, (2, 400, 3))
+    targets = render / 1.3  # both views 1.3x darker than the render: the data say gain 1.3
+    moments = RC.colour_moments(targets.reshape(-1, 3), np.concatenate([render, np.ones((2, 400, 1))], -1).reshape(-1, 4),
+                                np.ones(800), np.zeros(800), np.full(2, 50.0), 0, 2)
+    centre = np.repeat(np.eye(3, 4)[None], 2, 0) * np.array([1.1, 1.0])[:, None, None]
+    np.testing.assert_array_equal(solve_transforms(moments, 1e-6, False, 1e-5, 0.0, centre),
+                                  solve_transforms(moments, 1e-6, False, 1e-5))
+    free = solve_transforms(moments, 1e-6, False, 1e-5)[:, np.arange(3), np.arange(3)]
+    np.testing.assert_allclose(free, 1.3, atol=1e-3)
+    held = solve_transforms(moments, 1e-6, False, 1e-5, 1e3, centre)
+    np.testing.assert_allclose(held, centre, atol=1e-3)
+    mid = solve_transforms(moments, 1e-6, False, 1e-5, 0.05, centre)[:, np.arange(3), np.arange(3)]
+    assert np.all((mid > np.array([[1.1], [1.0]]) + 0.01) & (mid < 1.3 - 0.01)), mid
+    maps = ViewColourTransforms(2, 400, "cpu")
+    maps.start_from(centre)
+    np.testing.assert_array_equal(maps.centre, centre)
+
+
+def test_colour_prior_schedule():
+    """Full strength at the first refit, 0 from colour_prior_end on, and never from the identity."""
+    from warptex.config import OptimizeConfig
+    from warptex.optimize import _colour_prior
+    c = OptimizeConfig(colour_init="overlap", colour_prior=0.05, colour_start=0.05, colour_prior_end=0.5, steps=400)
+    assert _colour_prior(c, 20) == pytest.approx(0.05)
+    assert _colour_prior(c, 110) == pytest.approx(0.025)
+    assert _colour_prior(c, 200) == 0.0 and _colour_prior(c, 399) == 0.0
+    assert _colour_prior(OptimizeConfig(colour_prior=0.05), 20) == 0.0

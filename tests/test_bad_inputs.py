@@ -290,6 +290,9 @@ ROWS = {
     "bench quality suite --engine opengl": _option_row(
         lambda w: ["bench", "--suite", "clean", "--engine", "opengl", "--device", "cpu", "--out", str(w / "r.json")],
         ["--engine opengl"], "run on the Warp engine only"),
+    "bench --colour-init outside the quality suites": _option_row(
+        lambda w: ["bench", "--suite", "table1", "--colour-init", "overlap", "--device", "cpu", "--out", str(w / "r.json")],
+        ["--colour-init"], "for the quality suites"),
     # output folders
     "cameras inside OUT": _input_inside_out,
     "asset inside OUT": _asset_inside_out,

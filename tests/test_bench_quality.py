@@ -68,19 +68,40 @@ def test_mattes_rows(case):
     finite(rows)
 
 
-def test_views_override_reaches_the_case(tmp_path, monkeypatch):
+def _record_suite_calls(monkeypatch) -> dict:
+    """Replace the suites by one that records the size and overrides quality_main hands it."""
     seen = {}
 
     def fake_suite(name, size, device, asset=None, overrides=None, **kwargs):
-        seen["size"] = size
+        seen.update(size=size, overrides=overrides)
         return [{"asset": "default", "method": "m", "train_psnr_masked": 1.0, "heldout_psnr_masked": 1.0}]
 
     monkeypatch.setattr(bq, "run_quality_suite", fake_suite)
+    return seen
+
+
+def test_views_override_reaches_the_case(tmp_path, monkeypatch):
+    seen = _record_suite_calls(monkeypatch)
     out = tmp_path / "r.json"
     args = argparse.Namespace(suite="starts", size="quick", views=7, steps=None, assets=None, out=str(out))
     bq.quality_main(args, "cpu", "cpu")
     assert seen["size"].views == 7 and seen["size"].resolution == bq.QUALITY_SIZES["quick"].resolution
     assert json.loads(out.read_text())["workload"]["views"] == 7
+
+
+def test_colour_init_override_reaches_every_fit(tmp_path, monkeypatch):
+    """`bench --colour-init overlap`: the quality suites' fits start the colour maps from the
+    overlap (the case's overrides, which every fit applies), and the JSON says so."""
+    seen = _record_suite_calls(monkeypatch)
+    out = tmp_path / "r.json"
+    args = argparse.Namespace(suite="colour", size="quick", views=None, steps=None, assets=None, out=str(out),
+                              colour_init="overlap", draws=1)
+    bq.quality_main(args, "cpu", "cpu")
+    assert seen["overrides"] == {"colour_init": "overlap"}
+    assert json.loads(out.read_text())["colour_init"] == "overlap"
+    args.colour_init, args.steps = None, 5
+    bq.quality_main(args, "cpu", "cpu")
+    assert seen["overrides"] == {"steps": 5}
 
 
 def test_rates_rank_the_mean_over_corruption_draws(case, monkeypatch):

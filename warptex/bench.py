@@ -471,6 +471,8 @@ def bench_main(args) -> None:
             # not silently on the Warp engine: the quality suites build their own Warp renderers
             raise WarptexError(f"--engine {args.engine}: the quality suites ({args.suite}) run on the Warp engine only")
         return quality_main(args, device, _device_name(device))
+    if getattr(args, "colour_init", None):
+        raise WarptexError(f"--colour-init is for the quality suites ({', '.join(QUALITY_SUITES)}), not {args.suite}")
     if args.size not in SIZES:
         raise WarptexError(f"size {args.size!r} is for the quality suites ({', '.join(QUALITY_SUITES)}); "
                          f"choose {', '.join(SIZES)}")

@@ -413,13 +413,16 @@ def quality_main(args, device, device_name) -> None:
     if getattr(args, "views", None):
         size = replace(size, views=args.views)
     out = {"device": device_name, "size": args.size, "workload": size.__dict__, "suites": {}}
+    if getattr(args, "colour_init", None):
+        out["colour_init"] = args.colour_init
     for asset in getattr(args, "assets", None) or [None]:
         for suite in suites:
             t0 = time.perf_counter()
             kwargs = ({"exact": args.size == "quick"} if suite == "clean" else
                       {"draws": getattr(args, "draws", 1) or 1} if suite in ("rates", "colour") else {})
-            steps = {"steps": args.steps} if getattr(args, "steps", None) else None
-            rows = run_quality_suite(suite, size, device, asset, overrides=steps, **kwargs)
+            overrides = {k: v for k, v in (("steps", getattr(args, "steps", None)),
+                                           ("colour_init", getattr(args, "colour_init", None))) if v}
+            rows = run_quality_suite(suite, size, device, asset, overrides=overrides or None, **kwargs)
             out["suites"][f"{suite}:{asset or 'default'}"] = {"rows": rows, "seconds": time.perf_counter() - t0}
             views = f" ({size.views} views)" if size.views != QUALITY_SIZES[args.size].views else ""
             print(f"\n## {suite} — {asset or 'bundled procedural asset'} — {args.size}{views} — {device_name} "

@@ -153,7 +153,8 @@ def _add_optimize(sub):
                    help="where the per-view colour maps start: identity (the default), or overlap: each view's "
                         "per-channel gain to the other views' colours where they see the same texels, from the "
                         "targets alone, so views with an exposure or colour cast do not pull the texture before "
-                        "the maps are first fitted (opt-in; README, Per-view colour casts)")
+                        "the maps are first fitted; the refits are then held near that start for the first half "
+                        "of the run, while the texture is still far off (opt-in; README, Per-view colour casts)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "
@@ -222,6 +223,9 @@ def _add_bench(sub):
                    help="--suite rates|colour: draw the standard corruption this many times (seeds 0, 1, ...) and "
                         "report its rows as the mean over the draws (one draw decides little: on Suzanne the "
                         "defaults end 12 dB apart between draws) (default 1)")
+    p.add_argument("--colour-init", default=None, choices=("identity", "overlap"),
+                   help="quality suites: where the per-view colour maps start in every fit (optimize's "
+                        "--colour-init) (default: the optimizer's, identity)")
     p.add_argument("--out", default="results.json", help="results file (JSON; the tables are printed) (default results.json)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     _add_engine(p)

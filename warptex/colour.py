@@ -55,13 +55,16 @@ def untransform_moments(moments: np.ndarray, transforms: np.ndarray) -> np.ndarr
 
 
 def solve_transforms(moments: np.ndarray, shrinkage: float, offset: bool = True,
-                     cross_shrinkage: float | None = None) -> np.ndarray:
+                     cross_shrinkage: float | None = None, prior: float = 0.0,
+                     centre: np.ndarray | None = None) -> np.ndarray:
     """[V,23] moments -> [V,3,4] per-view affine maps (offset) or linear ones (c = 0), before the
     median gauge.
 
     Minimizes, per output channel r, sum_p w_p (a_r . x_p - I_pr)^2 + N (shrinkage (a_rr - 1)^2 +
     cross_shrinkage sum_{k != r} a_rk^2 + shrinkage c_r^2), N = sum_p w_p (so the pull toward the identity does not
-    depend on the pixel count); cross_shrinkage None = shrinkage (a ridge toward [1 | 0])."""
+    depend on the pixel count); cross_shrinkage None = shrinkage (a ridge toward [1 | 0]).
+    `prior` > 0 adds N prior ||[A | c] - centre||^2 (centre [V,3,4], where the maps started:
+    ViewColourTransforms.start_from), every entry alike."""
     cross = shrinkage if cross_shrinkage is None else cross_shrinkage
     V = moments.shape[0]
     out = np.repeat(_IDENTITY[None], V, 0)
@@ -75,9 +78,12 @@ def solve_transforms(moments: np.ndarray, shrinkage: float, offset: bool = True,
     if offset:  # the offset is not a cross term: pulled toward 0 like a gain toward 1
         pull[:, 3] = shrinkage
     pull = n[:, None, None] * pull[None]  # [V,3,k]
-    systems = xx[:, None, :k, :k] + pull[..., None] * np.eye(k)  # [V,3,k,k]
     rhs = np.swapaxes(xy[:, :k, :3], 1, 2).copy()  # [V,3,k]
     rhs[:, np.arange(3), np.arange(3)] += shrinkage * n[:, None]
+    if prior > 0:  # a second ridge, toward the start: only on this path, so prior 0 is the old fit bit for bit
+        pull = pull + prior * n[:, None, None]
+        rhs += prior * n[:, None, None] * np.asarray(centre, np.float64)[:, :, :k]
+    systems = xx[:, None, :k, :k] + pull[..., None] * np.eye(k)  # [V,3,k,k]
     fitted = n > 0
     try:
         out[fitted, :, :k] = np.linalg.solve(systems[fitted], rhs[fitted][..., None])[..., 0]
@@ -99,13 +105,14 @@ def residual_energy(moments: np.ndarray, transforms: np.ndarray) -> np.ndarray:
 
 
 def select_transforms(moments: np.ndarray, shrinkage: float, cross_shrinkage: float, offset: bool,
-                      min_cross_gain: float) -> np.ndarray:
+                      min_cross_gain: float, prior: float = 0.0, centre: np.ndarray | None = None) -> np.ndarray:
     """Per view, the full map where it leaves at most (1 - min_cross_gain) of the residual energy
-    the diagonal map (gains, plus c with offset) leaves, else the diagonal map."""
-    full = solve_transforms(moments, shrinkage, offset, cross_shrinkage)
+    the diagonal map (gains, plus c with offset) leaves, else the diagonal map; both pulled toward
+    `centre` by `prior` (solve_transforms)."""
+    full = solve_transforms(moments, shrinkage, offset, cross_shrinkage, prior, centre)
     # The same solver with the cross terms pinned at 0 (a pull 1e6 x the pixel weight: below
     # 1e-6 of a gain, and no second code path).
-    diagonal = solve_transforms(moments, shrinkage, offset, 1e6)
+    diagonal = solve_transforms(moments, shrinkage, offset, 1e6, prior, centre)
     keep = residual_energy(moments, full) < (1.0 - min_cross_gain) * residual_energy(moments, diagonal)
     return np.where(keep[:, None, None], full, diagonal)
 
@@ -144,14 +151,16 @@ class ViewColourTransforms:
         self.min_cross_gain = float(min_cross_gain)
         self.offset = bool(offset)  # False: linear maps, c = 0
         self.current = np.repeat(_IDENTITY[None], views, 0)
+        self.centre = self.current.copy()  # where the maps started: what `prior` pulls toward
         self.transforms = wp.array(self.current.reshape(-1).astype(np.float32), dtype=float, device=device)
         self._moments = wp.zeros(views * kernels.MOMENTS, dtype=float, device=device)
         self._scale = wp.zeros(views, dtype=float, device=device)  # log c_v^2 of the robust weights
 
     def refit(self, warped: wp.array, image: wp.array, weight: wp.array, log_variance: wp.array,
-              log_scale: np.ndarray, use_uncertainty: bool) -> None:
+              log_scale: np.ndarray, use_uncertainty: bool, prior: float = 0.0) -> None:
         """Fit each view's whole map onto `image` again: the moments of the currently transformed
-        targets, carried back through the current maps, then the gauge."""
+        targets, carried back through the current maps, then the gauge; `prior` pulls the maps
+        toward where they started (OptimizeConfig.colour_prior)."""
         self._moments.zero_()
         self._scale.assign(np.asarray(log_scale, np.float32))
         threads = threads_per_view(self.pixels_per_view)
@@ -160,7 +169,7 @@ class ViewColourTransforms:
                           self.pixels_per_view, threads], outputs=[self._moments])
         moments = self._moments.numpy().reshape(self.V, kernels.MOMENTS).astype(np.float64)
         fitted = select_transforms(untransform_moments(moments, self.current), self.shrinkage,
-                                   self.cross_shrinkage, self.offset, self.min_cross_gain)
+                                   self.cross_shrinkage, self.offset, self.min_cross_gain, prior, self.centre)
         fitted = np.where(plausible(fitted)[:, None, None], fitted, self.current)
         self.current = median_gauge(fitted)
         self.transforms.assign(self.current.reshape(-1).astype(np.float32))
@@ -168,6 +177,7 @@ class ViewColourTransforms:
     def start_from(self, transforms: np.ndarray) -> None:
         """Set every view's map ([V,3,4], e.g. colour_overlap.overlap_maps) before the first refit."""
         self.current = np.asarray(transforms, np.float64).reshape(self.V, 3, 4).copy()
+        self.centre = self.current.copy()
         self.transforms.assign(self.current.reshape(-1).astype(np.float32))
 
     def numpy(self) -> np.ndarray:

@@ -251,6 +251,17 @@ class OptimizeConfig:
     alone, each view's per-channel gain to the views' median colour in the texture cells several
     views see (warptex/colour_overlap.py), so a cast view does not pull the texture toward its
     cast before the maps are first fitted (README "Per-view colour casts", session 21)."""
+    colour_prior: float = 0.05
+    """With colour_init "overlap": the pull of each view's map toward its start, per unit of pixel
+    weight (as colour_shrinkage), at the first refit, falling linearly to 0 at `colour_prior_end`
+    of the run. While the texture is still far off, a refit takes up part of the texture's
+    remaining error in a view (uncast views' maps 0.07-0.09 off the identity mid-run, session 21);
+    the start from the overlap already holds the casts, so the maps can wait for the texture.
+    Quick size, three draws of the standard corruption, mean train PSNR: Suzanne unshifted 44.22 ->
+    45.86 dB, Spot's exposure casts 30.91 -> 32.59 (docs/results/session22/). Not used from the
+    identity start, where it would hold a cast view at the identity (what colour_start 0.05 avoids)."""
+    colour_prior_end: float = 0.25
+    """Fraction of `steps` at which `colour_prior` has fallen to 0."""
     colour_every: int = 10
     """Refit the colour maps every this many steps."""
     colour_shrinkage: float = 1e-6
@@ -384,6 +395,10 @@ class OptimizeConfig:
             raise WarptexError(f"phase_split must be three non-negative fractions, got {self.phase_split}")
         if self.colour_init not in ("identity", "overlap"):
             raise WarptexError(f"colour_init must be 'identity' or 'overlap', got {self.colour_init!r}")
+        if not self.colour_prior >= 0:
+            raise WarptexError(f"colour_prior must be >= 0 (0: off), got {self.colour_prior}")
+        if not 0.0 < self.colour_prior_end <= 1.0:
+            raise WarptexError(f"colour_prior_end must be in (0, 1], got {self.colour_prior_end}")
         if not self.texture_gradient_blur >= 0:
             raise WarptexError(f"texture_gradient_blur must be >= 0 texels (0: off), got {self.texture_gradient_blur}")
         if not 0.0 < self.texture_gradient_blur_until <= 1.0:

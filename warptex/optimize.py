@@ -444,7 +444,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                                                        config.colour_robust_scale, None, config.colour_robust_quantile,
                                                        config.inlier_ceiling)
                         batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, scale,
-                                                 config.use_uncertainty)
+                                                 config.use_uncertainty, _colour_prior(config, step))
                         batch.grids.mark_dirty()
                 image, batch.image = batch.image, None  # held only by the step, which frees it early
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
@@ -574,6 +574,17 @@ def _probe_channels(batch, names, params, render, device) -> dict:
         own, other = (float(x) for x in leak.numpy())
         out[name] = other <= PROBE_LEAK * own
     return out
+
+
+def _colour_prior(config, step: int) -> float:
+    """The colour maps' pull toward their start at this refit (OptimizeConfig.colour_prior):
+    `colour_prior` at the first refit (colour_start), falling linearly to 0 at colour_prior_end;
+    0 from the identity start."""
+    if config.colour_init != "overlap" or config.colour_prior <= 0:
+        return 0.0
+    first = config.colour_start
+    span = max(config.colour_prior_end - first, 1e-9)
+    return config.colour_prior * max(0.0, 1.0 - (step / config.steps - first) / span)
 
 
 def _grid_level(config, phase: Phase, step: int) -> int:
