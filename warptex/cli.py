@@ -153,7 +153,7 @@ def _add_optimize(sub):
                    help="where the per-view colour maps start: identity (the default), or overlap: each view's "
                         "per-channel gain to the other views' colours where they see the same texels, from the "
                         "targets alone, so views with an exposure or colour cast do not pull the texture before "
-                        "the maps are first fitted; the refits are then held near that start for the first half "
+                        "the maps are first fitted; the refits are then held near that start for the first quarter "
                         "of the run, while the texture is still far off (opt-in; README, Per-view colour casts)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "

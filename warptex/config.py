@@ -257,11 +257,13 @@ class OptimizeConfig:
     of the run. While the texture is still far off, a refit takes up part of the texture's
     remaining error in a view (uncast views' maps 0.07-0.09 off the identity mid-run, session 21);
     the start from the overlap already holds the casts, so the maps can wait for the texture.
-    Quick size, three draws of the standard corruption, mean train PSNR: Suzanne unshifted 44.22 ->
-    45.86 dB, Spot's exposure casts 30.91 -> 32.59 (docs/results/session22/). Not used from the
+    Quick size, three draws of the standard corruption, mean train PSNR against the overlap start
+    without it: Suzanne unshifted 44.22 -> 45.89 dB, Spot's exposure casts 30.91 -> 32.59, hue
+    31.02 -> 31.71 (README "Per-view colour casts", docs/results/session22/). Not used from the
     identity start, where it would hold a cast view at the identity (what colour_start 0.05 avoids)."""
     colour_prior_end: float = 0.25
-    """Fraction of `steps` at which `colour_prior` has fallen to 0."""
+    """Fraction of `steps` at which `colour_prior` has fallen to 0 (chosen on Spot and Suzanne
+    against 0.5 and 1.0; held all run, the maps cannot take a hue cast's cross terms)."""
     colour_every: int = 10
     """Refit the colour maps every this many steps."""
     colour_shrinkage: float = 1e-6
