@@ -311,6 +311,8 @@ def test_prior_pulls_the_refit_toward_where_the_maps_started():
     np.testing.assert_allclose(held, centre, atol=1e-3)
     mid = solve_transforms(moments, 1e-6, False, 1e-5, 0.05, centre)[:, np.arange(3), np.arange(3)]
     assert np.all((mid > np.array([[1.1], [1.0]]) + 0.01) & (mid < 1.3 - 0.01)), mid
+    np.testing.assert_allclose(solve_transforms(moments, 1e-6, False, 1e-5, 1e3), np.repeat(np.eye(3, 4)[None], 2, 0),
+                               atol=1e-3)  # no centre: toward the identity
     maps = ViewColourTransforms(2, 400, "cpu")
     maps.start_from(centre)
     np.testing.assert_array_equal(maps.centre, centre)

@@ -64,7 +64,7 @@ def solve_transforms(moments: np.ndarray, shrinkage: float, offset: bool = True,
     cross_shrinkage sum_{k != r} a_rk^2 + shrinkage c_r^2), N = sum_p w_p (so the pull toward the identity does not
     depend on the pixel count); cross_shrinkage None = shrinkage (a ridge toward [1 | 0]).
     `prior` > 0 adds N prior ||[A | c] - centre||^2 (centre [V,3,4], where the maps started:
-    ViewColourTransforms.start_from), every entry alike."""
+    ViewColourTransforms.start_from; None: the identity), every entry alike."""
     cross = shrinkage if cross_shrinkage is None else cross_shrinkage
     V = moments.shape[0]
     out = np.repeat(_IDENTITY[None], V, 0)
@@ -82,7 +82,8 @@ def solve_transforms(moments: np.ndarray, shrinkage: float, offset: bool = True,
     rhs[:, np.arange(3), np.arange(3)] += shrinkage * n[:, None]
     if prior > 0:  # a second ridge, toward the start: only on this path, so prior 0 is the old fit bit for bit
         pull = pull + prior * n[:, None, None]
-        rhs += prior * n[:, None, None] * np.asarray(centre, np.float64)[:, :, :k]
+        centre = np.broadcast_to(_IDENTITY, (V, 3, 4)) if centre is None else np.asarray(centre, np.float64)
+        rhs += prior * n[:, None, None] * centre[:, :, :k]
     systems = xx[:, None, :k, :k] + pull[..., None] * np.eye(k)  # [V,3,k,k]
     fitted = n > 0
     try:
