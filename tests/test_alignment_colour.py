@@ -326,4 +326,4 @@ def test_colour_prior_schedule():
     assert _colour_prior(c, 20) == pytest.approx(0.05)
     assert _colour_prior(c, 110) == pytest.approx(0.025)
     assert _colour_prior(c, 200) == 0.0 and _colour_prior(c, 399) == 0.0
-    assert _colour_prior(OptimizeConfig(colour_prior=0.05), 20) == 0.0
+    assert _colour_prior(OptimizeConfig(colour_init="identity", colour_prior=0.05), 20) == 0.0

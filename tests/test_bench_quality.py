@@ -90,15 +90,16 @@ def test_views_override_reaches_the_case(tmp_path, monkeypatch):
 
 
 def test_colour_init_override_reaches_every_fit(tmp_path, monkeypatch):
-    """`bench --colour-init overlap`: the quality suites' fits start the colour maps from the
-    overlap (the case's overrides, which every fit applies), and the JSON says so."""
+    """`bench --colour-init identity`: the quality suites' fits start the colour maps at the
+    identity instead of the default overlap (the case's overrides, which every fit applies), and
+    the JSON says so."""
     seen = _record_suite_calls(monkeypatch)
     out = tmp_path / "r.json"
     args = argparse.Namespace(suite="colour", size="quick", views=None, steps=None, assets=None, out=str(out),
-                              colour_init="overlap", draws=1)
+                              colour_init="identity", draws=1)
     bq.quality_main(args, "cpu", "cpu")
-    assert seen["overrides"] == {"colour_init": "overlap"}
-    assert json.loads(out.read_text())["colour_init"] == "overlap"
+    assert seen["overrides"] == {"colour_init": "identity"}
+    assert json.loads(out.read_text())["colour_init"] == "identity"
     args.colour_init, args.steps = None, 5
     bq.quality_main(args, "cpu", "cpu")
     assert seen["overrides"] == {"steps": 5}

@@ -3,7 +3,9 @@ from targets alone, despite hallucinated boxes and views that see different part
 surface; views that share nothing keep the identity; the optimizer starts from them."""
 import numpy as np
 
-from warptex.colour_overlap import cell_colours, cells_for, overlap_gains, overlap_maps
+from warptex import colour_overlap
+from warptex.colour_overlap import (cell_colours, cells_for, nanmedian, overlap_gains, overlap_maps,
+                                     sample_stride, sampled_views)
 from warptex.config import OptimizeConfig, preset
 from warptex.optimize import optimize
 
@@ -88,7 +90,7 @@ def test_optimizer_starts_from_the_overlap_maps():
     the overlap maps: each cast view's map takes out much of its exposure cast (12 views of 64^2,
     64 cells a side, measured: 0.52-0.61 of it in log units on view 4, 0.91-0.98 on views 1, 7
     and 10; the refits fit the rest), the others stay within 3% of the identity (at most 2.4%);
-    `identity` (the default) starts at the identity."""
+    `identity` (the default until session 23) starts at the identity."""
     from warptex.bench_quality import _cast_views
     from warptex.engine import Renderer
     from warptex.lights import default_light_rig
@@ -99,7 +101,7 @@ def test_optimizer_starts_from_the_overlap_maps():
                         lights=default_light_rig("none"))
     case = make_case(renderer, views=12, resolution=64, heldout=1, seed=0)
     targets = _cast_views(case.clean_train[..., :3], "exposure")  # views 1, 4, 7 and 10 cast
-    assert OptimizeConfig().colour_init == "identity"
+    assert OptimizeConfig().colour_init == "overlap"
     for init in ("identity", "overlap"):
         res = optimize(renderer, case.train, targets, case.masks,
                        preset("multiphase", steps=2, maps=("base_color",), colour_init=init, colour_start=0.99),
@@ -116,3 +118,69 @@ def test_optimizer_starts_from_the_overlap_maps():
                 assert np.all(np.abs(cast) > 0.3) and np.all(np.abs(left) < 0.6 * np.abs(cast)), (v, cast, left)
             else:
                 np.testing.assert_allclose(left, 0.0, atol=0.03)
+
+
+def test_nanmedian_is_numpys():
+    """The one-sort median gives np.nanmedian's values: odd and even counts of finite values,
+    slices with one value and with none (NaN), along either axis."""
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(9, 40, 3))
+    x[rng.random(x.shape) < 0.4] = np.nan
+    x[:, 5] = np.nan  # no finite value
+    x[1:, 6] = np.nan  # one
+    for axis in (0, 1):
+        with np.errstate(all="ignore"):
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                want = np.nanmedian(x, axis)
+        np.testing.assert_array_equal(nanmedian(x, axis), want)
+
+
+def test_sampled_views_are_every_stride_th_pixel():
+    """Up to 128 pixels a side the start reads every pixel; above, a stride brings the side to at
+    most 128. The samples of a Warp array (copied strided on its device) are numpy's slice."""
+    import warp as wp
+
+    assert [sample_stride(s, s) for s in (64, 128, 129, 512, 1024)] == [1, 1, 2, 4, 8]
+    assert sample_stride(1024, 512) == 6  # sqrt(H W) = 724
+    V, H, W = 2, 7, 9
+    rng = np.random.default_rng(0)
+    uv = rng.random((V * H * W, 2)).astype(np.float32)
+    rgb = rng.random((V * H * W, 3)).astype(np.float32)
+    mat = rng.integers(-1, 3, V * H * W).astype(np.int32)
+    for stride in (1, 2, 3):
+        for host, dtype, shape in ((uv, wp.vec2, (2,)), (rgb, wp.vec3, (3,)), (mat, wp.int32, ())):
+            want = host.reshape(V, H, W, *shape)[:, ::stride, ::stride].reshape(V, -1, *shape)
+            np.testing.assert_array_equal(sampled_views(wp.array(host, dtype=dtype, device="cpu"), V, H, W, stride,
+                                                        *shape), want)
+            np.testing.assert_array_equal(sampled_views(host, V, H, W, stride, *shape), want)
+
+
+def test_optimizer_strided_start_takes_out_the_casts(monkeypatch):
+    """The same exposure casts as above with the views sampled every second pixel (64^2 views,
+    the sample side lowered to 32): the cast views' start maps still take out much of their
+    casts, the others stay near the identity."""
+    from warptex.bench_quality import _cast_views
+    from warptex.engine import Renderer
+    from warptex.lights import default_light_rig
+    from warptex.procedural import default_scene
+    from warptex.synthetic import make_case
+
+    monkeypatch.setattr(colour_overlap, "SAMPLE_SIDE", 32)
+    renderer = Renderer(default_scene(texture_size=64, stand=False), shader="lambert", device="cpu",
+                        lights=default_light_rig("none"))
+    case = make_case(renderer, views=12, resolution=64, heldout=1, seed=0)
+    targets = _cast_views(case.clean_train[..., :3], "exposure")
+    res = optimize(renderer, case.train, targets, case.masks,
+                   preset("multiphase", steps=2, maps=("base_color",), colour_init="overlap", colour_start=0.99),
+                   textures=case.start_textures)
+    for v in range(12):
+        m = case.masks[v] > 0.5
+        cast = np.log(targets[v][m].sum(0) / case.clean_train[v, ..., :3][m].sum(0))
+        left = cast + np.log(np.diag(res.colour_transforms[v, :, :3]))
+        if v % 3 == 1:
+            assert np.all(np.abs(left) < 0.6 * np.abs(cast)), (v, cast, left)
+        else:
+            np.testing.assert_allclose(left, 0.0, atol=0.05)

@@ -150,11 +150,11 @@ def _add_optimize(sub):
                         "With 12 views of 128^2 and a 256^2 map, 2 gained 0.27-2.9 dB on corrupted targets (Suzanne the most) "
                         "and moved clean ones by -1.7 to +0.6 dB at 89-101 dB (README, Rates)")
     p.add_argument("--colour-init", default=None, choices=("identity", "overlap"),
-                   help="where the per-view colour maps start: identity (the default), or overlap: each view's "
-                        "per-channel gain to the other views' colours where they see the same texels, from the "
-                        "targets alone, so views with an exposure or colour cast do not pull the texture before "
-                        "the maps are first fitted; the refits are then held near that start for the first quarter "
-                        "of the run, while the texture is still far off (opt-in; README, Per-view colour casts)")
+                   help="where the per-view colour maps start: overlap (the default): each view's per-channel gain to the "
+                        "other views' colours where they see the same texels, from the targets alone, so views with an "
+                        "exposure or colour cast do not pull the texture before the maps are first fitted; the refits "
+                        "are then held near that start for the first quarter of the run, while the texture is still "
+                        "far off; or identity (the default until session 23) (README, Per-view colour casts)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "
@@ -225,7 +225,7 @@ def _add_bench(sub):
                         "defaults end 12 dB apart between draws) (default 1)")
     p.add_argument("--colour-init", default=None, choices=("identity", "overlap"),
                    help="quality suites: where the per-view colour maps start in every fit (optimize's "
-                        "--colour-init) (default: the optimizer's, identity)")
+                        "--colour-init) (default: the optimizer's, overlap)")
     p.add_argument("--out", default="results.json", help="results file (JSON; the tables are printed) (default results.json)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     _add_engine(p)

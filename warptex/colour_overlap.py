@@ -19,12 +19,51 @@ median of ratios, so hallucinated boxes and misregistered edges (a few cells,
 far off) do not pull it, and a view's content does not either (a view's mean colour is mostly
 which part of the object it sees: a start from it cost Spot 6 dB, results.txt item 8). The maps are
 diagonal (exposure, white balance); a hue cast gets its cross terms from the refits.
+
+Larger views are sampled on a grid of every `sample_stride`-th pixel, down to about 128 pixels
+a side, the density at which the start was measured (the quick size's 128^2 views and 128 cells
+a side): the samples are gathered on the device and only they come back (at 36 x 1024^2 about
+19 MB instead of 1.2 GB), and the host's part then takes the same time at any view size.
 """
 from __future__ import annotations
 
 import numpy as np
+import warp as wp
 
 from .colour import _IDENTITY, median_gauge
+
+
+SAMPLE_SIDE = 128
+
+
+def sample_stride(height: int, width: int, side: int | None = None) -> int:
+    """Every how many pixels (in x and in y) the start samples the views: 1 up to `side`
+    (SAMPLE_SIDE) pixels a side (every pixel, as measured), then the smallest stride that brings
+    the side to at most `side`."""
+    side = SAMPLE_SIDE if side is None else side
+    return max(1, int(np.ceil(np.sqrt(height * width) / side)))
+
+
+def sampled_views(a, views: int, height: int, width: int, stride: int, *shape) -> np.ndarray:
+    """[V, samples, *shape] host copy of every `stride`-th pixel (in x and y) of a flat per-pixel
+    array (a Warp array of V*H*W elements, or anything numpy reads as one). A Warp array's strided
+    view is copied on its device, so only the samples are read back."""
+    if isinstance(a, wp.array):
+        a = (wp.clone(a.reshape((views, height, width))[:, ::stride, ::stride]) if stride > 1 else a).numpy()
+    else:
+        a = np.asarray(a).reshape(views, height, width, *shape)[:, ::stride, ::stride]
+    return np.asarray(a).reshape(views, -1, *shape)
+
+
+def nanmedian(x: np.ndarray, axis: int) -> np.ndarray:
+    """np.nanmedian's values (NaN where a slice has none) from one sort: numpy's own takes a
+    masked-array path for short axes that cost 1.2 s for 36 views x 65k cells."""
+    x = np.moveaxis(np.asarray(x, np.float64), axis, 0)
+    n = np.isfinite(x).sum(0)
+    s = np.sort(x, 0)  # NaN sorts last
+    lo = np.take_along_axis(s, np.maximum((n - 1) // 2, 0)[None], 0)[0]
+    hi = np.take_along_axis(s, np.maximum(n // 2, 0)[None], 0)[0]
+    return np.where(n > 0, (lo + hi) / 2, np.nan)
 
 
 def cells_for(height: int, width: int) -> int:
@@ -66,13 +105,13 @@ def overlap_gains(colours: np.ndarray, min_views: int = 3, min_cells: int = 8, f
     gains = np.ones((V, 3))
     if not shared.any():
         return gains
-    consensus = np.nanmedian(np.where(seen[..., None], colours, np.nan)[:, shared], 0)  # [S,3]
+    consensus = nanmedian(np.where(seen[..., None], colours, np.nan)[:, shared], 0)  # [S,3]
     own = colours[:, shared]  # [V,S,3]
     ok = seen[:, shared] & (own > floor).all(-1) & (consensus > floor).all(-1)[None]
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(ok[..., None], np.log(consensus)[None] - np.log(own), np.nan)
     enough = ok.sum(1) >= min_cells
-    gains[enough] = np.exp(np.nanmedian(ratio[enough], 1))
+    gains[enough] = np.exp(nanmedian(ratio[enough], 1))
     return gains
 
 

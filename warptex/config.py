@@ -246,11 +246,16 @@ class OptimizeConfig:
     at 37.63 dB on Spot (tint 0.021); at 5%, 69.22 (tint 0.001), and on the standard corruption
     Spot's exposure casts cost 0.69 dB instead of 3.79; Suzanne's white balance casts lost 2.3
     dB there (quick size, CPU; README "Per-view colour casts", docs/results/session14/)."""
-    colour_init: str = "identity"
-    """Where the per-view colour maps start: "identity", or "overlap" (opt-in): from the targets
-    alone, each view's per-channel gain to the views' median colour in the texture cells several
-    views see (warptex/colour_overlap.py), so a cast view does not pull the texture toward its
-    cast before the maps are first fitted (README "Per-view colour casts", session 21)."""
+    colour_init: str = "overlap"
+    """Where the per-view colour maps start: "overlap" (the default since session 23): from the
+    targets alone, each view's per-channel gain to the views' median colour in the texture cells
+    several views see (warptex/colour_overlap.py), so a cast view does not pull the texture toward
+    its cast before the maps are first fitted; or "identity" (sessions 6-22's default). With
+    `colour_prior` the overlap start gains where the identity's refits took up the texture's error
+    (quick size, three draws of the standard corruption: Suzanne 44.09 -> 45.89 dB; its elastic
+    8 px warp 40.68 -> 45.21; Spot's hue casts cost 0.06 dB instead of 0.73) and is within 0.4 dB
+    of it elsewhere but Spot's 10% boxes (-0.50); paper size (one H200, one draw): bundled -0.01,
+    Spot +0.25, Suzanne +0.27 (README "Per-view colour casts", docs/results/session22-23/)."""
     colour_prior: float = 0.05
     """With colour_init "overlap": the pull of each view's map toward its start, per unit of pixel
     weight (as colour_shrinkage), at the first refit, falling linearly to 0 at `colour_prior_end`
@@ -260,7 +265,8 @@ class OptimizeConfig:
     Quick size, three draws of the standard corruption, mean train PSNR against the overlap start
     without it: Suzanne unshifted 44.22 -> 45.89 dB, Spot's exposure casts 30.91 -> 32.59, hue
     31.02 -> 31.71 (README "Per-view colour casts", docs/results/session22/). Not used from the
-    identity start, where it would hold a cast view at the identity (what colour_start 0.05 avoids)."""
+    identity start (`colour_init` "identity"), where it would hold a cast view at the identity (what
+    colour_start 0.05 avoids)."""
     colour_prior_end: float = 0.25
     """Fraction of `steps` at which `colour_prior` has fallen to 0 (chosen on Spot and Suzanne
     against 0.5 and 1.0; held all run, the maps cannot take a hue cast's cross terms)."""

@@ -22,7 +22,7 @@ from .errors import WarptexError
 from .estimator import FiniteDifferenceEstimator, PixelLoss
 from .adam import Adam
 from .colour import ViewColourTransforms
-from .colour_overlap import cells_for, overlap_maps
+from .colour_overlap import cells_for, overlap_maps, sample_stride, sampled_views
 from .cameras import Cameras
 from .deformation import DeformationGrids
 from .matte import moved_mattes, outline_erosions, shared_erosion
@@ -217,15 +217,18 @@ class _ViewBatch:
                                                      config.colour_offset, config.colour_cross_shrinkage,
                                                      config.colour_min_cross_gain)
             if config.colour_init == "overlap":
-                # The maps start from the views' overlap (colour_overlap.py), on the host: at 36 x
-                # 1024^2 that reads back ~1.2 GB (uv, material, coverage, mask, target); opt-in.
+                # The maps start from the views' overlap (colour_overlap.py), on the host, from every
+                # stride-th pixel: the strided views are copied on the device and only they come back.
+                stride = sample_stride(H, W)
+
                 def host(a, *shape):
-                    return np.asarray(a.numpy() if hasattr(a, "numpy") else a).reshape(V, H * W, *shape)
+                    return sampled_views(a, V, H, W, stride, *shape)
 
                 material = host(uvm.material)
                 valid = (host(self.coverage) > 0.5) & (host(self.grids.mask) > 0.5)
+                Hs, Ws = -(-H // stride), -(-W // stride)
                 self.grids.colour.start_from(overlap_maps(host(uvm.uv, 2), material, valid, host(self.grids.target, 3),
-                                                          int(material.max()) + 1, cells_for(H, W)))
+                                                          int(material.max()) + 1, cells_for(Hs, Ws)))
         self.image = None
 
     def _outline_mattes(self, device) -> None:
