@@ -253,9 +253,10 @@ class OptimizeConfig:
     its cast before the maps are first fitted; or "identity" (sessions 6-22's default). With
     `colour_prior` the overlap start gains where the identity's refits took up the texture's error
     (quick size, three draws of the standard corruption: Suzanne 44.09 -> 45.89 dB; its elastic
-    8 px warp 40.68 -> 45.21; Spot's hue casts cost 0.06 dB instead of 0.73) and is within 0.4 dB
-    of it elsewhere but Spot's 10% boxes (-0.50); paper size (one H200, one draw): bundled -0.01,
-    Spot +0.25, Suzanne +0.27 (README "Per-view colour casts", docs/results/session22-23/)."""
+    8 px warp 40.68 -> 45.21; Spot's hue casts cost 0.06 dB instead of 0.73) and loses at most
+    0.36 dB against it elsewhere but on Spot's 10% boxes (-0.30 over four draws of them); paper
+    size (one H200, one draw): bundled -0.01, Spot +0.25, Suzanne +0.27 (README's issue-10
+    section, "Session 23"; docs/results/session22/, docs/results/session23/)."""
     colour_prior: float = 0.05
     """With colour_init "overlap": the pull of each view's map toward its start, per unit of pixel
     weight (as colour_shrinkage), at the first refit, falling linearly to 0 at `colour_prior_end`
