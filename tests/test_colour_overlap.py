@@ -157,6 +157,12 @@ def test_sampled_views_are_every_stride_th_pixel():
                                                         *shape), want)
             np.testing.assert_array_equal(sampled_views(host, V, H, W, stride, *shape), want)
 
+            class Converts:  # an array type of another library that hands over a numpy copy
+                def numpy(self):
+                    return host
+
+            np.testing.assert_array_equal(sampled_views(Converts(), V, H, W, stride, *shape), want)
+
 
 def test_optimizer_strided_start_takes_out_the_casts(monkeypatch):
     """The same exposure casts as above with the views sampled every second pixel (64^2 views,

@@ -50,8 +50,9 @@ def sampled_views(a, views: int, height: int, width: int, stride: int, *shape) -
     view is copied on its device, so only the samples are read back."""
     if isinstance(a, wp.array):
         a = (wp.clone(a.reshape((views, height, width))[:, ::stride, ::stride]) if stride > 1 else a).numpy()
-    else:
-        a = np.asarray(a).reshape(views, height, width, *shape)[:, ::stride, ::stride]
+    else:  # an engine's host array, or another array type that converts itself (.numpy())
+        a = np.asarray(a.numpy() if hasattr(a, "numpy") else a).reshape(views, height, width, *shape)
+        a = a[:, ::stride, ::stride]
     return np.asarray(a).reshape(views, -1, *shape)
 
 
