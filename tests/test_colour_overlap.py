@@ -1,6 +1,8 @@
 """The colour maps' start from the views' overlap (warptex/colour_overlap.py): gains recovered
 from targets alone, despite hallucinated boxes and views that see different parts of a textured
 surface; views that share nothing keep the identity; the optimizer starts from them."""
+import warnings
+
 import numpy as np
 
 from warptex import colour_overlap
@@ -129,12 +131,9 @@ def test_nanmedian_is_numpys():
     x[:, 5] = np.nan  # no finite value
     x[1:, 6] = np.nan  # one
     for axis in (0, 1):
-        with np.errstate(all="ignore"):
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                want = np.nanmedian(x, axis)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # numpy's "All-NaN slice" for column 5
+            want = np.nanmedian(x, axis)
         np.testing.assert_array_equal(nanmedian(x, axis), want)
 
 
