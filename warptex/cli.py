@@ -149,6 +149,11 @@ def _add_optimize(sub):
                         "see it to this power at the start, falling to 0 halfway (default 0: off; 2 measured). "
                         "With 12 views of 128^2 and a 256^2 map, 2 gained 0.27-2.9 dB on corrupted targets (Suzanne the most) "
                         "and moved clean ones by -1.7 to +0.6 dB at 89-101 dB (README, Rates)")
+    p.add_argument("--step-agreement-until", type=_unit_fraction, default=None, metavar="FRACTION",
+                   help="the fraction of the steps at which --step-agreement's power has fallen to 0 (default 0.5). "
+                        "0.3 (the end of the warm-up phase) with power 2 gained 0.27-0.35 dB on corrupted targets "
+                        "over six draws with 12 views of 128^2 and a 256^2 map, and cost 0.09-0.59 dB with 24 views "
+                        "of 512^2 and a 1024^2 map (one draw; README, Rates)")
     p.add_argument("--colour-init", default=None, choices=("identity", "overlap"),
                    help="where the per-view colour maps start: overlap (the default): each view's per-channel gain to the "
                         "other views' colours where they see the same texels, from the targets alone, so views with an "

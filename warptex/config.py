@@ -359,7 +359,10 @@ class OptimizeConfig:
     -1.7 to +0.6 dB (at 89-101 dB); at 24 x 512^2 (one draw) Spot 42.48 -> 41.94, Suzanne
     54.70 -> 54.38, so it is not a default."""
     texture_step_agreement_until: float = 0.5
-    """Fraction of `steps` at which the agreement's power has fallen to 0."""
+    """Fraction of `steps` at which the agreement's power has fallen to 0. At 0.3, the end of the
+    warm-up phase (k = 2; session 24, docs/results/session24/experiments/results.txt): the quick
+    size's standard corruption over six draws +0.28 / +0.27 / +0.35 dB (bundled / Spot / Suzanne,
+    17 of the 18 draws up), and at 24 x 512^2 (one draw, CPU) Spot -0.59, Suzanne -0.09."""
     adam_betas: tuple[float, float] = (0.9, 0.999)
     """Adam's beta1, beta2 (every optimized quantity)."""
     adam_eps: float = 1e-8
