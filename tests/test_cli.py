@@ -468,12 +468,12 @@ def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
     monkeypatch.setattr(opt, "optimize", spy)
     assert main(optimize_argv(dataset / "transforms.json", tmp_path / "out", "--inlier-quantile", "0.25",
                               "--reframe", "similarity", "--inlier-ceiling", "0.004", "--gradient-blur", "2.5",
-                              "--step-agreement", "1.5", "--step-agreement-until", "0.3", "--colour-init", "identity",
+                              "--step-agreement", "1.5", "--step-agreement-until", "1", "--colour-init", "identity",
                               steps=1)) == 0
     assert seen["config"].inlier_quantile == 0.25 and seen["config"].colour_robust_quantile == 0.25
     assert seen["config"].reframe_silhouettes == "similarity"
     assert seen["config"].inlier_ceiling == 0.004
     assert seen["config"].texture_gradient_blur == 2.5
     assert seen["config"].texture_step_agreement == 1.5
-    assert seen["config"].texture_step_agreement_until == 0.3
+    assert seen["config"].texture_step_agreement_until == 1.0  # to the last step, as the config allows
     assert seen["config"].colour_init == "identity"  # the default is overlap

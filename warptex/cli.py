@@ -33,31 +33,37 @@ def _resolution(text: str) -> int:
     return value
 
 
-def _positive_float(text: str) -> float:
+def _number(text: str) -> float:
     try:
-        value = float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+def _positive_float(text: str) -> float:
+    value = _number(text)
     if not value > 0 or value == float("inf"):
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
     return value
 
 
 def _unit_fraction(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    value = _number(text)
     if not 0.0 < value < 1.0:
         raise argparse.ArgumentTypeError(f"must be between 0 and 1 (exclusive), got {text}")
     return value
 
 
+def _fraction_of_run(text: str) -> float:
+    """A point of the run as a fraction of its steps, in (0, 1] (1: the last step)."""
+    value = _number(text)
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be above 0 and at most 1, got {text}")
+    return value
+
+
 def _nonnegative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    value = _number(text)
     if not value >= 0 or value == float("inf"):
         raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
     return value
@@ -146,10 +152,11 @@ def _add_optimize(sub):
                         "11 dB at 89-96 dB; with more views per texel barely measured (README, Rates)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
-                        "see it to this power at the start, falling to 0 halfway (default 0: off; 2 measured). "
-                        "With 12 views of 128^2 and a 256^2 map, 2 gained 0.27-2.9 dB on corrupted targets (Suzanne the most) "
+                        "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "
+                        "measured). "
+                        "With 12 views of 128^2 and a 256^2 map, 2 to halfway gained 0.27-2.9 dB on corrupted targets (Suzanne the most) "
                         "and moved clean ones by -1.7 to +0.6 dB at 89-101 dB (README, Rates)")
-    p.add_argument("--step-agreement-until", type=_unit_fraction, default=None, metavar="FRACTION",
+    p.add_argument("--step-agreement-until", type=_fraction_of_run, default=None, metavar="FRACTION",
                    help="the fraction of the steps at which --step-agreement's power has fallen to 0 (default 0.5). "
                         "0.3 (the end of the warm-up phase) with power 2 gained 0.27-0.35 dB on corrupted targets "
                         "over six draws with 12 views of 128^2 and a 256^2 map, and cost 0.09-0.59 dB with 24 views "
