@@ -341,7 +341,12 @@ class OptimizeConfig:
     corruption's mean train PSNR over three draws from 30.48 / 31.69 / 44.09 dB to 30.63 / 32.26
     / 47.56 (bundled / Spot / Suzanne), and moved clean targets by -11.5 to +2.7 dB (at 89-96 dB);
     where more views see each texel (24 x 512^2, where the defaults are already the best rate of
-    the sweep) one draw was run (Spot: 42.48 -> 42.67 dB), so it is not yet a default."""
+    the sweep) one draw was run (Spot: 42.48 -> 42.67 dB), so it is not yet a default. Session 25
+    (the same size and CPU, session 23's defaults otherwise, six draws; three on the vase): 29.89 /
+    30.78 / 44.05 / 34.67 / 34.12 -> 30.19 / 31.80 / 46.41 / 36.72 / 34.55 dB on the bundled asset /
+    Spot / Suzanne and two assets never tuned on (a photo-textured torus and vase,
+    docs/results/session25/experiments/new_assets.py), up on 25 of 27 draws; still unmeasured at
+    the paper's size."""
     texture_gradient_blur_until: float = 0.5
     """Fraction of `steps` at which the texture gradient's blur has fallen to 0."""
     texture_step_agreement: float = 0.0
