@@ -147,9 +147,10 @@ def _add_optimize(sub):
                         "hallucinated its median error is an outlier's; scale it with the square of HDR targets' brightness")
     p.add_argument("--gradient-blur", type=_nonnegative_float, default=None, metavar="TEXELS",
                    help="coarse-to-fine texture steps: blur each map's gradient over the seen texels by a Gaussian of "
-                        "this many texels at the start, falling to 0 halfway (default 0: off). 4 gained 0.15-3.5 dB "
-                        "on corrupted targets with 12 views of 128^2 and a 256^2 map, and cost clean targets up to "
-                        "11 dB at 89-96 dB; with more views per texel barely measured (README, Rates)")
+                        "this many texels at the start, falling to 0 halfway (default 0: off). 4 gained 0.30-2.4 dB "
+                        "on corrupted targets with 12 views of 128^2 and a 256^2 map on five assets, and 0.06-0.28 dB "
+                        "with 24 views of 512^2 (one draw each); clean targets stay above 67 dB; not measured at the "
+                        "paper's size (README, session 25)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
                         "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "
