@@ -140,7 +140,7 @@ def _add_optimize(sub):
                    help="which quantile of a view's errors counts as the inliers' level, for the uncertainty's weights "
                         "and the colour maps (default 0.5, the median). 0.25 holds where half of each view is "
                         "hallucinated (measured: 6.9 dB over plain with 36 views, 1-2 dB with 12) but costs up to "
-                        "2.5 dB where a third or less is (README, Quality in real use)")
+                        "2.5 dB where a third or less is (docs/results/quality.md)")
     p.add_argument("--inlier-ceiling", type=_nonnegative_float, default=None, metavar="E",
                    help="the most a view's inliers' level may be, as one pixel's squared linear-RGB error summed over "
                         "channels (default 1e-3; 0: none; --preset paper: none): where a third or more of a view is "
@@ -148,26 +148,27 @@ def _add_optimize(sub):
     p.add_argument("--gradient-blur", type=_nonnegative_float, default=None, metavar="TEXELS",
                    help="coarse-to-fine texture steps: blur each map's gradient over the seen texels by a Gaussian of "
                         "this many texels at the start, falling to 0 halfway (default 0: off). 4 gained 0.30-2.4 dB "
-                        "on corrupted targets with 12 views of 128^2 and a 256^2 map on five assets, and 0.06-0.28 dB "
-                        "with 24 views of 512^2 (one draw each); clean targets stay above 67 dB; not measured at the "
-                        "paper's size (README, session 25)")
+                        "on corrupted targets with 12 views of 128^2 and a 256^2 map on five assets, 0.18-0.41 dB "
+                        "with 24 views of 512^2 (three draws) and -0.02 to +0.36 dB at the paper's 36 x 1024^2, at no "
+                        "measurable cost in time; clean targets stay above 67 dB (docs/results/quality.md, sessions "
+                        "25-26)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
                         "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "
                         "measured). "
                         "With 12 views of 128^2 and a 256^2 map, 2 to halfway gained 0.27-2.9 dB on corrupted targets (Suzanne the most) "
-                        "and moved clean ones by -1.7 to +0.6 dB at 89-101 dB (README, Rates)")
+                        "and moved clean ones by -1.7 to +0.6 dB at 89-101 dB (docs/results/quality.md, Rates)")
     p.add_argument("--step-agreement-until", type=_fraction_of_run, default=None, metavar="FRACTION",
                    help="the fraction of the steps at which --step-agreement's power has fallen to 0 (default 0.5). "
                         "0.3 (the end of the warm-up phase) with power 2 gained 0.27-0.35 dB on corrupted targets "
                         "over six draws with 12 views of 128^2 and a 256^2 map, and cost 0.09-0.59 dB with 24 views "
-                        "of 512^2 and a 1024^2 map (one draw; README, Rates)")
+                        "of 512^2 and a 1024^2 map (one draw; docs/results/quality.md, Rates)")
     p.add_argument("--colour-init", default=None, choices=("identity", "overlap"),
                    help="where the per-view colour maps start: overlap (the default): each view's per-channel gain to the "
                         "other views' colours where they see the same texels, from the targets alone, so views with an "
                         "exposure or colour cast do not pull the texture before the maps are first fitted; the refits "
                         "are then held near that start for the first quarter of the run, while the texture is still "
-                        "far off; or identity (the default until session 23) (README, Per-view colour casts)")
+                        "far off; or identity (the default until session 23) (docs/results/quality.md, Per-view colour casts)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "

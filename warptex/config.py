@@ -70,7 +70,7 @@ class OptimizeConfig:
     at 0.25 against 0.5 (multiphase, quick size, CPU, train PSNR, docs/results/session8/): 50% boxes
     +1.3 to +4.3 dB with 12 views, and +6.5 dB with 36 views (bundled asset, 15.18 -> 21.67, plain
     14.74); but 10-30% boxes -0.5 to -2.5 dB, 4 px misalignment -1.1 to +1.3 dB, and clean targets
-    -0.6 to +0.8 dB with 12 views (the README's hallucination table has the benchmark's rows)."""
+    -0.6 to +0.8 dB with 12 views (docs/results/quality.md's hallucination table has the benchmark's rows)."""
     inlier_ceiling: float = 1e-3
     """The most a view's inlier level m_v may be, as a squared error ||Phi e||_w^2 of one pixel in
     the loss's units (linear RGB, summed over channels; 1e-3 is about 0.018 per channel, 8/255 in
@@ -83,7 +83,7 @@ class OptimizeConfig:
     quick size, CPU, train PSNR, bundled / Suzanne; docs/results/session13/): 50% boxes 14.02 ->
     17.00 / 8.56 -> 13.76, 10% boxes 26.40 -> 29.94 / 25.02 -> 25.86, the standard corruption
     28.55 -> 29.60 / 35.01 -> 43.90, elastic 4 px 25.72 -> 25.25 / 46.64 -> 47.16. What it costs:
-    Suzanne's clean targets (held-out 83.49 -> 69.32, beyond 8-bit precision; the README's
+    Suzanne's clean targets (held-out 83.49 -> 69.32, beyond 8-bit precision; docs/results/quality.md's
     tables); with the colour maps fitted from 20% of the run it also cost exposure casts in a
     third of clean views (Spot 64.50 -> 37.63 dB, a tint of 0.021), which `colour_start` 0.05
     undid (69.22, 0.001). Targets in another range than [0, 1] (HDR) want it scaled by the
@@ -109,7 +109,7 @@ class OptimizeConfig:
     Measured at 3 against 0 (quick size, CPU, multiphase from flat, recentring off, coarse gate
     0.2, train PSNR; docs/results/session9/experiments/): views rendered 4 px off 16.82 -> 32.75
     (bundled), 23.09 -> 38.07 (Spot), 35.39 -> 50.85 (Suzanne); elastic 8 px +2.1 / +3.0 / +1.1
-    dB; clean targets equal. The defaults' rows are in the README's misalignment table."""
+    dB; clean targets equal. The defaults' rows are in docs/results/quality.md's misalignment table."""
     recentre_cameras: tuple[float, ...] = (0.4, 0.7)
     """At these fractions of the steps (the end of the alignment and the middle of the refinement
     with the default phases), each view's mean grid offset moves into its camera's principal
@@ -245,7 +245,7 @@ class OptimizeConfig:
     `uncertainty_lr` per step: fitted at 20% of the run, exposure casts on clean targets ended
     at 37.63 dB on Spot (tint 0.021); at 5%, 69.22 (tint 0.001), and on the standard corruption
     Spot's exposure casts cost 0.69 dB instead of 3.79; Suzanne's white balance casts lost 2.3
-    dB there (quick size, CPU; README "Per-view colour casts", docs/results/session14/)."""
+    dB there (quick size, CPU; docs/results/quality.md "Per-view colour casts", docs/results/session14/)."""
     colour_init: str = "overlap"
     """Where the per-view colour maps start: "overlap" (the default since session 23): from the
     targets alone, each view's per-channel gain to the views' median colour in the texture cells
@@ -255,7 +255,7 @@ class OptimizeConfig:
     (quick size, three draws of the standard corruption: Suzanne 44.09 -> 45.89 dB; its elastic
     8 px warp 40.68 -> 45.21; Spot's hue casts cost 0.06 dB instead of 0.73) and loses at most
     0.36 dB against it elsewhere but on Spot's 10% boxes (-0.30 over four draws of them); paper
-    size (one H200, one draw): bundled -0.01, Spot +0.25, Suzanne +0.27 (README's issue-10
+    size (one H200, one draw): bundled -0.01, Spot +0.25, Suzanne +0.27 (docs/results/quality.md's issue-10
     section, "Session 23"; docs/results/session22/, docs/results/session23/)."""
     colour_prior: float = 0.05
     """With colour_init "overlap": the pull of each view's map toward its start, per unit of pixel
@@ -265,7 +265,7 @@ class OptimizeConfig:
     the start from the overlap already holds the casts, so the maps can wait for the texture.
     Quick size, three draws of the standard corruption, mean train PSNR against the overlap start
     without it: Suzanne unshifted 44.22 -> 45.89 dB, Spot's exposure casts 30.91 -> 32.59, hue
-    31.02 -> 31.71 (README "Per-view colour casts", docs/results/session22/). Not used from the
+    31.02 -> 31.71 (docs/results/quality.md "Per-view colour casts", docs/results/session22/). Not used from the
     identity start (`colour_init` "identity"), where it would hold a cast view at the identity (what
     colour_start 0.05 avoids)."""
     colour_prior_end: float = 0.25
@@ -345,8 +345,11 @@ class OptimizeConfig:
     (the same size and CPU, session 23's defaults otherwise, six draws; three on the vase): 29.89 /
     30.78 / 44.05 / 34.67 / 34.12 -> 30.19 / 31.80 / 46.41 / 36.72 / 34.55 dB on the bundled asset /
     Spot / Suzanne and two assets never tuned on (a photo-textured torus and vase,
-    docs/results/session25/experiments/new_assets.py), up on 25 of 27 draws; still unmeasured at
-    the paper's size."""
+    docs/results/session25/experiments/new_assets.py), up on 25 of 27 draws. Session 26 (one H200,
+    docs/results/session26/gpu/): at the paper's size +0.21 to +0.36 dB on five of six draws (Spot's
+    other -0.02); at the medium size up on all nine draws of three assets, the defaults with it
+    within 0.25 dB of the best rate of a sweep that uses it on all five assets; no measurable cost
+    in the timed workload (5.35 -> 5.34 s). Not the default until every table is re-run with it."""
     texture_gradient_blur_until: float = 0.5
     """Fraction of `steps` at which the texture gradient's blur has fallen to 0."""
     texture_step_agreement: float = 0.0
