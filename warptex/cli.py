@@ -150,8 +150,9 @@ def _add_optimize(sub):
                         "this many texels at the start, falling to 0 halfway (default 0: off). 4 gained 0.30-2.4 dB "
                         "on corrupted targets with 12 views of 128^2 and a 256^2 map on five assets, 0.18-0.41 dB "
                         "with 24 views of 512^2 (three draws) and -0.02 to +0.36 dB at the paper's 36 x 1024^2, at no "
-                        "measurable cost in time; clean targets stay above 67 dB (docs/results/quality.md, sessions "
-                        "25-26)")
+                        "measurable cost in time. With --preset deformation or single_phase it lets the grids drift on "
+                        "clean targets (Suzanne 88 -> 58 dB), and with --init backproject it cost Suzanne 12 dB "
+                        "(docs/results/quality.md, sessions 25-26)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
                         "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "

@@ -349,7 +349,11 @@ class OptimizeConfig:
     docs/results/session26/gpu/): at the paper's size +0.21 to +0.36 dB on five of six draws (Spot's
     other -0.02); at the medium size up on all nine draws of three assets, the defaults with it
     within 0.25 dB of the best rate of a sweep that uses it on all five assets; no measurable cost
-    in the timed workload (5.35 -> 5.34 s). Not the default until every table is re-run with it."""
+    in the timed workload (5.35 -> 5.34 s). Not the default: at the quick size the slow rates gain
+    more from it (the defaults end 0.77-5.67 dB below the sweep's best), the presets whose grids
+    move from the first step drift with it on clean targets (Suzanne's `deformation` 88.13 ->
+    57.93 dB), and Suzanne's back-projected start fell 43.44 -> 30.96 with the per-pixel
+    uncertainty start (docs/results/quality.md, "Session 26")."""
     texture_gradient_blur_until: float = 0.5
     """Fraction of `steps` at which the texture gradient's blur has fallen to 0."""
     texture_step_agreement: float = 0.0
