@@ -1,30 +1,28 @@
 """Where does the fast default rate lose on the quick size's torus? Multiphase on the standard
 corruption with the defaults and with other rates: texture error of the base colour by how many
 views see each texel, and the training renders' error inside the boxes and outside them.
-usage: OVERRIDES_LIST='[{}, {"texture_lr": 0.005, "lr_decay": 0.05}]' diagnose.py ASSET SEED"""
+usage: OVERRIDES_LIST='[{}, {"texture_lr": 0.005, "lr_decay": 0.05}]' CORRUPT=both|warp|boxes|none diagnose.py ASSET SEED
+(an entry's "preset" key picks the preset, default multiphase)"""
 import json, os, sys, time
 import numpy as np
 from warptex import bench_quality as bq
 from warptex.config import preset
 from warptex.optimize import optimize
 
+from halves import corrupted
+
 asset, seed = sys.argv[1], int(sys.argv[2])
 size = bq.QUALITY_SIZES[os.environ.get("SIZE", "quick")]
 case = bq.quality_case(None if asset == "default" else asset, size, "cpu")
-from warptex.corrupt import CorruptionConfig, corrupt_views
-kind = os.environ.get("CORRUPT", "both")  # both | warp | boxes | none: the standard corruption or one half of it
-side = case.train.width
-c = corrupt_views(case.clean_train[..., :3], case.clean_train[..., 3],
-                  CorruptionConfig(seed=seed, amplitude_px=0.008 * side if kind in ("both", "warp") else 0.0,
-                                   box_count_range=(2, 2) if kind in ("both", "boxes") else (0, 0)))
+kind = os.environ.get("CORRUPT", "both")
+c = corrupted(case, seed, kind)
 tgt, msk, boxes = c.corrupted, c.masks, c.box_masks
 uvm = case.renderer.uv_map(case.train)
 mat, uv = uvm.material.numpy(), uvm.uv.numpy()
 lay = case.true_textures.layouts["base_color"]
-V = case.train.count if hasattr(case.train, "count") else len(tgt)
+V = len(tgt)
 P = mat.size // V
 views_of = np.zeros(lay.size // 3, np.int32)
-pix_of = np.zeros(lay.size // 3, np.int32)
 for v in range(V):
     sl = slice(v * P, (v + 1) * P)
     m, u = mat[sl], uv[sl]
@@ -40,7 +38,6 @@ for v in range(V):
         y = np.clip((uu[:, 1] * h).astype(int), 0, h - 1)
         idx.append(lay.offsets[mm] // 3 + y * w + x)
     idx = np.concatenate(idx) if idx else np.zeros(0, int)
-    np.add.at(pix_of, idx, 1)
     views_of[np.unique(idx)] += 1
 seen = views_of > 0
 true = case.true_textures.data["base_color"].reshape(-1, 3)

@@ -5,18 +5,15 @@ import json, os, sys
 import numpy as np
 from warptex import bench_quality as bq
 from warptex.config import preset
-from warptex.corrupt import CorruptionConfig, corrupt_views
-from warptex.metrics import psnr
 from warptex.optimize import optimize
 from warptex.textures import Textures
+
+from halves import corrupted
 
 asset, seed = sys.argv[1], int(sys.argv[2])
 case = bq.quality_case(None if asset == "default" else asset, bq.QUALITY_SIZES["quick"], "cpu")
 kind = os.environ.get("CORRUPT", "both")
-side = case.train.width
-c = corrupt_views(case.clean_train[..., :3], case.clean_train[..., 3],
-                  CorruptionConfig(seed=seed, amplitude_px=0.008 * side if kind in ("both", "warp") else 0.0,
-                                   box_count_range=(2, 2) if kind in ("both", "boxes") else (0, 0)))
+c = corrupted(case, seed, kind)
 obj = case.clean_train[..., 3] > 0.5
 box = c.box_masks & obj
 AT = (5, 10, 25, 50, 100, 200, 300, 399)
