@@ -289,13 +289,15 @@ def test_views_per_step_batches(renderer):
     np.testing.assert_array_equal(again.textures["base_color"], res.textures["base_color"])  # seeded
 
 
-@pytest.mark.parametrize("estimator, blur, agreement", [("sampled", 0.0, 0.0), ("texel", 0.0, 0.0),
-                                                       ("sampled", 3.0, 0.0), ("sampled", 0.0, 2.0)])
-def test_unseen_texels_keep_their_start_exactly(estimator, blur, agreement):
+@pytest.mark.parametrize("estimator, blur, agreement, fill", [("sampled", 0.0, 0.0, 0.0), ("texel", 0.0, 0.0, 0.0),
+                                                             ("sampled", 3.0, 0.0, 0.0), ("sampled", 0.0, 2.0, 0.0),
+                                                             ("sampled", 0.0, 0.0, 0.25), ("texel", 0.0, 0.0, 0.25)])
+def test_unseen_texels_keep_their_start_exactly(estimator, blur, agreement, fill):
     """Issue 10 (5): texels that no pixel of any view samples (summed footprint weight W_t = 0)
     end bit for bit where they started, under the robust default preset with corrupted targets;
     the seen ones moved. With the texture gradient blurred (coarse-to-fine steps) too: the blur
-    is over the seen texels only; and with agreement-scaled steps (an unseen texel's spread is 0)."""
+    is over the seen texels only; with agreement-scaled steps (an unseen texel's spread is 0); and
+    with the fill of untrusted texels, which fills seen texels only, from seen texels only."""
     import warp as wp
 
     from warptex.estimator import FiniteDifferenceEstimator
@@ -309,7 +311,7 @@ def test_unseen_texels_keep_their_start_exactly(estimator, blur, agreement):
                      degrade=DegradeConfig(flat=True))
     res = optimize(renderer, case.train, case.targets, case.masks,
                    preset("multiphase", steps=40, maps=("base_color",), estimator=estimator,
-                          texture_gradient_blur=blur, texture_step_agreement=agreement),
+                          texture_gradient_blur=blur, texture_step_agreement=agreement, untrusted_fill=fill),
                    textures=case.start_textures)
     layout = case.start_textures.layouts["base_color"]
     uvm = renderer.uv_map(case.train)

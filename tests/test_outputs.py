@@ -138,3 +138,26 @@ def test_final_maps_in_threads_are_the_maps_one_after_another(monkeypatch):
         assert not np.array_equal(threaded.data[name], textures.data[name])  # the gutters were filled
     assert coverage.keys() == coverage_serial.keys() and all(np.array_equal(coverage[m], coverage_serial[m]) for m in coverage)
     assert max(int(c.max()) for c in coverage.values()) >= 2  # texels seen by several views
+
+
+def test_the_untrusted_fill_is_shown_where_it_acted(run, tmp_path):
+    """With texels filled by --untrusted-fill, textures/untrusted_base_color_0.png shows them in
+    magenta over the dimmed coverage, and the report lists it with their count."""
+    from dataclasses import replace
+
+    from warptex.imageio import read_image
+
+    scene, renderer, cameras, images, start, result, count, seen = run
+    filled = np.zeros(count.shape, bool)
+    filled[10:14, 20:30] = True
+    shown = replace(result, untrusted_texels={"base_color": int(filled.sum())},
+                    untrusted_masks={"base_color": {0: filled}})
+    written = write_outputs(tmp_path, scene, renderer, cameras, images[..., :3], shown, before_textures=start)
+    png = tmp_path / "textures/untrusted_base_color_0.png"
+    image = read_image(png)[..., :3]
+    np.testing.assert_allclose(image[filled], np.broadcast_to([1.0, 0.0, 1.0], image[filled].shape), atol=1 / 255)
+    assert image[~filled].max() <= 0.36  # the coverage, dimmed
+    entry = [m for m in written["maps"] if m["after"] == "textures/untrusted_base_color_0.png"]
+    assert entry and entry[0]["name"].endswith(f": {int(filled.sum())}")
+    report = (tmp_path / "report.html").read_text()
+    assert "textures/untrusted_base_color_0.png" in report and "untrusted pixels saw" in report

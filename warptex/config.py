@@ -22,7 +22,7 @@ UNCERTAINTY_STARTS = ("auto", "pixel", "view")
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
 PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(), reframe_silhouettes="off", grid_outline_blur=0.0,
              inlier_threshold=0.0, inlier_ceiling=0.0,
-             color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False)
+             color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False, untrusted_fill=0.0)
 """The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
 
 
@@ -375,6 +375,31 @@ class OptimizeConfig:
     warm-up phase (k = 2; session 24, docs/results/session24/experiments/results.txt): the quick
     size's standard corruption over six draws +0.28 / +0.27 / +0.35 dB (bundled / Spot / Suzanne,
     17 of the 18 draws up), and at 24 x 512^2 (one draw, CPU) Spot -0.59, Suzanne -0.09."""
+    untrusted_fill: float = 0.0
+    """At the end of the run, seen texels whose trust is below this are filled from the trusted
+    texels around them (warptex/untrusted.py); 0 = off (the default, and the paper). A texel's trust
+    is the sampler-weighted mean, over the pixels that sample it, of the inlier weight the texture
+    sees, or the same weight of the pixel's error now against its view's, or 1 where that error is
+    within `untrusted_level`, whichever trusts the pixel most: near 0 where the views of a texel
+    are outliers the texture still disagrees with, a hallucinated patch that the texel has
+    followed part of the way before the uncertainty down-weighted it. With the uncertainty and the
+    inlier weights (inlier_threshold > 0) only. Measured at 0.25 (session 28,
+    docs/results/session28/, docs/results/quality.md "Session 28"): at the quick size (12 x
+    128^2, a 256^2 map, the default rates, multiphase) it lifted the standard corruption's mean
+    train PSNR over three draws by +0.43 to +1.63 dB on all five assets, and half of each view
+    hallucinated (boxes or pasted texture, 12 or 36 views) by +0.02 to +7.16 dB, clean targets bit
+    for bit the same; but at the paper's size (one H100 / H200) it moved the
+    standard corruption by -0.12 to +0.83 dB and cost about 15 s of host time a run, and on the
+    speed suite's workload (the paper's slow rates, a degraded start), where the texture has not
+    converged, it took the detail the texture had not yet fitted for outliers and filled 19% of
+    the texels: 29.63 -> 24.08 dB. So it is opt-in, for runs that converge (`--untrusted-fill`)."""
+    untrusted_level: float = 1e-4
+    """Squared error ||e_p||^2 (the loss's units, as inlier_ceiling) at or below which a pixel counts
+    as trusted for `untrusted_fill` whatever its sigma: where the texture agrees with a pixel, it
+    is no hallucination. On clean targets every error is far below it and nothing is filled. The
+    sigmas alone do not say so: they follow a falling error at most `uncertainty_lr` per step, and
+    after 120 steps on clean targets some still sat 12 x above their view's median (a test scene's
+    clean run 59.98 -> 35.93 dB with a guard on sigma^2 instead of the error)."""
     adam_betas: tuple[float, float] = (0.9, 0.999)
     """Adam's beta1, beta2 (every optimized quantity)."""
     adam_eps: float = 1e-8

@@ -362,3 +362,34 @@ class FiniteDifferenceEstimator:
                               self.min_weight],
                       outputs=[out])
         return t.grad
+
+    def texel_ratio(self, name, numerator3: wp.array, denominator3: wp.array):
+        """Per level-0 texel of map `name` (MapLayout order over its channels): the ratio
+        sum_p S_pt a_p / sum_p S_pt b_p of two per-pixel vec3 fields (channel 0), S the sampler's
+        weights (the sampled estimator's scatter and gather, kernels/sampled.py, whichever
+        estimator runs), and sum_p S_pt b_p itself; numpy float64, (0, 0) where no pixel samples
+        the texel. After the first texture gradient only (it needs W_t)."""
+        t = self.maps[name]
+        if not t.weight_ready:
+            raise RuntimeError("texel_ratio needs the texel weights of a first texture gradient")
+        uvm = self.uv_map
+        tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
+        lod = self._lod(name, t)
+        if getattr(t, "sampled_accumulator", None) is None:
+            t.sampled_accumulator = wp.zeros(t.texel_weight.shape[0], dtype=wp.vec4, device=self.device)
+        gather_dim = (t.rows, t.level_texels[0] if t.max_levels else 1)
+        sums = []
+        for field in (numerator3, denominator3):
+            t.sampled_accumulator.zero_()
+            out = wp.zeros_like(t.grad)
+            wp.launch(sampled_kernels.scatter_sampled, dim=field.shape[0], device=self.device,
+                      inputs=[field, uvm.material, uvm.uv, lod, *tables, 0], outputs=[t.sampled_accumulator])
+            # seed = step = map_id = 0 in both gathers: the same sign zeta_c and 1 / W_t cancel in the ratio
+            wp.launch(sampled_kernels.gather_sampled, dim=gather_dim, device=self.device,
+                      inputs=[t.sampled_accumulator, t.grad_weight, 0, 0, 0, *tables, self.min_weight], outputs=[out])
+            sums.append(out.numpy().reshape(-1, t.channels)[:, 0].astype(np.float64))
+        numerator, denominator = sums
+        texel_weight = np.maximum(t.grad_weight.numpy().astype(np.float64), self.min_weight)
+        sampled = denominator != 0
+        ratio = np.where(sampled, numerator / np.where(sampled, denominator, 1.0), 0.0)
+        return ratio, np.abs(denominator) * texel_weight

@@ -322,6 +322,7 @@ def optimize_job(args) -> int:
                                       reframe_silhouettes=getattr(args, "reframe", None),
                                       inlier_ceiling=getattr(args, "inlier_ceiling", None),
                                       texture_gradient_blur=getattr(args, "gradient_blur", None),
+                                      untrusted_fill=getattr(args, "untrusted_fill", None),
                                       texture_step_agreement=getattr(args, "step_agreement", None),
                                       texture_step_agreement_until=getattr(args, "step_agreement_until", None),
                                       colour_init=getattr(args, "colour_init", None)).items()
@@ -386,7 +387,9 @@ def optimize_job(args) -> int:
         print(f"warptex: interrupted after {result.steps_done} of {config.steps} steps: the textures of the "
               f"last finished step are written to {out}/", file=sys.stderr)
         return 130
-    print(f"done: {config.steps} steps; results in {out}/")
+    filled = sum(result.untrusted_texels.values())
+    also = f"; {filled} texels only untrusted pixels saw filled from their neighbours" if filled else ""
+    print(f"done: {config.steps} steps{also}; results in {out}/")
     return 0
 
 

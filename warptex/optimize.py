@@ -32,6 +32,7 @@ from .kernels.deformation import move_field
 from .kernels.elementwise import alpha_channel, channel_leak, fill_per_view
 from .kernels.loss import pixel_log_variance
 from .textures import MAP_NAMES, MAP_RANGE, Textures
+from .untrusted import fill_untrusted
 
 
 @dataclass
@@ -62,6 +63,11 @@ class OptimizeResult:
     camera_rolls: np.ndarray | None = None
     """[V] float32 radians each target was turned by in its image plane (clockwise on screen), as
     recentre_cameras found it (Cameras.reframed's roll)."""
+    untrusted_texels: dict = field(default_factory=dict)
+    """Per optimized map, how many seen texels `untrusted_fill` filled at the end (every view that
+    saw them was an outlier to the uncertainty; warptex/untrusted.py)."""
+    untrusted_masks: dict = field(default_factory=dict)
+    """Per map with filled texels, per material: bool [Ht, Wt], the texels `untrusted_fill` filled."""
     matte_erosions: np.ndarray | None = None
     """[V] float32 pixels by which the targets' mattes were found eroded (negative) or dilated
     against the rendered silhouettes, shared by the views of a batch (warptex/matte.py): the
@@ -476,6 +482,15 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         if bar is not None:
             bar.__exit__(None, None, None)
 
+    untrusted_filled, untrusted_masks = {}, {}
+    if (config.use_uncertainty and config.inlier_threshold > 0 and config.untrusted_fill > 0 and not interrupted
+            and steps_done > 0):
+        # Before the cameras move back: the uncertainty and the uv maps are the current cameras'.
+        timings["untrusted"] = 0.0
+        untrusted_filled, untrusted_masks = timed("untrusted", fill_untrusted, batches, params, layouts, names,
+                                 config.untrusted_fill, config.untrusted_level, H, W,
+                                 lambda b: renderer_for(b)(params), rgb_weights,
+                                 (config.inlier_threshold, config.inlier_quantile, config.inlier_ceiling))
     out = start.copy()
     for n in names:
         out.data[n] = params[n].numpy().copy()
@@ -519,6 +534,8 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         camera_zooms=camera_zooms,
         camera_rolls=camera_rolls,
         matte_erosions=matte_erosions,
+        untrusted_texels=untrusted_filled,
+        untrusted_masks=untrusted_masks,
         _device_state=device_state,
     )
 

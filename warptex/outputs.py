@@ -102,6 +102,7 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
 
     out/textures/{map}_{material}.png|.exr (after, finished; EXR float32 linear) and _before.png,
     out/textures/coverage_{material}.png (how many views see each texel, `seams.coverage_image`),
+    out/textures/untrusted_{map}_{material}.png (with untrusted_fill: the texels it filled, magenta),
     out/optimized.glb, out/uncertainty/uncertainty_{view}.png, out/warped/warped_{view}.png and
     grid_{view}.png, out/views/ (target, reference, before, after previews; diff_ and refdiff_
     difference heat maps; a compared run's files carry its name), out/grids.npz (grids [V,g,g,2]
@@ -152,6 +153,14 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
         write_png(out / "textures" / f"coverage_{m}.png", coverage_image(count), bits=8, srgb=False)
         maps.append({"name": f"coverage (material {m})",
                      "before": None, "after": f"textures/coverage_{m}.png"})
+    # Where --untrusted-fill acted: the coverage dimmed, the filled texels magenta.
+    for name, per_material in (getattr(result, "untrusted_masks", None) or {}).items():
+        for m, filled in per_material.items():
+            shown = 0.35 * coverage_image(texel_views[m]) if m in texel_views else np.zeros(filled.shape + (3,), np.float32)
+            shown[filled] = (1.0, 0.0, 1.0)
+            write_png(out / "textures" / f"untrusted_{name}_{m}.png", shown, bits=8, srgb=False)
+            maps.append({"name": f"untrusted texels filled, {name} (material {m}): {int(filled.sum())}",
+                         "before": None, "after": f"textures/untrusted_{name}_{m}.png"})
     export_glb(scene, out / "optimized.glb", textures=textures)
 
     def write_npz(tmp: str) -> None:
@@ -195,6 +204,11 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
     notes = ""
     if getattr(result, "interrupted", False):
         notes = f"Interrupted after {result.steps_done} steps: these are the results of the last finished step."
+    filled = sum((getattr(result, "untrusted_texels", None) or {}).values())
+    if filled:
+        notes = (notes + " " if notes else "") + (
+            f"{filled} texels that only untrusted pixels saw (hallucinations seen by no other view) were filled "
+            "from the trusted texels around them (untrusted_fill).")
     if metrics is None:
         metrics = [{"method": name, **row} for name, row in panels["fit"].items()]
     asset = info.get("asset") or (scene.path if scene.path else "the bundled procedural asset")

@@ -1,0 +1,155 @@
+"""The fill of texels only untrusted pixels see (warptex/untrusted.py, kernels/trust.py; CPU backend)."""
+import numpy as np
+import pytest
+import warp as wp
+
+from warptex.cameras import fibonacci_cameras
+from warptex.config import preset
+from warptex.engine import Renderer
+from warptex.estimator import FiniteDifferenceEstimator
+from warptex.kernels import trust as trust_kernels
+from warptex.lights import default_light_rig
+from warptex.metrics import psnr
+from warptex.optimize import optimize
+from warptex.procedural import default_scene
+from warptex.textures import Textures
+from warptex.untrusted import fill_from_sources
+
+
+def pixel_trust_reference(s, s_reference, e2, e_reference, weight, level, pixels_per_view):
+    """numpy kernels/trust.pixel_trust: (w u, w) per pixel,
+    u = max(min(1, e^(s_ref - s)), min(1, e^(e_ref) / e^2), min(1, level / e^2))."""
+    v = np.arange(len(s)) // pixels_per_view
+    e2_safe = np.maximum(e2, 1e-30)
+    absolute = np.where(e2 > level, level / e2_safe, 1.0)
+    now = np.where(e2 > level, np.minimum(1.0, np.exp(e_reference[v]) / e2_safe), 1.0)
+    u = np.maximum(np.minimum(1.0, np.exp(s_reference[v] - s)), np.maximum(now, absolute))
+    return weight * u, weight
+
+
+def test_pixel_trust_kernel_matches_numpy(rng):
+    V, HW = 3, 40
+    s = rng.uniform(-14, 0, V * HW).astype(np.float32)
+    s_ref = rng.uniform(-10, -4, V).astype(np.float32)
+    w = rng.random(V * HW).astype(np.float32)
+    e2 = (10.0 ** rng.uniform(-7, -1, V * HW)).astype(np.float32)
+    e2[:5] = 0.0
+    e_ref = rng.uniform(-12, -6, V).astype(np.float32)
+    num, den = wp.zeros(V * HW, dtype=wp.vec3, device="cpu"), wp.zeros(V * HW, dtype=wp.vec3, device="cpu")
+    wp.launch(trust_kernels.pixel_trust, dim=V * HW, device="cpu",
+              inputs=[wp.array(s, device="cpu"), wp.array(s_ref, device="cpu"), wp.array(e2, device="cpu"),
+                      wp.array(e_ref, device="cpu"), wp.array(w, device="cpu"), 1e-4, HW],
+              outputs=[num, den])
+    ref_num, ref_den = pixel_trust_reference(s.astype(np.float64), s_ref.astype(np.float64), e2.astype(np.float64),
+                                             e_ref.astype(np.float64), w, 1e-4, HW)
+    for c in range(3):
+        np.testing.assert_allclose(num.numpy()[:, c], ref_num, rtol=1e-5, atol=1e-7)
+        np.testing.assert_array_equal(den.numpy()[:, c], w)
+    u = ref_num / np.maximum(w, 1e-12)
+    assert 0.05 < (u < 0.5).mean() < 0.95  # both trusted and untrusted pixels were drawn
+
+
+def test_fill_from_sources_keeps_the_rest_and_interpolates():
+    h, w = 24, 32
+    y, x = np.mgrid[0:h, 0:w].astype(np.float64)
+    ramp = np.stack([x / w, y / h, 0.5 + 0 * x], -1)
+    image = ramp.copy()
+    source = np.zeros((h, w), bool)
+    source[4:20, 4:28] = True
+    target = np.zeros((h, w), bool)
+    target[8:14, 10:20] = True  # a hole inside the sources
+    source &= ~target
+    target[0, 0] = True  # no source reaches it through targets: kept
+    image[target] = [1.0, 0.0, 1.0]  # what the fill must replace
+    out, done = fill_from_sources(image, source, target)
+    assert done.sum() == target.sum() - 1 and not done[0, 0] and not (done & ~target).any()
+    untouched = ~target
+    untouched[0, 0] = True
+    np.testing.assert_array_equal(out[untouched], image[untouched].astype(np.float32))
+    hole = target.copy()
+    hole[0, 0] = False
+    # A linear field is harmonic: the fill of the hole comes back near it, and within the sources' range.
+    assert np.abs(out[hole] - ramp[hole]).max() < 0.03, np.abs(out[hole] - ramp[hole]).max()
+    assert out[hole].min() >= ramp[source].min() - 1e-6 and out[hole].max() <= ramp[source].max() + 1e-6
+    # A constant stays that constant exactly; no target or no source: nothing changes.
+    const = np.full((h, w), 0.25)
+    np.testing.assert_allclose(fill_from_sources(const, source, target)[0][hole], 0.25, atol=1e-7)
+    assert not fill_from_sources(image, source, np.zeros_like(target))[1].any()
+    assert not fill_from_sources(image, np.zeros_like(source), target)[1].any()
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return Renderer(default_scene(texture_size=48, stand=False), shader="lambert", device="cpu",
+                    lights=default_light_rig("none"))
+
+
+def test_texel_ratio_is_the_sampled_mean(renderer):
+    """estimator.texel_ratio: sum_p S_pt a_p / sum_p S_pt b_p. With a = c b it is c on every sampled
+    texel; with one view's pixels at 0 and the rest at 1, texels only that view samples get 0,
+    texels the others sample too are between, and the rest 1."""
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 3, 32, 32)
+    uvm = renderer.uv_map(cams)
+    layout = renderer.textures.layouts["base_color"]
+    P = uvm.material.shape[0]
+    est = FiniteDifferenceEstimator(uvm, {"base_color": layout}, P, "cpu")
+    on = (uvm.material.numpy() >= 0).astype(np.float32)
+    weight = wp.array(on, dtype=float, device="cpu")
+    est.texture_gradient("base_color", wp.zeros(P, dtype=wp.vec3, device="cpu"), weight, 0, 0, 0)  # W_t
+    den = wp.array(np.repeat(on[:, None], 3, 1), dtype=wp.vec3, device="cpu")
+    num = wp.array(np.repeat(0.3 * on[:, None], 3, 1), dtype=wp.vec3, device="cpu")
+    ratio, sampled_weight = est.texel_ratio("base_color", num, den)
+    sampled = sampled_weight > 0
+    assert 0.1 < sampled.mean() < 1.0
+    np.testing.assert_allclose(ratio[sampled], 0.3, rtol=1e-5)
+    assert (ratio[~sampled] == 0).all()
+    view0 = np.arange(P) < P // 3
+    num = wp.array(np.repeat((on * ~view0)[:, None], 3, 1).astype(np.float32), dtype=wp.vec3, device="cpu")
+    ratio, _ = est.texel_ratio("base_color", num, den)
+    only0 = (ratio[sampled] < 1e-6).mean()
+    assert 0.0 < only0 < 0.5 and ((ratio[sampled] > 1e-6) & (ratio[sampled] < 1 - 1e-6)).any()
+    assert ratio[sampled].min() >= 0.0 and ratio[sampled].max() <= 1.0 + 1e-6
+
+
+def test_the_fill_takes_hallucinated_texels_and_leaves_clean_targets_alone(renderer):
+    """Boxes over a fifth of every third view: the fill takes texels, and most of them are texels
+    the boxes' pixels sample, far more than of the seen texels at large (the trust finds the hallucinations, not the texture's detail). On
+    clean targets after a short run, where the sigmas still lag the falling errors, nothing is
+    filled and the result is bit for bit the run without the fill."""
+    from scipy import ndimage
+
+    from warptex.failures import hallucinate
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 12, 48, 48)
+    truth = Textures.from_scene(renderer.scene)
+    clean = renderer.render_numpy(cams, truth)
+    targets, boxed = clean[..., :3].copy(), np.zeros(clean.shape[:3], bool)
+    for v in range(0, len(cams), 3):
+        targets[v], boxed[v] = hallucinate(targets[v], clean[v, ..., 3], 0.2, "box", np.random.default_rng(v))
+    flat = truth.copy()
+    flat.data["base_color"][:] = 0.5
+    runs = {}
+    for name, tgt in (("boxed", targets), ("clean", clean[..., :3])):
+        for fill in (0.0, 0.25):
+            cfg = preset("multiphase", steps=120, maps=("base_color",), untrusted_fill=fill)
+            runs[name, fill] = optimize(renderer, cams, tgt, None, cfg, textures=flat)
+    assert runs["boxed", 0.0].untrusted_texels == {}
+    layout = truth.layouts["base_color"]
+    h, w = int(layout.heights[0]), int(layout.widths[0])
+    changed = np.any(runs["boxed", 0.25].textures.image("base_color", 0) !=
+                     runs["boxed", 0.0].textures.image("base_color", 0), axis=-1)
+    assert runs["boxed", 0.25].untrusted_texels["base_color"] == changed.sum() > 10
+    np.testing.assert_array_equal(runs["boxed", 0.25].untrusted_masks["base_color"][0], changed)
+    # The texels the boxes' pixels sample (nearest texel of each pixel's uv, one texel around it).
+    uvm = renderer.uv_map(cams)
+    uv = uvm.uv.numpy().reshape(-1, 2)[boxed.reshape(-1) & (uvm.material.numpy() == 0)]
+    under = np.zeros((h, w), bool)
+    under[np.clip((uv[:, 1] * h).astype(int), 0, h - 1), np.clip((uv[:, 0] * w).astype(int), 0, w - 1)] = True
+    under = ndimage.binary_dilation(under, iterations=1)
+    seen = np.zeros((h, w), bool)
+    uv_all = uvm.uv.numpy().reshape(-1, 2)[uvm.material.numpy() == 0]
+    seen[np.clip((uv_all[:, 1] * h).astype(int), 0, h - 1), np.clip((uv_all[:, 0] * w).astype(int), 0, w - 1)] = True
+    share, chance = (changed & under).sum() / changed.sum(), (under & seen).sum() / seen.sum()
+    assert share >= 0.8 and share > chance + 0.2, (share, chance)
+    assert runs["clean", 0.25].untrusted_texels["base_color"] == 0
+    np.testing.assert_array_equal(runs["clean", 0.25].textures["base_color"], runs["clean", 0.0].textures["base_color"])
