@@ -39,3 +39,24 @@ def pixel_trust(
     w = weight[p]
     numerator[p] = wp.vec3(w * u, w * u, w * u)
     denominator[p] = wp.vec3(w, w, w)
+
+
+@wp.kernel(enable_backward=False)
+def pixel_residual(
+    image: wp.array(dtype=wp.vec4),  # [P] the render (rgb used)
+    target: wp.array(dtype=wp.vec3),  # [P] the warped, colour-mapped target
+    weight: wp.array(dtype=float),  # [P] pixel weight
+    residual: wp.array(dtype=wp.vec3),  # [P] out: w_p (I_p - T_p)
+    residual_abs: wp.array(dtype=wp.vec3),  # [P] out: w_p |I_p - T_p| per channel
+):
+    """The two responses whose texel scatters give each texel's agreement, |sum_p S e_p| /
+    sum_p S |e_p| per channel (warptex/untrusted.py): near 1 where every pixel that sees the texel
+    says it is off the same way (detail not fitted yet), lower where they disagree (an outlier
+    against the others). dim = P."""
+    p = wp.tid()
+    c = image[p]
+    t = target[p]
+    w = weight[p]
+    e = wp.vec3(c[0] - t[0], c[1] - t[1], c[2] - t[2]) * w
+    residual[p] = e
+    residual_abs[p] = wp.vec3(wp.abs(e[0]), wp.abs(e[1]), wp.abs(e[2]))

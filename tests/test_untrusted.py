@@ -49,6 +49,20 @@ def test_pixel_trust_kernel_matches_numpy(rng):
     assert 0.05 < (u < 0.5).mean() < 0.95  # both trusted and untrusted pixels were drawn
 
 
+def test_pixel_residual_kernel_matches_numpy(rng):
+    P = 60
+    image = rng.random((P, 4), dtype=np.float32)
+    target = rng.random((P, 3), dtype=np.float32)
+    w = (rng.random(P) > 0.3).astype(np.float32) * rng.random(P, dtype=np.float32)
+    signed, absolute = wp.zeros(P, dtype=wp.vec3, device="cpu"), wp.zeros(P, dtype=wp.vec3, device="cpu")
+    wp.launch(trust_kernels.pixel_residual, dim=P, device="cpu",
+              inputs=[wp.array(image, dtype=wp.vec4, device="cpu"), wp.array(target, dtype=wp.vec3, device="cpu"),
+                      wp.array(w, device="cpu")], outputs=[signed, absolute])
+    ref = (image[:, :3] - target) * w[:, None]  # numpy reference
+    np.testing.assert_allclose(signed.numpy(), ref, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(absolute.numpy(), np.abs(ref), rtol=1e-6, atol=1e-7)
+
+
 def test_fill_from_sources_keeps_the_rest_and_interpolates():
     h, w = 24, 32
     y, x = np.mgrid[0:h, 0:w].astype(np.float64)
@@ -109,6 +123,19 @@ def test_texel_ratio_is_the_sampled_mean(renderer):
     only0 = (ratio[sampled] < 1e-6).mean()
     assert 0.0 < only0 < 0.5 and ((ratio[sampled] > 1e-6) & (ratio[sampled] < 1 - 1e-6)).any()
     assert ratio[sampled].min() >= 0.0 and ratio[sampled].max() <= 1.0 + 1e-6
+    # Per channel (all_channels): the agreement of signed responses. All pixels +1 in channel 0 and
+    # -1 in channel 1: every channel's ratio is +1 / -1 (the estimator's sign zeta_c cancels).
+    signs = np.repeat(on[:, None], 3, 1) * np.array([1.0, -1.0, 1.0], np.float32)
+    ratio3, weight3 = est.texel_ratio("base_color", wp.array(signs, dtype=wp.vec3, device="cpu"),
+                                      wp.array(np.abs(signs), dtype=wp.vec3, device="cpu"), all_channels=True)
+    assert ratio3.shape == (len(ratio), 3) and (weight3[sampled] > 0).all()
+    np.testing.assert_allclose(ratio3[sampled], np.broadcast_to([1.0, -1.0, 1.0], ratio3[sampled].shape), rtol=1e-5)
+    # View 0 says +1, the others -1: texels only view 0 or only the others see agree fully, shared ones less.
+    opposed = np.where(view0, 1.0, -1.0).astype(np.float32)[:, None] * np.repeat(on[:, None], 3, 1)
+    ratio3, _ = est.texel_ratio("base_color", wp.array(opposed, dtype=wp.vec3, device="cpu"),
+                                wp.array(np.abs(opposed), dtype=wp.vec3, device="cpu"), all_channels=True)
+    agreement = np.abs(ratio3[sampled, 0])
+    assert (agreement > 1 - 1e-5).any() and (agreement < 0.5).any() and agreement.max() <= 1 + 1e-5
 
 
 def test_the_fill_takes_hallucinated_texels_and_leaves_clean_targets_alone(renderer):

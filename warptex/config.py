@@ -393,6 +393,11 @@ class OptimizeConfig:
     speed suite's workload (the paper's slow rates, a degraded start), where the texture has not
     converged, it took the detail the texture had not yet fitted for outliers and filled 19% of
     the texels: 29.63 -> 24.08 dB. So it is opt-in, for runs that converge (`--untrusted-fill`)."""
+    untrusted_agreement: float = 1.0
+    """With `untrusted_fill`: only texels whose pixels' errors agree less than this are filled,
+    the agreement sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (near 1 where every pixel that sees
+    the texel says it is off the same way: detail the texture has not fitted yet, not an outlier
+    against the other views); 1 = no such condition."""
     untrusted_level: float = 1e-4
     """Squared error ||e_p||^2 (the loss's units, as inlier_ceiling) at or below which a pixel counts
     as trusted for `untrusted_fill` whatever its sigma: where the texture agrees with a pixel, it

@@ -363,12 +363,13 @@ class FiniteDifferenceEstimator:
                       outputs=[out])
         return t.grad
 
-    def texel_ratio(self, name, numerator3: wp.array, denominator3: wp.array):
+    def texel_ratio(self, name, numerator3: wp.array, denominator3: wp.array, all_channels: bool = False):
         """Per level-0 texel of map `name` (MapLayout order over its channels): the ratio
         sum_p S_pt a_p / sum_p S_pt b_p of two per-pixel vec3 fields (channel 0), S the sampler's
         weights (the sampled estimator's scatter and gather, kernels/sampled.py, whichever
         estimator runs), and sum_p S_pt b_p itself; numpy float64, (0, 0) where no pixel samples
-        the texel. After the first texture gradient only (it needs W_t)."""
+        the texel; with `all_channels`, [n, C] arrays of every channel of the map. After the first
+        texture gradient only (it needs W_t)."""
         t = self.maps[name]
         if not t.weight_ready:
             raise RuntimeError("texel_ratio needs the texel weights of a first texture gradient")
@@ -387,9 +388,11 @@ class FiniteDifferenceEstimator:
             # seed = step = map_id = 0 in both gathers: the same sign zeta_c and 1 / W_t cancel in the ratio
             wp.launch(sampled_kernels.gather_sampled, dim=gather_dim, device=self.device,
                       inputs=[t.sampled_accumulator, t.grad_weight, 0, 0, 0, *tables, self.min_weight], outputs=[out])
-            sums.append(out.numpy().reshape(-1, t.channels)[:, 0].astype(np.float64))
-        numerator, denominator = sums
+            sums.append(out.numpy().reshape(-1, t.channels).astype(np.float64))
+        numerator, denominator = sums if all_channels else (sums[0][:, 0], sums[1][:, 0])
         texel_weight = np.maximum(t.grad_weight.numpy().astype(np.float64), self.min_weight)
+        if all_channels:
+            texel_weight = texel_weight[:, None]
         sampled = denominator != 0
         ratio = np.where(sampled, numerator / np.where(sampled, denominator, 1.0), 0.0)
         return ratio, np.abs(denominator) * texel_weight

@@ -490,7 +490,8 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         untrusted_filled, untrusted_masks = timed("untrusted", fill_untrusted, batches, params, layouts, names,
                                  config.untrusted_fill, config.untrusted_level, H, W,
                                  lambda b: renderer_for(b)(params), rgb_weights,
-                                 (config.inlier_threshold, config.inlier_quantile, config.inlier_ceiling))
+                                 (config.inlier_threshold, config.inlier_quantile, config.inlier_ceiling),
+                                 config.untrusted_agreement)
     out = start.copy()
     for n in names:
         out.data[n] = params[n].numpy().copy()

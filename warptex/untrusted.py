@@ -75,7 +75,12 @@ def pixel_errors(batches, render_batch, rgb_weights, threshold: float, quantile:
         image = render_batch(batch)
         batch.loss.mean_squared_error(image, warped, weight, *rgb_weights)
         reference = batch.loss.log_medians(image, warped, weight, *rgb_weights, threshold, None, quantile, ceiling)
-        errors.append((batch.loss.loss, wp.array(reference, dtype=float, device=batch.s.device)))
+        P, device = batch.s.shape[0], batch.s.device
+        signed = wp.empty(P, dtype=wp.vec3, device=device)
+        absolute = wp.empty(P, dtype=wp.vec3, device=device)
+        wp.launch(trust_kernels.pixel_residual, dim=P, device=device, inputs=[image, warped, weight],
+                  outputs=[signed, absolute])
+        errors.append((batch.loss.loss, wp.array(reference, dtype=float, device=device), signed, absolute))
     return errors
 
 
@@ -86,7 +91,7 @@ def texel_trust(batches, errors, name: str, level: float, height: int, width: in
     numerator_sum, denominator_sum = 0.0, 0.0
     if not all(batch.estimator.maps[name].weight_ready for batch in batches):
         return None, None  # a map no texture step reached (fewer steps than maps)
-    for batch, (error, error_reference) in zip(batches, errors):
+    for batch, (error, error_reference, _, _) in zip(batches, errors):
         _, weight = batch.grids.warp(batch.coverage)
         P = batch.s.shape[0]
         device = batch.s.device
@@ -103,13 +108,28 @@ def texel_trust(batches, errors, name: str, level: float, height: int, width: in
     return trust, sampled
 
 
+def texel_agreement(batches, errors, name: str) -> np.ndarray:
+    """Per level-0 texel of map `name`: sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| over all view
+    batches (kernels/trust.pixel_residual; `errors` from pixel_errors), 1 where no pixel samples
+    it. Near 1 where the pixels that see the texel all say it is off the same way."""
+    signed_sum, absolute_sum = 0.0, 0.0
+    for batch, (_, _, signed, absolute) in zip(batches, errors):
+        ratio, weight = batch.estimator.texel_ratio(name, signed, absolute, all_channels=True)
+        signed_sum = signed_sum + ratio * weight
+        absolute_sum = absolute_sum + weight
+    total = np.asarray(absolute_sum).sum(1)
+    return np.where(total > 0, np.abs(signed_sum).sum(1) / np.where(total > 0, total, 1.0), 1.0)
+
+
 def fill_untrusted(batches, params: dict, layouts: dict, names, threshold: float, level: float,
-                   height: int, width: int, render_batch, rgb_weights, inliers=(3.0, 0.5, 1e-3)) -> dict:
+                   height: int, width: int, render_batch, rgb_weights, inliers=(3.0, 0.5, 1e-3),
+                   agreement: float = 1.0) -> dict:
     """Every optimized map's seen texels with trust below `threshold` filled from its trusted seen
     texels, in place in `params` (name -> wp.array in MapLayout order). `render_batch(batch)`
     renders the current maps for a batch; `rgb_weights` are PixelLoss.mean_squared_error's
     (colour weights, ycocg); `inliers` the (inlier_threshold, inlier_quantile, inlier_ceiling) of
-    the texture's weights, which the errors now are weighed with too. Returns (name -> texels
+    the texture's weights, which the errors now are weighed with too; below 1, `agreement` keeps
+    every texel whose pixels agree at least that much (texel_agreement). Returns (name -> texels
     filled, name -> {material: bool [Ht, Wt] of the filled texels}, materials with any only)."""
     filled, masks = {}, {}
     errors = pixel_errors(batches, render_batch, rgb_weights, *inliers)
@@ -119,6 +139,8 @@ def fill_untrusted(batches, params: dict, layouts: dict, names, threshold: float
         if trust is None:
             filled[name] = 0
             continue
+        if agreement < 1.0:  # a texel every view finds off the same way is unfinished, not hallucinated
+            trust = np.where(texel_agreement(batches, errors, name) < agreement, trust, 1.0)
         data = params[name].numpy().copy()
         count = 0
         C = layout.channels

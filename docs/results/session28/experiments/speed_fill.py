@@ -1,7 +1,7 @@
 """The speed suite's workload (warptex/bench.py suite_speed: multiphase, `standard`, the degraded
 start, the bench size's rates) with untrusted_fill at its default and off, one fresh run each, at
 SIZE: train PSNR, texels filled per map, wall time, the fill's own time (profile=True).
-usage: [RATES=paper] speed_fill.py DEVICE SIZE [FILL ...]   (FILL: untrusted_fill values; default 0.25 0)"""
+usage: [RATES=paper] [SIZE=k=v,...] [AGREE=A] speed_fill.py DEVICE SIZE [FILL ...]   (FILL: untrusted_fill values; default 0.25 0)"""
 import json, os, sys, time
 from dataclasses import replace
 import numpy as np
@@ -11,6 +11,8 @@ from warptex.optimize import optimize
 device, size_name = sys.argv[1], sys.argv[2]
 fills = [float(x) for x in sys.argv[3:]] or [0.25, 0.0]
 size = bench.SIZES[size_name]
+if os.environ.get("SIZE"):  # e.g. "texture=1024,views=12,resolution=256": another size of that workload
+    size = replace(size, **{k: int(v) for k, v in (kv.split("=") for kv in os.environ["SIZE"].split(","))})
 if os.environ.get("RATES") == "paper":  # the paper size's rates at this size (its unconverged regime)
     p = bench.SIZES["paper"]
     size = replace(size, texture_lr=p.texture_lr, grid_lr=p.grid_lr, uncertainty_lr=p.uncertainty_lr,
@@ -22,7 +24,8 @@ optimize(renderer, case.train, case.targets, case.masks, replace(config, steps=2
 for fill in fills:
     for profile in (False, True) if os.environ.get("PROFILE", "1") == "1" else (False,):
         t0 = time.perf_counter()
-        res = optimize(renderer, case.train, case.targets, case.masks, replace(config, untrusted_fill=fill),
+        res = optimize(renderer, case.train, case.targets, case.masks,
+                       replace(config, untrusted_fill=fill, untrusted_agreement=float(os.environ.get("AGREE", "1"))),
                        textures=case.start_textures, profile=profile)
         wall = time.perf_counter() - t0
         ev = bench.evaluate(case, res.textures, with_flip=False)
