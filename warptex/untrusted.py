@@ -1,17 +1,19 @@
 """Texels that only untrusted pixels see: found from the uncertainty at the end of a run and
-filled from the trusted texels around them (`OptimizeConfig.untrusted_fill`).
+filled from the trusted texels around them (`OptimizeConfig.untrusted_fill`, opt-in).
 
-A hallucinated patch that is the only view of a texel leaves that texel nothing to go back to:
-the uncertainty down-weights the patch's pixels, but the texel has no other evidence, and Adam
-has carried it most of the way to the patch before the weights fall (the first ~50 steps at the
-default rate; docs/results/session27/). Its value is then a guess made from the one source known
-to be wrong. At the end of the run each texel's trust is the sampler-weighted mean, over the
-pixels that sample it, of the pixel's trust u_p (kernels/trust.py: the inlier weight the texture
-sees, or the same weight of the pixel's error now against its view's errors, or 1 where that
-error is within `untrusted_level`, whichever trusts the pixel most); seen texels whose trust is below
-`untrusted_fill` take the fill of the trusted seen texels around them (onion peel, then
-harmonic smoothing). Texels no view sees are neither filled nor used (they keep their start, as
-everywhere in warptex). The engine is reached only through the uv map the estimator holds.
+In its first ~50 steps the default rate carries the texture most of the way to a hallucinated
+patch, before the uncertainty down-weights the patch's pixels (docs/results/session27/). A texel
+the patch's pixels dominate then keeps a value made from the one source known to be wrong. At
+the end of the run each texel's trust is the sampler-weighted mean, over the pixels that sample
+it, of the pixel's trust u_p (kernels/trust.py: the inlier weight the texture sees, or the same
+weight of the pixel's error now against its view's errors, or 1 where that error is within
+`untrusted_level`, whichever trusts the pixel most); seen texels whose trust is below
+`untrusted_fill` take the fill of the trusted seen texels around them (onion peel, then harmonic
+smoothing). A patch the texture has followed all the way agrees with it and is kept: nothing
+tells it from detail only that view shows. Nor is detail the texture has not fitted yet told from
+a hallucination, which is why the fill is off by default (config.py has the measurements).
+Texels no view sees are neither filled nor used (they keep their start, as everywhere in
+warptex). The engine is reached only through the uv map the estimator holds.
 """
 from __future__ import annotations
 
@@ -65,10 +67,11 @@ def fill_from_sources(image: np.ndarray, source: np.ndarray, target: np.ndarray,
 
 
 def pixel_errors(batches, render_batch, rgb_weights, threshold: float, quantile: float, ceiling: float) -> list:
-    """Per batch, its pixels' squared error ||e_p||^2 now (a fresh render of the maps against the
-    warped, colour-mapped target), in the batch's PixelLoss.loss (wp.array [P]), and per view the
-    log of `threshold` x their `quantile` (held at most `ceiling`; the inlier weights' reference,
-    estimator.PixelLoss.log_medians) as a wp.array [V]."""
+    """Per batch (error, reference, residual, residual_abs): its pixels' squared error ||e_p||^2 now
+    (a fresh render of the maps against the warped, colour-mapped target), in the batch's
+    PixelLoss.loss (wp.array [P]); per view the log of `threshold` x their `quantile` (held at most
+    `ceiling`; the inlier weights' reference, estimator.PixelLoss.log_medians), wp.array [V]; and
+    w_p e_p, w_p |e_p| (kernels/trust.pixel_residual), wp.array [P] vec3 each."""
     errors = []
     for batch in batches:
         warped, weight = batch.grids.warp(batch.coverage)
@@ -76,11 +79,11 @@ def pixel_errors(batches, render_batch, rgb_weights, threshold: float, quantile:
         batch.loss.mean_squared_error(image, warped, weight, *rgb_weights)
         reference = batch.loss.log_medians(image, warped, weight, *rgb_weights, threshold, None, quantile, ceiling)
         P, device = batch.s.shape[0], batch.s.device
-        signed = wp.empty(P, dtype=wp.vec3, device=device)
-        absolute = wp.empty(P, dtype=wp.vec3, device=device)
+        residual = wp.empty(P, dtype=wp.vec3, device=device)
+        residual_abs = wp.empty(P, dtype=wp.vec3, device=device)
         wp.launch(trust_kernels.pixel_residual, dim=P, device=device, inputs=[image, warped, weight],
-                  outputs=[signed, absolute])
-        errors.append((batch.loss.loss, wp.array(reference, dtype=float, device=device), signed, absolute))
+                  outputs=[residual, residual_abs])
+        errors.append((batch.loss.loss, wp.array(reference, dtype=float, device=device), residual, residual_abs))
     return errors
 
 
@@ -113,8 +116,8 @@ def texel_agreement(batches, errors, name: str) -> np.ndarray:
     batches (kernels/trust.pixel_residual; `errors` from pixel_errors), 1 where no pixel samples
     it. Near 1 where the pixels that see the texel all say it is off the same way."""
     signed_sum, absolute_sum = 0.0, 0.0
-    for batch, (_, _, signed, absolute) in zip(batches, errors):
-        ratio, weight = batch.estimator.texel_ratio(name, signed, absolute, all_channels=True)
+    for batch, (_, _, residual, residual_abs) in zip(batches, errors):
+        ratio, weight = batch.estimator.texel_ratio(name, residual, residual_abs, all_channels=True)
         signed_sum = signed_sum + ratio * weight
         absolute_sum = absolute_sum + weight
     total = np.asarray(absolute_sum).sum(1)
