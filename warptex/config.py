@@ -390,7 +390,7 @@ class OptimizeConfig:
     hallucinated (boxes or pasted texture, 12 or 36 views) by +0.02 to +7.16 dB, clean targets bit
     for bit the same; but at the paper's size (one H100 / H200) it moved the
     standard corruption by -0.12 to +0.83 dB and cost about 15 s of host time a run (measured before
-    its Jacobi steps became a sparse matrix, 3.3x faster on a 2048^2 map on a CPU), and on the
+    its Jacobi steps became a sparse matrix: the fill 3.3x faster on a 2048^2 map on a CPU), and on the
     speed suite's workload (the paper's slow rates, a degraded start), where the texture has not
     converged, it took the detail the texture had not yet fitted for outliers and filled 19% of
     the texels: 29.63 -> 24.08 dB. So it is opt-in, for runs that converge (`--untrusted-fill`)."""
