@@ -150,8 +150,8 @@ def test_the_untrusted_fill_is_shown_where_it_acted(run, tmp_path):
     scene, renderer, cameras, images, start, result, count, seen = run
     filled = np.zeros(count.shape, bool)
     filled[10:14, 20:30] = True
-    shown = replace(result, untrusted_texels={"base_color": int(filled.sum())},
-                    untrusted_masks={"base_color": {0: filled}})
+    shown = replace(result, untrusted_masks={"base_color": {0: filled}})
+    assert shown.untrusted_texels == {"base_color": int(filled.sum())}
     written = write_outputs(tmp_path, scene, renderer, cameras, images[..., :3], shown, before_textures=start)
     png = tmp_path / "textures/untrusted_base_color_0.png"
     image = read_image(png)[..., :3]
@@ -160,4 +160,4 @@ def test_the_untrusted_fill_is_shown_where_it_acted(run, tmp_path):
     entry = [m for m in written["maps"] if m["after"] == "textures/untrusted_base_color_0.png"]
     assert entry and entry[0]["name"].endswith(f": {int(filled.sum())}")
     report = (tmp_path / "report.html").read_text()
-    assert "textures/untrusted_base_color_0.png" in report and "untrusted pixels saw" in report
+    assert "textures/untrusted_base_color_0.png" in report and "did not trust" in report

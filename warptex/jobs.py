@@ -388,7 +388,7 @@ def optimize_job(args) -> int:
               f"last finished step are written to {out}/", file=sys.stderr)
         return 130
     filled = sum(result.untrusted_texels.values())
-    also = f"; {filled} texels only untrusted pixels saw filled from their neighbours" if filled else ""
+    also = f"; {filled} untrusted texels filled from their trusted neighbours" if filled else ""
     print(f"done: {config.steps} steps{also}; results in {out}/")
     return 0
 

@@ -63,11 +63,9 @@ class OptimizeResult:
     camera_rolls: np.ndarray | None = None
     """[V] float32 radians each target was turned by in its image plane (clockwise on screen), as
     recentre_cameras found it (Cameras.reframed's roll)."""
-    untrusted_texels: dict = field(default_factory=dict)
-    """Per optimized map, how many seen texels `untrusted_fill` filled at the end (every view that
-    saw them was an outlier to the uncertainty; warptex/untrusted.py)."""
     untrusted_masks: dict = field(default_factory=dict)
-    """Per map with filled texels, per material: bool [Ht, Wt], the texels `untrusted_fill` filled."""
+    """With `untrusted_fill`: per map it looked at, per material with any filled, bool [Ht, Wt] of
+    the seen texels it filled at the end (warptex/untrusted.py); {} where it did not run."""
     matte_erosions: np.ndarray | None = None
     """[V] float32 pixels by which the targets' mattes were found eroded (negative) or dilated
     against the rendered silhouettes, shared by the views of a batch (warptex/matte.py): the
@@ -96,6 +94,12 @@ class OptimizeResult:
     def warped_targets(self) -> np.ndarray:
         """[V,H,W,3] float32 targets warped by the final grids."""
         return self._fetch("warped_targets")
+
+    @property
+    def untrusted_texels(self) -> dict:
+        """Per map `untrusted_fill` looked at, how many texels it filled ({} where it did not run)."""
+        return {name: int(sum(m.sum() for m in per_material.values()))
+                for name, per_material in self.untrusted_masks.items()}
 
 
 def _as_pixels(array, device, dtype, count: int, what: str):
@@ -482,16 +486,13 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         if bar is not None:
             bar.__exit__(None, None, None)
 
-    untrusted_filled, untrusted_masks = {}, {}
+    untrusted_masks = {}
     if (config.use_uncertainty and config.inlier_threshold > 0 and config.untrusted_fill > 0 and not interrupted
             and steps_done > 0):
         # Before the cameras move back: the uncertainty and the uv maps are the current cameras'.
         timings["untrusted"] = 0.0
-        untrusted_filled, untrusted_masks = timed("untrusted", fill_untrusted, batches, params, layouts, names,
-                                 config.untrusted_fill, config.untrusted_level, H, W,
-                                 lambda b: renderer_for(b)(params), rgb_weights,
-                                 (config.inlier_threshold, config.inlier_quantile, config.inlier_ceiling),
-                                 config.untrusted_agreement)
+        untrusted_masks = timed("untrusted", fill_untrusted, batches, params, layouts, names, config, H, W,
+                                lambda b: renderer_for(b)(params), rgb_weights)
     out = start.copy()
     for n in names:
         out.data[n] = params[n].numpy().copy()
@@ -535,7 +536,6 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         camera_zooms=camera_zooms,
         camera_rolls=camera_rolls,
         matte_erosions=matte_erosions,
-        untrusted_texels=untrusted_filled,
         untrusted_masks=untrusted_masks,
         _device_state=device_state,
     )

@@ -207,8 +207,8 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
     filled = sum((getattr(result, "untrusted_texels", None) or {}).values())
     if filled:
         notes = (notes + " " if notes else "") + (
-            f"{filled} texels that only untrusted pixels saw (hallucinations seen by no other view) were filled "
-            "from the trusted texels around them (untrusted_fill).")
+            f"{filled} texels whose pixels the uncertainty did not trust, and the texture still disagreed with, "
+            "were filled from the trusted texels around them (untrusted_fill).")
     if metrics is None:
         metrics = [{"method": name, **row} for name, row in panels["fit"].items()]
     asset = info.get("asset") or (scene.path if scene.path else "the bundled procedural asset")

@@ -72,86 +72,87 @@ def fill_from_sources(image: np.ndarray, source: np.ndarray, target: np.ndarray,
     return flat.reshape(image.shape).astype(np.float32), done.reshape(height, width)
 
 
-def pixel_errors(batches, render_batch, rgb_weights, threshold: float, quantile: float, ceiling: float) -> list:
-    """Per batch (error, reference, residual, residual_abs): its pixels' squared error ||e_p||^2 now
-    (a fresh render of the maps against the warped, colour-mapped target), in the batch's
-    PixelLoss.loss (wp.array [P]); per view the log of `threshold` x their `quantile` (held at most
-    `ceiling`; the inlier weights' reference, estimator.PixelLoss.log_medians), wp.array [V]; and
-    w_p e_p, w_p |e_p| (kernels/trust.pixel_residual), wp.array [P] vec3 each."""
-    errors = []
+def pixel_fields(batches, render_batch, rgb_weights, config, height: int, width: int) -> list:
+    """Per batch, the per-pixel fields whose texel scatters give the texels' trust and agreement:
+    (w_p u_p, w_p, w_p e_p, w_p |e_p|) as wp.array [P] vec3 (kernels/trust.py), the last two None
+    unless `config.untrusted_agreement` < 1. e_p is the error now: a fresh render of the maps
+    (`render_batch(batch)`) against the warped, colour-mapped target, weighed as the texture's
+    inlier weights are (`config.inlier_threshold` x the view's `inlier_quantile`, held at most
+    `inlier_ceiling`; estimator.PixelLoss.log_medians). `rgb_weights` are
+    PixelLoss.mean_squared_error's (colour weights, ycocg)."""
+    fields = []
     for batch in batches:
         warped, weight = batch.grids.warp(batch.coverage)
         image = render_batch(batch)
-        batch.loss.mean_squared_error(image, warped, weight, *rgb_weights)
-        reference = batch.loss.log_medians(image, warped, weight, *rgb_weights, threshold, None, quantile, ceiling)
+        batch.loss.mean_squared_error(image, warped, weight, *rgb_weights)  # ||e_p||^2 into batch.loss.loss
+        reference = batch.loss.log_medians(image, warped, weight, *rgb_weights, config.inlier_threshold, None,
+                                           config.inlier_quantile, config.inlier_ceiling)
         P, device = batch.s.shape[0], batch.s.device
-        residual = wp.empty(P, dtype=wp.vec3, device=device)
-        residual_abs = wp.empty(P, dtype=wp.vec3, device=device)
-        wp.launch(trust_kernels.pixel_residual, dim=P, device=device, inputs=[image, warped, weight],
-                  outputs=[residual, residual_abs])
-        errors.append((batch.loss.loss, wp.array(reference, dtype=float, device=device), residual, residual_abs))
-    return errors
-
-
-def texel_trust(batches, errors, name: str, level: float, height: int, width: int):
-    """(trust, sampled) per level-0 texel of map `name` over all view batches: the sampler-weighted
-    mean of the pixels' trust u_p (kernels/trust.py; `errors` from pixel_errors) and whether any
-    pixel samples the texel (numpy float64 / bool, MapLayout order over the map's channels)."""
-    numerator_sum, denominator_sum = 0.0, 0.0
-    if not all(batch.estimator.maps[name].weight_ready for batch in batches):
-        return None, None  # a map no texture step reached (fewer steps than maps)
-    for batch, (error, error_reference, _, _) in zip(batches, errors):
-        _, weight = batch.grids.warp(batch.coverage)
-        P = batch.s.shape[0]
-        device = batch.s.device
         numerator = wp.empty(P, dtype=wp.vec3, device=device)
         denominator = wp.empty(P, dtype=wp.vec3, device=device)
         wp.launch(trust_kernels.pixel_trust, dim=P, device=device,
-                  inputs=[batch.s, batch.loss.s_reference, error, error_reference, weight, float(level), height * width],
+                  inputs=[batch.s, batch.loss.s_reference, batch.loss.loss, wp.array(reference, dtype=float, device=device),
+                          weight, float(config.untrusted_level), height * width],
                   outputs=[numerator, denominator])
-        ratio, sampled_weight = batch.estimator.texel_ratio(name, numerator, denominator)
-        numerator_sum = numerator_sum + ratio * sampled_weight
-        denominator_sum = denominator_sum + sampled_weight
-    sampled = denominator_sum > 0
-    trust = np.where(sampled, numerator_sum / np.where(sampled, denominator_sum, 1.0), 1.0)
-    return trust, sampled
+        residual = residual_abs = None
+        if config.untrusted_agreement < 1.0:
+            residual = wp.empty(P, dtype=wp.vec3, device=device)
+            residual_abs = wp.empty(P, dtype=wp.vec3, device=device)
+            wp.launch(trust_kernels.pixel_residual, dim=P, device=device, inputs=[image, warped, weight],
+                      outputs=[residual, residual_abs])
+        fields.append((numerator, denominator, residual, residual_abs))
+    return fields
 
 
-def texel_agreement(batches, errors, name: str) -> np.ndarray:
-    """Per level-0 texel of map `name`: sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| over all view
-    batches (kernels/trust.pixel_residual; `errors` from pixel_errors), 1 where no pixel samples
-    it. Near 1 where the pixels that see the texel all say it is off the same way."""
-    signed_sum, absolute_sum = 0.0, 0.0
-    for batch, (_, _, residual, residual_abs) in zip(batches, errors):
-        ratio, weight = batch.estimator.texel_ratio(name, residual, residual_abs, all_channels=True)
-        signed_sum = signed_sum + ratio * weight
-        absolute_sum = absolute_sum + weight
-    total = np.asarray(absolute_sum).sum(1)
-    return np.where(total > 0, np.abs(signed_sum).sum(1) / np.where(total > 0, total, 1.0), 1.0)
+def texel_mean(batches, fields, name: str, numerator: int, denominator: int, all_channels: bool = False):
+    """Per level-0 texel of map `name`, over all view batches: (sum_p S a_p, sum_p S b_p) of the
+    fields at positions `numerator`, `denominator` of each batch's `pixel_fields` (channel 0, or
+    [n, C] with `all_channels`), S the sampler's weights (estimator.texel_ratio)."""
+    numerator_sum, denominator_sum = 0.0, 0.0
+    for batch, batch_fields in zip(batches, fields):
+        ratio, weight = batch.estimator.texel_ratio(name, batch_fields[numerator], batch_fields[denominator],
+                                                    all_channels)
+        numerator_sum = numerator_sum + ratio * weight
+        denominator_sum = denominator_sum + weight
+    return numerator_sum, denominator_sum
 
 
-def fill_untrusted(batches, params: dict, layouts: dict, names, threshold: float, level: float,
-                   height: int, width: int, render_batch, rgb_weights, inliers=(3.0, 0.5, 1e-3),
-                   agreement: float = 1.0) -> dict:
-    """Every optimized map's seen texels with trust below `threshold` filled from its trusted seen
-    texels, in place in `params` (name -> wp.array in MapLayout order). `render_batch(batch)`
-    renders the current maps for a batch; `rgb_weights` are PixelLoss.mean_squared_error's
-    (colour weights, ycocg); `inliers` the (inlier_threshold, inlier_quantile, inlier_ceiling) of
-    the texture's weights, which the errors now are weighed with too; below 1, `agreement` keeps
-    every texel whose pixels agree at least that much (texel_agreement). Returns (name -> texels
-    filled, name -> {material: bool [Ht, Wt] of the filled texels}, materials with any only)."""
-    filled, masks = {}, {}
-    errors = pixel_errors(batches, render_batch, rgb_weights, *inliers)
+def texel_trust(batches, fields, name: str):
+    """(trust, sampled) per level-0 texel of map `name`: the sampler-weighted mean of the pixels'
+    trust u_p (1 where no pixel samples the texel) and whether any pixel does (numpy float64 / bool,
+    MapLayout order over the map's channels)."""
+    trusted, total = texel_mean(batches, fields, name, 0, 1)
+    sampled = total > 0
+    return np.where(sampled, trusted / np.where(sampled, total, 1.0), 1.0), sampled
+
+
+def texel_agreement(batches, fields, name: str) -> np.ndarray:
+    """Per level-0 texel of map `name`: sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (1 where no
+    pixel samples it). Near 1 where the pixels that see the texel all say it is off the same way."""
+    signed, absolute = texel_mean(batches, fields, name, 2, 3, all_channels=True)
+    total = np.asarray(absolute).sum(1)
+    return np.where(total > 0, np.abs(signed).sum(1) / np.where(total > 0, total, 1.0), 1.0)
+
+
+def fill_untrusted(batches, params: dict, layouts: dict, names, config, height: int, width: int,
+                   render_batch, rgb_weights) -> dict:
+    """Every optimized map's seen texels with trust below `config.untrusted_fill` (and, where
+    `config.untrusted_agreement` < 1, whose pixels agree less than that: texel_agreement) filled
+    from its trusted seen texels, in place in `params` (name -> wp.array in MapLayout order).
+    `render_batch`, `rgb_weights`: see pixel_fields. Returns name -> {material: bool [Ht, Wt] of
+    the texels filled}, one entry per map the fill looked at (materials with none filled left out)."""
+    threshold = config.untrusted_fill
+    fields = pixel_fields(batches, render_batch, rgb_weights, config, height, width)
+    masks = {}
     for name in names:
+        if not all(batch.estimator.maps[name].weight_ready for batch in batches):
+            continue  # a map no texture step reached (fewer steps than maps)
         layout = layouts[name]
-        trust, sampled = texel_trust(batches, errors, name, level, height, width)
-        if trust is None:
-            filled[name] = 0
-            continue
-        if agreement < 1.0:  # a texel every view finds off the same way is unfinished, not hallucinated
-            trust = np.where(texel_agreement(batches, errors, name) < agreement, trust, 1.0)
+        trust, sampled = texel_trust(batches, fields, name)
+        if config.untrusted_agreement < 1.0:  # a texel every view finds off the same way is unfinished
+            trust = np.where(texel_agreement(batches, fields, name) < config.untrusted_agreement, trust, 1.0)
         data = params[name].numpy().copy()
-        count = 0
+        masks[name] = {}
         C = layout.channels
         for m in range(len(layout.offsets)):
             if not layout.has(m):
@@ -159,16 +160,14 @@ def fill_untrusted(batches, params: dict, layouts: dict, names, threshold: float
             o, w, h = int(layout.offsets[m]), int(layout.widths[m]), int(layout.heights[m])
             region = slice(o // C, o // C + w * h)
             seen, t = sampled[region].reshape(h, w), trust[region].reshape(h, w)
-            image = data[o: o + w * h * C].reshape(h, w, C)
-            out, done = fill_from_sources(image, seen & (t >= threshold), seen & (t < threshold))
+            out, done = fill_from_sources(data[o: o + w * h * C].reshape(h, w, C), seen & (t >= threshold),
+                                          seen & (t < threshold))
             if done.any():
                 data[o: o + w * h * C] = out.reshape(-1)
-                count += int(done.sum())
-                masks.setdefault(name, {})[m] = done
-        if count:
+                masks[name][m] = done
+        if masks[name]:
             params[name].assign(data.astype(np.float32))
-        filled[name] = count
-    return filled, masks
+    return masks
 
 
-__all__ = ["fill_from_sources", "fill_untrusted", "texel_trust"]
+__all__ = ["fill_from_sources", "fill_untrusted", "pixel_fields", "texel_agreement", "texel_trust"]
