@@ -75,3 +75,29 @@ def test_adam_agreement_scales_the_step_only(power, device, rng):
     d_plain, d_scaled = p0 - plain.numpy(), p0 - scaled.numpy()
     np.testing.assert_allclose(d_scaled[:5], d_plain[:5], rtol=1e-6)
     np.testing.assert_allclose(d_scaled[5:], d_plain[5:] * 0.25 ** power, rtol=1e-4)
+
+
+def test_pull_tells_a_steady_pull_from_a_settled_element(device):
+    """warptex.adam.Adam.pull: |m_hat| / (sqrt(v_hat) + eps) from the moments, by hand. Over 200
+    steps of a quadratic per element: at a rate too slow for its distance an element ends still
+    pulled (0.8 -> 0.6 away: 0.88), at a fast one it settles at its minimum far below; an
+    element held at its clamp by a gradient pushing outward counts 0, and so does every element
+    before the first step."""
+    from warptex.adam import Adam
+
+    runs = {}
+    for lr, start, goal in ((1e-3, [0.1, 1.0], [0.9, 2.0]), (3e-2, [0.5, 0.5], [0.9, 0.5])):
+        goal = np.array(goal, np.float32)
+        param = wp.array(np.array(start, np.float32), dtype=float, device=device)
+        adam = Adam(param, lo=0.0, hi=1.0)
+        assert (adam.pull() == 0).all()
+        for _ in range(200):
+            adam.step(wp.array(param.numpy() - goal, dtype=float, device=device), lr)
+        m, v = adam.m.numpy() / (1 - 0.9 ** adam.t), adam.v.numpy() / (1 - 0.999 ** adam.t)
+        runs[lr] = adam.pull(), np.abs(m) / (np.sqrt(v) + 1e-8), param.numpy()
+    (slow, slow_hand, slow_p), (fast, fast_hand, _) = runs[1e-3], runs[3e-2]
+    np.testing.assert_allclose(fast, fast_hand, rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(slow[0], slow_hand[0], rtol=1e-5)
+    assert slow_p[1] == 1.0 and slow_hand[1] > 0.9 and slow[1] == 0.0  # pinned at hi, pushed outward
+    assert slow[0] > 0.6, slow  # still about 0.6 of the way to go
+    assert fast[0] < 0.2 and fast[1] == 0.0, fast  # settled at its goal / at it from the start

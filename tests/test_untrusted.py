@@ -142,7 +142,8 @@ def test_the_fill_takes_hallucinated_texels_and_leaves_clean_targets_alone(rende
     """Boxes over a fifth of every third view: the fill takes texels, and most of them are texels
     the boxes' pixels sample, far more than of the seen texels at large (the trust finds the hallucinations, not the texture's detail). On
     clean targets after a short run, where the sigmas still lag the falling errors, nothing is
-    filled and the result is bit for bit the run without the fill."""
+    filled and the result is bit for bit the run without the fill. Both with the fill after the
+    last step only and with a fill at 75% of the run as well (the default `untrusted_at`)."""
     from scipy import ndimage
 
     from warptex.failures import hallucinate
@@ -157,16 +158,20 @@ def test_the_fill_takes_hallucinated_texels_and_leaves_clean_targets_alone(rende
     flat.data["base_color"][:] = 0.5
     runs = {}
     for name, tgt in (("boxed", targets), ("clean", clean[..., :3])):
-        for fill in (0.0, 0.25):
-            cfg = preset("multiphase", steps=120, maps=("base_color",), untrusted_fill=fill)
-            runs[name, fill] = optimize(renderer, cams, tgt, None, cfg, textures=flat)
-    assert runs["boxed", 0.0].untrusted_texels == {}
+        for fill, at in ((0.0, 1.0), (0.25, 1.0), (0.25, 0.75)):  # 0.75: also filled before the end
+            # After 120 steps some box texels still move (untrusted_pull); the bound is tested below.
+            # A 48^2 map's box patches are a few texels wide: no opening (tested on its own below).
+            cfg = preset("multiphase", steps=120, maps=("base_color",), untrusted_fill=fill, untrusted_at=at,
+                         untrusted_pull=np.inf if at == 1.0 else 0.3, untrusted_open=0)
+            runs[name, fill, at] = optimize(renderer, cams, tgt, None, cfg, textures=flat)
+    assert runs["boxed", 0.0, 1.0].untrusted_texels == {}
     layout = truth.layouts["base_color"]
     h, w = int(layout.heights[0]), int(layout.widths[0])
-    changed = np.any(runs["boxed", 0.25].textures.image("base_color", 0) !=
-                     runs["boxed", 0.0].textures.image("base_color", 0), axis=-1)
-    assert runs["boxed", 0.25].untrusted_texels["base_color"] == changed.sum() > 10
-    np.testing.assert_array_equal(runs["boxed", 0.25].untrusted_masks["base_color"][0], changed)
+    # Filled after the last step only, the fill's texels are the only ones that differ.
+    changed = np.any(runs["boxed", 0.25, 1.0].textures.image("base_color", 0) !=
+                     runs["boxed", 0.0, 1.0].textures.image("base_color", 0), axis=-1)
+    assert runs["boxed", 0.25, 1.0].untrusted_texels["base_color"] == changed.sum() > 10
+    np.testing.assert_array_equal(runs["boxed", 0.25, 1.0].untrusted_masks["base_color"][0], changed)
     # The texels the boxes' pixels sample (nearest texel of each pixel's uv, one texel around it).
     uvm = renderer.uv_map(cams)
     uv = uvm.uv.numpy().reshape(-1, 2)[boxed.reshape(-1) & (uvm.material.numpy() == 0)]
@@ -176,7 +181,56 @@ def test_the_fill_takes_hallucinated_texels_and_leaves_clean_targets_alone(rende
     seen = np.zeros((h, w), bool)
     uv_all = uvm.uv.numpy().reshape(-1, 2)[uvm.material.numpy() == 0]
     seen[np.clip((uv_all[:, 1] * h).astype(int), 0, h - 1), np.clip((uv_all[:, 0] * w).astype(int), 0, w - 1)] = True
-    share, chance = (changed & under).sum() / changed.sum(), (under & seen).sum() / seen.sum()
-    assert share >= 0.8 and share > chance + 0.2, (share, chance)
-    assert runs["clean", 0.25].untrusted_texels["base_color"] == 0
-    np.testing.assert_array_equal(runs["clean", 0.25].textures["base_color"], runs["clean", 0.0].textures["base_color"])
+    chance = (under & seen).sum() / seen.sum()
+    for filled in (changed, runs["boxed", 0.25, 0.75].untrusted_masks["base_color"][0]):
+        share = (filled & under).sum() / filled.sum()
+        assert filled.sum() > 10 and share >= 0.8 and share > chance + 0.2, (filled.sum(), share, chance)
+    for at in (1.0, 0.75):
+        assert runs["clean", 0.25, at].untrusted_texels["base_color"] == 0
+        np.testing.assert_array_equal(runs["clean", 0.25, at].textures["base_color"],
+                                      runs["clean", 0.0, 1.0].textures["base_color"])
+
+
+def test_the_pull_bound_keeps_detail_the_texture_is_still_fitting(renderer):
+    """Clean targets at a rate too slow for the run (1e-3, constant, 120 steps): the texture is
+    far from done, its detail still wrong the way every view says, which the trust alone takes
+    for outliers (without the pull bound the fill takes a quarter or more of the seen texels and
+    the fit gets worse). With the default bound (untrusted_pull 0.3) those texels are still being
+    moved by their pixels: nothing is filled, and the result is bit for bit the run without the
+    fill, whether the fill also runs at 75% of the run or only after it. (No opening of the
+    untrusted mask, untrusted_open 0, so that the bound alone is tested.)"""
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 12, 48, 48)
+    truth = Textures.from_scene(renderer.scene)
+    clean = renderer.render_numpy(cams, truth)
+    flat = truth.copy()
+    flat.data["base_color"][:] = 0.5
+    runs = {}
+    for key, overrides in (("off", dict(untrusted_fill=0.0)), ("no bound", dict(untrusted_pull=np.inf, untrusted_at=1.0)),
+                           ("end", dict(untrusted_at=1.0)), ("default", {})):
+        cfg = preset("multiphase", steps=120, maps=("base_color",), texture_lr=1e-3, lr_decay=1.0,
+                     **{"untrusted_fill": 0.25, "untrusted_open": 0, **overrides})
+        runs[key] = optimize(renderer, cams, clean[..., :3], None, cfg, textures=flat)
+    fit = {k: psnr(renderer.render_numpy(cams, r.textures)[..., :3], clean[..., :3], clean[..., 3])
+           for k, r in runs.items()}
+    seen = int((runs["off"].textures["base_color"] != flat["base_color"]).reshape(-1, 3).any(1).sum())
+    assert runs["no bound"].untrusted_texels["base_color"] > 0.25 * seen, (runs["no bound"].untrusted_texels, seen)
+    assert fit["no bound"] < fit["off"] - 0.2, fit
+    for key in ("end", "default"):
+        assert runs[key].untrusted_texels == {"base_color": 0}, (key, runs[key].untrusted_texels)
+        np.testing.assert_array_equal(runs[key].textures["base_color"], runs["off"].textures["base_color"])
+
+
+def test_untrusted_patches_keep_patches_and_drop_lines():
+    """untrusted.untrusted_patches: opened once by a 3 x 3 square, a 6 x 6 patch stays whole and
+    a line one texel wide (an edge in dispute) goes; radius 0 is the mask itself."""
+    from warptex.untrusted import untrusted_patches
+
+    mask = np.zeros((24, 24), bool)
+    mask[3:9, 4:10] = True
+    mask[15, 2:22] = True
+    mask[12:20, 18] = True
+    kept = untrusted_patches(mask, 1)
+    np.testing.assert_array_equal(kept[:12], mask[:12])
+    assert not kept[12:].any()
+    np.testing.assert_array_equal(untrusted_patches(mask, 0), mask)
+    assert not untrusted_patches(mask, 3).any()  # a 6-wide patch does not survive a 7 x 7 opening

@@ -1,6 +1,7 @@
 """Adam state of one optimized quantity (a texture map, the uncertainty maps, the grids)."""
 from __future__ import annotations
 
+import numpy as np
 import warp as wp
 
 from .kernels.adam import adam_step
@@ -26,3 +27,20 @@ class Adam:
         wp.launch(adam_step, dim=self.param.shape[0], device=self.param.device,
                   inputs=[self.param, grad, self.m, self.v, float(lr), self.beta1, self.beta2, self.eps,
                           self.t, self.lo, self.hi, *agreement, float(power)])
+
+    def pull(self) -> np.ndarray:
+        """Per element |m_hat| / (sqrt(v_hat) + eps), numpy float64 (0 before the first step): the
+        mean gradient of the last ~1 / (1 - beta1) steps against its RMS over the run's
+        ~1 / (1 - beta2). Near 1 where the gradient still pulls the element one way as hard as it
+        ever did (unfinished); small where it has fallen away or flips sign (settled). An element
+        held at its clamp by a gradient pushing outward counts as settled (0): it cannot move."""
+        if self.t == 0:
+            return np.zeros(self.param.shape[0])
+        m = self.m.numpy().astype(np.float64) / (1.0 - self.beta1 ** self.t)
+        v = self.v.numpy().astype(np.float64) / (1.0 - self.beta2 ** self.t)
+        pull = np.abs(m) / (np.sqrt(v) + self.eps)
+        if self.lo <= self.hi:
+            p = self.param.numpy()
+            pinned = ((p <= self.lo) & (m > 0)) | ((p >= self.hi) & (m < 0))  # the step is -m
+            pull[pinned] = 0.0
+        return pull

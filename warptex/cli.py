@@ -154,13 +154,13 @@ def _add_optimize(sub):
                         "clean targets (Suzanne 88 -> 58 dB), and with --init backproject it cost Suzanne 12 dB "
                         "(docs/results/quality.md, sessions 25-26)")
     p.add_argument("--untrusted-fill", type=_nonnegative_float, default=None, metavar="TRUST",
-                   help="at the end, fill the seen texels whose pixels the uncertainty trusts less than this (mean "
-                        "inlier weight) from the trusted texels around them, so that a hallucination the texel "
-                        "followed is replaced by its surroundings (default 0: off; 0.25 measured). With the default "
-                        "rates at 12 views of 128^2 it gained 0.4-1.6 dB on corrupted targets and 0.0-7.2 dB with half "
-                        "of each view hallucinated, clean targets unchanged; at the paper's 36 x 1024^2 -0.12 to +0.83 "
-                        "dB and ~15 s of host time; with slow rates, where the texture has not converged, it filled "
-                        "detail not yet fitted (-5.6 dB) (docs/results/quality.md, session 28)")
+                   help="fill the seen texels whose pixels the uncertainty trusts less than this (mean inlier "
+                        "weight) from the trusted texels around them, so that a hallucination the texel followed is "
+                        "replaced by its surroundings: at 75%% of the run (those texels then held) and after it; only "
+                        "texels whose steps have settled, and only compact patches (default 0: off; 0.25 measured). "
+                        "At 12 views of 128^2 it gained 0.4-2.6 dB on corrupted targets, clean targets unchanged; at "
+                        "24 x 512^2 and 36 x 1024^2 -0.4 to +0.7 dB, the bundled asset losing "
+                        "(docs/results/quality.md, sessions 28-29)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
                         "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "

@@ -11,6 +11,7 @@ Units of the learning rates (all with Adam, so a rate is roughly the largest cha
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 
 from .errors import WarptexError
@@ -393,12 +394,36 @@ class OptimizeConfig:
     its Jacobi steps became a sparse matrix: the fill 3.3x faster on a 2048^2 map on a CPU), and on the
     speed suite's workload (the paper's slow rates, a degraded start), where the texture has not
     converged, it took the detail the texture had not yet fitted for outliers and filled 19% of
-    the texels: 29.63 -> 24.08 dB. So it is opt-in, for runs that converge (`--untrusted-fill`)."""
+    the texels: 29.63 -> 24.08 dB. Session 29 added three conditions (untrusted_pull, untrusted_at,
+    untrusted_open below): with them the speed workload keeps 29.62 dB, and the quick size's
+    standard corruption gains +0.07 to +1.78 dB on the five assets (three draws, 2-core CPU). It
+    stays opt-in (`--untrusted-fill`): that form was not measured at the medium and paper sizes,
+    where the bundled asset had lost 0.32-0.43 dB without the opening
+    (docs/results/quality.md, "Session 29")."""
     untrusted_agreement: float = 1.0
     """With `untrusted_fill`: only texels whose pixels' errors agree less than this are filled,
     the agreement sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (near 1 where every pixel that sees
     the texel says it is off the same way: detail the texture has not fitted yet, not an outlier
     against the other views); 1 = no such condition."""
+    untrusted_pull: float = 0.3
+    """With `untrusted_fill`: only texels whose texture gradient has settled are filled, those whose
+    Adam pull |m_hat| / sqrt(v_hat) (adam.Adam.pull, the largest of the texel's channels) is below
+    this. The pull is near 1 where the pixels still move the texel one way as hard as they ever
+    did: detail the texture is still fitting, not a hallucination it has followed and stopped at.
+    inf = no such condition. At 0.3 the speed workload (the paper's slow rates, a degraded start;
+    one H200) ends at 29.62 dB with the fill (29.63 without; 24.08 with no bound), and the quick
+    size keeps the fill's gain (session 29)."""
+    untrusted_at: float = 0.75
+    """With `untrusted_fill`: the fill runs at this fraction of the run too, not only after the
+    last step (1 = only then). The texels that first fill takes are held where it put them (their
+    steps zeroed) while the rest of the run refits the trusted texels that share pixels with them;
+    the fill after the last step takes what has become untrusted since and refills the held
+    texels from their refitted neighbours."""
+    untrusted_open: int = 1
+    """With `untrusted_fill`: only the compact patches of the untrusted texels are filled, the
+    mask opened by a 3 x 3 square this many times (untrusted.untrusted_patches; 0 = every
+    untrusted texel). Lines one or two texels wide are mostly edges that the residual
+    misalignment keeps in dispute; filled, they smear."""
     untrusted_level: float = 1e-4
     """Squared error ||e_p||^2 (the loss's units, as inlier_ceiling) at or below which a pixel counts
     as trusted for `untrusted_fill` whatever its sigma: where the texture agrees with a pixel, it
@@ -463,6 +488,12 @@ class OptimizeConfig:
         if not 0.0 < self.texture_step_agreement_until <= 1.0:
             raise WarptexError("texture_step_agreement_until must be in (0, 1], got "
                                f"{self.texture_step_agreement_until}")
+        if not self.untrusted_pull > 0:
+            raise WarptexError(f"untrusted_pull must be > 0 (inf: no bound), got {self.untrusted_pull}")
+        if self.untrusted_open < 0:
+            raise WarptexError(f"untrusted_open must be >= 0 texels (0: no opening), got {self.untrusted_open}")
+        if not 0.0 < self.untrusted_at <= 1.0:
+            raise WarptexError(f"untrusted_at must be in (0, 1] (1: after the last step only), got {self.untrusted_at}")
 
     def grid_nodes(self, height: int, width: int) -> int:
         """The grid size used for images of this size (`grid_size`, or its automatic value)."""

@@ -29,7 +29,7 @@ from .matte import moved_mattes, outline_erosions, shared_erosion
 from .reframe import carry_offsets, fit_shift, fit_silhouettes, inverse_maps, reframing_of, select_views
 from .silhouettes import Silhouettes, device_node_weights
 from .kernels.deformation import move_field
-from .kernels.elementwise import alpha_channel, channel_leak, fill_per_view
+from .kernels.elementwise import alpha_channel, channel_leak, fill_per_view, multiply
 from .kernels.loss import pixel_log_variance
 from .textures import MAP_NAMES, MAP_RANGE, Textures
 from .untrusted import fill_untrusted
@@ -423,6 +423,16 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
 
         bar = Progress(config.steps, desc="optimize")
         bar.__enter__()
+    untrusted_masks, frozen = {}, None
+    fill_on = (config.use_uncertainty and config.inlier_threshold > 0 and config.untrusted_fill > 0)
+    fill_step = int(round(config.untrusted_at * config.steps)) if fill_on and config.untrusted_at < 1.0 else None
+
+    def fill_now():
+        # Before the cameras move back: the uncertainty and the uv maps are the current cameras'.
+        timings.setdefault("untrusted", 0.0)
+        return timed("untrusted", fill_untrusted, batches, params, layouts, names, config, H, W,
+                     lambda b: renderer_for(b)(params), rgb_weights, {n: tex_adam[n].pull() for n in names})
+
     try:
         for phase in phases:
             if not phase.grid:
@@ -433,6 +443,16 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                     for b in batches:
                         if b.recentre(engine, layouts, device) and len(batches) == 1:
                             b.image = timed("render", renderer_for(b), params)
+                if step == fill_step and steps_done > 0:
+                    # Filled before the end, the texels the fill took stay where it put them for
+                    # the rest of the run (their steps are zeroed) while the trusted ones refit
+                    # the pixels they share with them; the fill after the last step then takes
+                    # what has become untrusted since and refills the held texels from the refit
+                    # ones around them.
+                    untrusted_masks = fill_now()
+                    frozen = _frozen_texels(untrusted_masks, layouts, tex_adam, device)
+                    if len(batches) == 1:  # with several, each step renders its batch afresh
+                        batches[0].image = timed("render", renderer_for(batches[0]), params)
                 batch = batches[step % len(batches)]
                 render = renderer_for(batch)
                 if len(batches) > 1:  # the maps moved since this batch's last render
@@ -462,7 +482,8 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                 image, batch.image = batch.image, None  # held only by the step, which frees it early
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
                                   batch.loss, batch.grids, batch.coverage, batch.s, batch.s_adam, tex_adam,
-                                  batch.grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale)
+                                  batch.grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale,
+                                  frozen)
                 batch.image = step_loss.pop("image")
                 steps_done = step + 1
                 if batch.loss.want_value:
@@ -486,13 +507,13 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         if bar is not None:
             bar.__exit__(None, None, None)
 
-    untrusted_masks = {}
-    if (config.use_uncertainty and config.inlier_threshold > 0 and config.untrusted_fill > 0 and not interrupted
-            and steps_done > 0):
-        # Before the cameras move back: the uncertainty and the uv maps are the current cameras'.
-        timings["untrusted"] = 0.0
-        untrusted_masks = timed("untrusted", fill_untrusted, batches, params, layouts, names, config, H, W,
-                                lambda b: renderer_for(b)(params), rgb_weights)
+    if fill_on and not interrupted and steps_done > 0:
+        again = fill_now()
+        for name, per_material in again.items():  # after a fill before the end: both fills' texels
+            untrusted_masks.setdefault(name, {})
+            for m, done in per_material.items():
+                before = untrusted_masks[name].get(m)
+                untrusted_masks[name][m] = done if before is None else (done | before)
     out = start.copy()
     for n in names:
         out.data[n] = params[n].numpy().copy()
@@ -643,9 +664,31 @@ def _step_agreement(config, step) -> float:
     return _fading(config.texture_step_agreement, config.texture_step_agreement_until, config, step, 0.01)
 
 
+def _frozen_texels(masks: dict, layouts: dict, tex_adam: dict, device) -> dict:
+    """name -> float [n] wp.array in MapLayout order, 0 on the elements of the texels in `masks`
+    (untrusted.fill_untrusted's), 1 elsewhere; the frozen elements' first moments are zeroed, so
+    that with their gradient zeroed they take no step."""
+    keep = {}
+    for name, per_material in masks.items():
+        if not per_material:
+            continue
+        layout = layouts[name]
+        k = np.ones(tex_adam[name].param.shape[0], np.float32)
+        C = layout.channels
+        for m, done in per_material.items():
+            o = int(layout.offsets[m])
+            k[o: o + done.size * C] = np.repeat(~done.reshape(-1), C).astype(np.float32)
+        keep[name] = wp.array(k, dtype=float, device=device)
+        wp.launch(multiply, dim=k.shape[0], device=device, inputs=[tex_adam[name].m, keep[name]],
+                  outputs=[tex_adam[name].m])
+    return keep
+
+
 def _step(step, phase: Phase, config, names, params, image, render, timed, estimator, loss, grids,
-          coverage, s, s_adam, tex_adam, grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale):
-    """One iteration of Algorithm 1: grid update (alignment), then each map in turn."""
+          coverage, s, s_adam, tex_adam, grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale,
+          frozen=None):
+    """One iteration of Algorithm 1: grid update (alignment), then each map in turn. `frozen`:
+    name -> 0 / 1 per element (_frozen_texels), the texture gradient's mask."""
     total = None
     if phase.grid:
         w, ycc = grid_space
@@ -707,6 +750,8 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
         sigma = _gradient_blur(config, step)
         if sigma > 0:
             grad = timed("scatter", estimator.smooth_gradient, name, grad, sigma)
+        if frozen is not None and name in frozen:
+            wp.launch(multiply, dim=grad.shape[0], device=grad.device, inputs=[grad, frozen[name]], outputs=[grad])
         agreement = (raw, estimator.maps[name].spread) if power > 0 else None
         timed("adam", tex_adam[name].step, grad, config.texture_lr * lr_scale, agreement, power)
     # The maps changed: the next step (and the next map's baseline) needs a fresh render. The

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import warp as wp
-from scipy import sparse
+from scipy import ndimage, sparse
 
 from .kernels import trust as trust_kernels
 
@@ -70,6 +70,17 @@ def fill_from_sources(image: np.ndarray, source: np.ndarray, target: np.ndarray,
             flat[idx] = jacobi @ flat
     done[idx] = True
     return flat.reshape(image.shape).astype(np.float32), done.reshape(height, width)
+
+
+def untrusted_patches(untrusted: np.ndarray, radius: int) -> np.ndarray:
+    """The compact patches of a bool [Ht, Wt] mask: its opening by a 3 x 3 square `radius` times
+    (erosion, then dilation back), 0 = the mask itself. A hallucinated region is a patch of
+    texels; a line of untrusted texels one or two wide is mostly an edge whose pixels the residual
+    misalignment keeps in dispute, and a fill across it smears the edge (docs/results/quality.md,
+    "Session 29")."""
+    if radius <= 0 or not untrusted.any():
+        return untrusted
+    return ndimage.binary_opening(untrusted, structure=np.ones((3, 3), bool), iterations=int(radius))
 
 
 def pixel_fields(batches, render_batch, rgb_weights, config, height: int, width: int) -> list:
@@ -135,11 +146,14 @@ def texel_agreement(batches, fields, name: str) -> np.ndarray:
 
 
 def fill_untrusted(batches, params: dict, layouts: dict, names, config, height: int, width: int,
-                   render_batch, rgb_weights) -> dict:
+                   render_batch, rgb_weights, pulls: dict | None = None) -> dict:
     """Every optimized map's seen texels with trust below `config.untrusted_fill` (and, where
     `config.untrusted_agreement` < 1, whose pixels agree less than that: texel_agreement) filled
     from its trusted seen texels, in place in `params` (name -> wp.array in MapLayout order).
-    `render_batch`, `rgb_weights`: see pixel_fields. Returns name -> {material: bool [Ht, Wt] of
+    `render_batch`, `rgb_weights`: see pixel_fields. `pulls`: name -> the map's Adam pull per
+    element (adam.Adam.pull, MapLayout order); with `config.untrusted_pull` finite, a texel whose
+    largest channel pull is at least that is still being moved by its pixels and is not filled.
+    Returns name -> {material: bool [Ht, Wt] of
     the texels filled}, one entry per map the fill looked at (materials with none filled left out)."""
     threshold = config.untrusted_fill
     fields = pixel_fields(batches, render_batch, rgb_weights, config, height, width)
@@ -151,17 +165,19 @@ def fill_untrusted(batches, params: dict, layouts: dict, names, config, height: 
         trust, sampled = texel_trust(batches, fields, name)
         if config.untrusted_agreement < 1.0:  # a texel every view finds off the same way is unfinished
             trust = np.where(texel_agreement(batches, fields, name) < config.untrusted_agreement, trust, 1.0)
+        C = layout.channels
+        if pulls is not None and np.isfinite(config.untrusted_pull):  # unfinished, not hallucinated
+            trust = np.where(pulls[name].reshape(-1, C).max(1) < config.untrusted_pull, trust, 1.0)
         data = params[name].numpy().copy()
         masks[name] = {}
-        C = layout.channels
         for m in range(len(layout.offsets)):
             if not layout.has(m):
                 continue
             o, w, h = int(layout.offsets[m]), int(layout.widths[m]), int(layout.heights[m])
             region = slice(o // C, o // C + w * h)
             seen, t = sampled[region].reshape(h, w), trust[region].reshape(h, w)
-            out, done = fill_from_sources(data[o: o + w * h * C].reshape(h, w, C), seen & (t >= threshold),
-                                          seen & (t < threshold))
+            target = untrusted_patches(seen & (t < threshold), config.untrusted_open) & seen
+            out, done = fill_from_sources(data[o: o + w * h * C].reshape(h, w, C), seen & ~target, target)
             if done.any():
                 data[o: o + w * h * C] = out.reshape(-1)
                 masks[name][m] = done
@@ -170,4 +186,5 @@ def fill_untrusted(batches, params: dict, layouts: dict, names, config, height: 
     return masks
 
 
-__all__ = ["fill_from_sources", "fill_untrusted", "pixel_fields", "texel_agreement", "texel_trust"]
+__all__ = ["fill_from_sources", "fill_untrusted", "pixel_fields", "texel_agreement", "texel_trust",
+           "untrusted_patches"]
