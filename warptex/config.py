@@ -397,9 +397,9 @@ class OptimizeConfig:
     the texels: 29.63 -> 24.08 dB. Session 29 added three conditions (untrusted_pull, untrusted_at,
     untrusted_open below): with them the speed workload keeps 29.62 dB, and the quick size's
     standard corruption gains +0.07 to +1.78 dB on the five assets (three draws, 2-core CPU). It
-    stays opt-in (`--untrusted-fill`): that form was not measured at the medium and paper sizes,
-    where the bundled asset had lost 0.32-0.43 dB without the opening
-    (docs/results/quality.md, "Session 29")."""
+    stays opt-in (`--untrusted-fill`): that form was not run on a GPU, and at the medium size only
+    on draw 0 of two assets on a CPU (bundled 30.78 dB as without the fill, Spot +0.24), where the
+    bundled asset had lost 0.31-0.43 dB without the opening (docs/results/quality.md, "Session 29")."""
     untrusted_agreement: float = 1.0
     """With `untrusted_fill`: only texels whose pixels' errors agree less than this are filled,
     the agreement sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (near 1 where every pixel that sees
