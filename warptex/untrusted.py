@@ -176,7 +176,7 @@ def fill_untrusted(batches, params: dict, layouts: dict, names, config, height: 
             o, w, h = int(layout.offsets[m]), int(layout.widths[m]), int(layout.heights[m])
             region = slice(o // C, o // C + w * h)
             seen, t = sampled[region].reshape(h, w), trust[region].reshape(h, w)
-            target = untrusted_patches(seen & (t < threshold), config.untrusted_open) & seen
+            target = untrusted_patches(seen & (t < threshold), config.untrusted_open)  # an opening: within seen
             out, done = fill_from_sources(data[o: o + w * h * C].reshape(h, w, C), seen & ~target, target)
             if done.any():
                 data[o: o + w * h * C] = out.reshape(-1)
