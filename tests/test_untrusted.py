@@ -234,3 +234,122 @@ def test_untrusted_patches_keep_patches_and_drop_lines():
     assert not kept[12:].any()
     np.testing.assert_array_equal(untrusted_patches(mask, 0), mask)
     assert not untrusted_patches(mask, 3).any()  # a 6-wide patch does not survive a 7 x 7 opening
+
+
+def _layout(sizes, channels):
+    """A textures.MapLayout of materials of (width, height) packed in order (None: no map)."""
+    from warptex.textures import MapLayout
+
+    offsets, widths, heights, at = [], [], [], 0
+    for size in sizes:
+        if size is None:
+            offsets.append(-1), widths.append(0), heights.append(0)
+            continue
+        offsets.append(at), widths.append(size[0]), heights.append(size[1])
+        at += size[0] * size[1] * channels
+    return MapLayout("base_color", channels, np.array(offsets, np.int64), np.array(widths, np.int32),
+                     np.array(heights, np.int32), at)
+
+
+def test_untrusted_mask_kernels_match_numpy(rng):
+    """kernels/untrusted_mask.py against numpy: accumulate_trust over two batches is
+    estimator.texel_ratio's ratio weighted as untrusted.texel_mean sums it; untrusted_texels is
+    seen & trust < threshold & the largest channel's Adam pull (adam.Adam.pull's formula, 0 where
+    the clamp holds) < the bound; square_pass's erosions then dilations are scipy's binary_opening
+    (untrusted.untrusted_patches) on each material, radius 1 and 2."""
+    from warptex.kernels import untrusted_mask as mk
+    from warptex.untrusted import untrusted_patches
+
+    n, C, min_weight = 300, 3, 1e-2
+    sums = np.zeros(n), np.zeros(n)
+    trust_sum, trust_weight = wp.zeros(n, dtype=float, device="cpu"), wp.zeros(n, dtype=float, device="cpu")
+    for _ in range(2):
+        a = rng.random(n * C).astype(np.float32)
+        b = (rng.random(n * C) * (rng.random(n * C) > 0.3)).astype(np.float32)  # 0: the batch does not see it
+        tw = (rng.random(n) * 2).astype(np.float32)
+        wp.launch(mk.accumulate_trust, dim=n, device="cpu",
+                  inputs=[wp.array(a, device="cpu"), wp.array(b, device="cpu"), wp.array(tw, device="cpu"), min_weight, C],
+                  outputs=[trust_sum, trust_weight])
+        a0, b0 = a[::C].astype(np.float64), b[::C].astype(np.float64)
+        weight = np.abs(b0) * np.maximum(tw, min_weight)
+        sums[0][:] += np.where(b0 != 0, a0 / np.where(b0 != 0, b0, 1), 0) * weight
+        sums[1][:] += weight
+    np.testing.assert_allclose(trust_sum.numpy(), sums[0], rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(trust_weight.numpy(), sums[1], rtol=1e-5, atol=1e-7)
+
+    m = rng.normal(0, 1e-3, n * C).astype(np.float32)
+    v = (m.astype(np.float64) ** 2 / rng.uniform(0.01, 1.5, n * C) ** 2).astype(np.float32)
+    param = rng.random(n * C).astype(np.float32)
+    param[::7], param[3::11] = 0.0, 1.0  # at the clamp
+    t, beta1, beta2, eps, bound, threshold = 37, 0.9, 0.999, 1e-8, 0.3, 0.6
+    mh, vh = m / (1 - beta1 ** t), v / (1 - beta2 ** t)
+    pull = np.abs(mh) / (np.sqrt(vh) + eps)
+    pull[((param <= 0) & (mh > 0)) | ((param >= 1) & (mh < 0))] = 0.0
+    sampled = sums[1] > 0
+    trust = np.where(sampled, sums[0] / np.where(sampled, sums[1], 1), 1.0)
+    eligible = rng.random(n) > 0.2
+    for use_pull, use_eligible in ((1, 0), (0, 1), (1, 1)):
+        seen, untrusted = wp.empty(n, dtype=wp.uint8, device="cpu"), wp.empty(n, dtype=wp.uint8, device="cpu")
+        count = wp.zeros(1, dtype=wp.int32, device="cpu")
+        wp.launch(mk.untrusted_texels, dim=n, device="cpu",
+                  inputs=[trust_sum, trust_weight, threshold, wp.array(eligible.astype(np.uint8), dtype=wp.uint8, device="cpu"),
+                          use_eligible, wp.array(m, device="cpu"), wp.array(v, device="cpu"), wp.array(param, device="cpu"),
+                          1 - beta1 ** t, 1 - beta2 ** t, eps, 0.0, 1.0, bound, use_pull, C],
+                  outputs=[seen, untrusted, count])
+        expect = sampled & (trust < threshold)
+        expect &= (pull.reshape(n, C).max(1) < bound) if use_pull else True
+        expect &= eligible if use_eligible else True
+        np.testing.assert_array_equal(seen.numpy().astype(bool), sampled)
+        np.testing.assert_array_equal(untrusted.numpy().astype(bool), expect)
+        assert count.numpy()[0] == expect.sum() and 0 < expect.sum() < sampled.sum()
+
+    layout = _layout([(23, 17), None, (12, 9)], 1)
+    masks = [rng.random((17, 23)) > 0.35, rng.random((9, 12)) > 0.3]
+    for mask in masks:
+        mask[2:8, 3:11] = True  # a patch that survives
+    flat = np.concatenate([mk_.reshape(-1) for mk_ in masks]).astype(np.uint8)
+    for radius in (1, 2):
+        a, b = wp.array(flat, dtype=wp.uint8, device="cpu"), wp.zeros(len(flat), dtype=wp.uint8, device="cpu")
+        for mat in (0, 2):
+            o, w, h = int(layout.offsets[mat]), int(layout.widths[mat]), int(layout.heights[mat])
+            src, dst = a, b
+            for erode in [1] * radius + [0] * radius:
+                wp.launch(mk.square_pass, dim=(h, w), device="cpu", inputs=[src, o, w, h, erode], outputs=[dst])
+                src, dst = dst, src
+        out = a.numpy().astype(bool)
+        expect = np.concatenate([untrusted_patches(mk_, radius).reshape(-1) for mk_ in masks])
+        np.testing.assert_array_equal(out, expect)
+        assert 0 < out.sum() < flat.sum()
+
+
+def test_fill_texels_matches_fill_from_sources(rng):
+    """untrusted.fill_texels (kernels/fill.py) against untrusted.fill_from_sources, the numpy
+    reference, on two materials of a packed map (one with no map between them): the same texels
+    filled, the same values to float32 rounding, the rest untouched; a target no chain of targets
+    joins to a source stays as it was."""
+    from warptex.untrusted import fill_texels
+
+    for C in (3, 1):
+        layout = _layout([(20, 14), None, (9, 11)], C)
+        images, seens, targets = [], [], []
+        for w, h in ((20, 14), (9, 11)):
+            images.append(rng.random((h, w, C)).astype(np.float32))
+            seen = rng.random((h, w)) > 0.15
+            target = seen & (rng.random((h, w)) > 0.55)
+            target[1:5, 1:6] = seen[1:5, 1:6] = True  # a patch several rings deep
+            targets.append(target), seens.append(seen)
+        seens[0][10:13, 15:18] = targets[0][10:13, 15:18] = False
+        targets[0][11, 16] = seens[0][11, 16] = True  # no source reaches it: kept
+        data = np.concatenate([im.reshape(-1) for im in images])
+        d = wp.array(data, dtype=float, device="cpu")
+        seen_w = wp.array(np.concatenate([s.reshape(-1) for s in seens]).astype(np.uint8), dtype=wp.uint8, device="cpu")
+        target_w = wp.array(np.concatenate([t.reshape(-1) for t in targets]).astype(np.uint8), dtype=wp.uint8, device="cpu")
+        done = fill_texels(d, layout, seen_w, target_w)
+        out = d.numpy()
+        for k, mat in enumerate((0, 2)):
+            o, w, h = int(layout.offsets[mat]), int(layout.widths[mat]), int(layout.heights[mat])
+            ref, ref_done = fill_from_sources(images[k], seens[k] & ~targets[k], targets[k])
+            np.testing.assert_array_equal(done[mat], ref_done)
+            np.testing.assert_allclose(out[o: o + w * h * C].reshape(h, w, C), ref.reshape(h, w, C), rtol=0, atol=2e-6)
+            assert 0 < ref_done.sum() < targets[k].sum() or k == 1
+        assert not done[0][11, 16]

@@ -159,8 +159,9 @@ def _add_optimize(sub):
                         "replaced by its surroundings: at 75%% of the run (those texels then held) and after it; only "
                         "texels whose steps have settled, and only compact patches (default 0: off; 0.25 measured). "
                         "At 12 views of 128^2 it gained 0.1-1.8 dB on corrupted targets on five assets, Table 1 and "
-                        "clean targets unchanged; at 24 x 512^2 one draw of two assets (bundled +0.00, Spot +0.24); "
-                        "not yet measured at 36 x 1024^2 (docs/results/quality.md, sessions 28-29)")
+                        "clean targets unchanged; at 24 x 512^2 -0.02 to +0.25 dB, at 36 x 1024^2 -0.01 to +0.66 "
+                        "(one H200); it runs on the device, 0.1 s a run at 36 x 1024^2 "
+                        "(docs/results/quality.md, sessions 28-30)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
                         "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "

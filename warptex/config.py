@@ -396,10 +396,13 @@ class OptimizeConfig:
     converged, it took the detail the texture had not yet fitted for outliers and filled 19% of
     the texels: 29.63 -> 24.08 dB. Session 29 added three conditions (untrusted_pull, untrusted_at,
     untrusted_open below): with them the speed workload keeps 29.62 dB, and the quick size's
-    standard corruption gains +0.07 to +1.78 dB on the five assets (three draws, 2-core CPU). It
-    stays opt-in (`--untrusted-fill`): that form was not run on a GPU, and at the medium size only
-    on draw 0 of two assets on a CPU (bundled 30.78 dB as without the fill, Spot +0.24), where the
-    bundled asset had lost 0.31-0.43 dB without the opening (docs/results/quality.md, "Session 29")."""
+    standard corruption gains +0.07 to +1.78 dB on the five assets (three draws, 2-core CPU). On
+    one H200 (session 30) that form moves the standard corruption by -0.02 to +0.25 dB at 24 x
+    512^2 (five assets, three draws; no draw below -0.09) and by -0.01 to +0.66 at 36 x 1024^2
+    (four assets, two draws), and since session 30 it runs on the device: 0.09 s for the two
+    fills of the speed workload, where the host code took 2.77 s. It stays opt-in
+    (`--untrusted-fill`) until every README figure it would move has been re-measured with it
+    (docs/results/quality.md, "Session 30")."""
     untrusted_agreement: float = 1.0
     """With `untrusted_fill`: only texels whose pixels' errors agree less than this are filled,
     the agreement sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (near 1 where every pixel that sees

@@ -363,13 +363,12 @@ class FiniteDifferenceEstimator:
                       outputs=[out])
         return t.grad
 
-    def texel_ratio(self, name, numerator3: wp.array, denominator3: wp.array, all_channels: bool = False):
-        """Per level-0 texel of map `name` (MapLayout order over its channels): the ratio
-        sum_p S_pt a_p / sum_p S_pt b_p of two per-pixel vec3 fields (channel 0), S the sampler's
-        weights (the sampled estimator's scatter and gather, kernels/sampled.py, whichever
-        estimator runs), and sum_p S_pt b_p itself; numpy float64, (0, 0) where no pixel samples
-        the texel; with `all_channels`, [n, C] arrays of every channel of the map. After the first
-        texture gradient only (it needs W_t)."""
+    def texel_sums(self, name, numerator3: wp.array, denominator3: wp.array) -> tuple[wp.array, wp.array]:
+        """Per level-0 element of map `name` (MapLayout order), on the device: sum_p S_pt a_p and
+        sum_p S_pt b_p of two per-pixel vec3 fields, S the sampler's weights (the sampled
+        estimator's scatter and gather, kernels/sampled.py, whichever estimator runs), each scaled
+        by the same 1 / W_t (the gather's), which cancels in their ratio. After the first texture
+        gradient only (it needs W_t)."""
         t = self.maps[name]
         if not t.weight_ready:
             raise RuntimeError("texel_ratio needs the texel weights of a first texture gradient")
@@ -388,7 +387,18 @@ class FiniteDifferenceEstimator:
             # seed = step = map_id = 0 in both gathers: the same sign zeta_c and 1 / W_t cancel in the ratio
             wp.launch(sampled_kernels.gather_sampled, dim=gather_dim, device=self.device,
                       inputs=[t.sampled_accumulator, t.grad_weight, 0, 0, 0, *tables, self.min_weight], outputs=[out])
-            sums.append(out.numpy().reshape(-1, t.channels).astype(np.float64))
+            sums.append(out)
+        return sums[0], sums[1]
+
+    def texel_ratio(self, name, numerator3: wp.array, denominator3: wp.array, all_channels: bool = False):
+        """Per level-0 texel of map `name` (MapLayout order over its channels): the ratio
+        sum_p S_pt a_p / sum_p S_pt b_p of two per-pixel vec3 fields (channel 0; texel_sums), and
+        sum_p S_pt b_p itself; numpy float64, (0, 0) where no pixel samples the texel; with
+        `all_channels`, [n, C] arrays of every channel of the map. After the first texture
+        gradient only (it needs W_t)."""
+        t = self.maps[name]
+        sums = [out.numpy().reshape(-1, t.channels).astype(np.float64)
+                for out in self.texel_sums(name, numerator3, denominator3)]
         numerator, denominator = sums if all_channels else (sums[0][:, 0], sums[1][:, 0])
         texel_weight = np.maximum(t.grad_weight.numpy().astype(np.float64), self.min_weight)
         if all_channels:

@@ -431,7 +431,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         # Before the cameras move back: the uncertainty and the uv maps are the current cameras'.
         timings.setdefault("untrusted", 0.0)
         return timed("untrusted", fill_untrusted, batches, params, layouts, names, config, H, W,
-                     lambda b: renderer_for(b)(params), rgb_weights, {n: tex_adam[n].pull() for n in names})
+                     lambda b: renderer_for(b)(params), rgb_weights, tex_adam)
 
     try:
         for phase in phases:

@@ -21,7 +21,9 @@ import numpy as np
 import warp as wp
 from scipy import ndimage, sparse
 
+from .kernels import fill as fill_kernels
 from .kernels import trust as trust_kernels
+from .kernels import untrusted_mask as mask_kernels
 
 NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 
@@ -33,7 +35,8 @@ def fill_from_sources(image: np.ndarray, source: np.ndarray, target: np.ndarray,
     of its known neighbours, then `smooth_iterations` Jacobi steps of the Laplace equation over the
     filled texels with the sources as boundary. Targets no chain of neighbours joins to a source
     keep their value. Returns (a float32 copy, bool [Ht, Wt] of the texels filled). Work is
-    proportional to the number of targets, not to the map."""
+    proportional to the number of targets, not to the map. The numpy reference of fill_texels
+    (kernels/fill.py), which the optimizer runs."""
     image = np.asarray(image)
     height, width = source.shape
     flat = image.reshape(height * width, -1).astype(np.float64)
@@ -77,7 +80,7 @@ def untrusted_patches(untrusted: np.ndarray, radius: int) -> np.ndarray:
     (erosion, then dilation back), 0 = the mask itself. A hallucinated region is a patch of
     texels; a line of untrusted texels one or two wide is mostly an edge whose pixels the residual
     misalignment keeps in dispute, and a fill across it smears the edge (docs/results/quality.md,
-    "Session 29")."""
+    "Session 29"). The reference of untrusted_mask's opening on the device (kernels/untrusted_mask.py)."""
     if radius <= 0 or not untrusted.any():
         return untrusted
     return ndimage.binary_opening(untrusted, structure=np.ones((3, 3), bool), iterations=int(radius))
@@ -128,15 +131,6 @@ def texel_mean(batches, fields, name: str, numerator: int, denominator: int, all
     return numerator_sum, denominator_sum
 
 
-def texel_trust(batches, fields, name: str):
-    """(trust, sampled) per level-0 texel of map `name`: the sampler-weighted mean of the pixels'
-    trust u_p (1 where no pixel samples the texel) and whether any pixel does (numpy float64 / bool,
-    MapLayout order over the map's channels)."""
-    trusted, total = texel_mean(batches, fields, name, 0, 1)
-    sampled = total > 0
-    return np.where(sampled, trusted / np.where(sampled, total, 1.0), 1.0), sampled
-
-
 def texel_agreement(batches, fields, name: str) -> np.ndarray:
     """Per level-0 texel of map `name`: sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (1 where no
     pixel samples it). Near 1 where the pixels that see the texel all say it is off the same way."""
@@ -146,45 +140,124 @@ def texel_agreement(batches, fields, name: str) -> np.ndarray:
 
 
 def fill_untrusted(batches, params: dict, layouts: dict, names, config, height: int, width: int,
-                   render_batch, rgb_weights, pulls: dict | None = None) -> dict:
+                   render_batch, rgb_weights, adams: dict | None = None) -> dict:
     """Every optimized map's seen texels with trust below `config.untrusted_fill` (and, where
     `config.untrusted_agreement` < 1, whose pixels agree less than that: texel_agreement) filled
     from its trusted seen texels, in place in `params` (name -> wp.array in MapLayout order).
-    `render_batch`, `rgb_weights`: see pixel_fields. `pulls`: name -> the map's Adam pull per
-    element (adam.Adam.pull, MapLayout order); with `config.untrusted_pull` finite, a texel whose
-    largest channel pull is at least that is still being moved by its pixels and is not filled.
-    Returns name -> {material: bool [Ht, Wt] of
-    the texels filled}, one entry per map the fill looked at (materials with none filled left out)."""
-    threshold = config.untrusted_fill
+    `render_batch`, `rgb_weights`: see pixel_fields. `adams`: name -> the map's adam.Adam; with
+    `config.untrusted_pull` finite, a texel whose largest channel's pull (Adam.pull) is at least
+    that is still being moved by its pixels and is not filled. The mask, its opening
+    (`config.untrusted_open`, untrusted_patches) and the fill (fill_from_sources) run on the
+    device (kernels/untrusted_mask.py, kernels/fill.py); a byte per texel comes back. Returns
+    name -> {material: bool [Ht, Wt] of the texels filled}, one entry per map the fill looked at
+    (materials with none filled left out)."""
     fields = pixel_fields(batches, render_batch, rgb_weights, config, height, width)
     masks = {}
     for name in names:
         if not all(batch.estimator.maps[name].weight_ready for batch in batches):
             continue  # a map no texture step reached (fewer steps than maps)
-        layout = layouts[name]
-        trust, sampled = texel_trust(batches, fields, name)
-        if config.untrusted_agreement < 1.0:  # a texel every view finds off the same way is unfinished
-            trust = np.where(texel_agreement(batches, fields, name) < config.untrusted_agreement, trust, 1.0)
-        C = layout.channels
-        if pulls is not None and np.isfinite(config.untrusted_pull):  # unfinished, not hallucinated
-            trust = np.where(pulls[name].reshape(-1, C).max(1) < config.untrusted_pull, trust, 1.0)
-        data = params[name].numpy().copy()
         masks[name] = {}
-        for m in range(len(layout.offsets)):
-            if not layout.has(m):
-                continue
-            o, w, h = int(layout.offsets[m]), int(layout.widths[m]), int(layout.heights[m])
-            region = slice(o // C, o // C + w * h)
-            seen, t = sampled[region].reshape(h, w), trust[region].reshape(h, w)
-            target = untrusted_patches(seen & (t < threshold), config.untrusted_open)  # an opening: within seen
-            out, done = fill_from_sources(data[o: o + w * h * C].reshape(h, w, C), seen & ~target, target)
-            if done.any():
-                data[o: o + w * h * C] = out.reshape(-1)
-                masks[name][m] = done
-        if masks[name]:
-            params[name].assign(data.astype(np.float32))
+        seen, target = untrusted_mask(batches, fields, name, layouts[name], config,
+                                      None if adams is None else adams.get(name))
+        if target is not None:
+            masks[name] = fill_texels(params[name], layouts[name], seen, target)
     return masks
 
 
-__all__ = ["fill_from_sources", "fill_untrusted", "pixel_fields", "texel_agreement", "texel_trust",
-           "untrusted_patches"]
+def untrusted_mask(batches, fields, name: str, layout, config, adam=None):
+    """(seen, target) uint8 wp.arrays [texels] of map `name`: the texels any pixel samples, and
+    the compact patches (untrusted_patches' opening, on the device) of those whose trust is below
+    `config.untrusted_fill` and that are settled (`adam`'s pull below `config.untrusted_pull`) and,
+    with `config.untrusted_agreement` < 1, whose pixels disagree; target None where none is."""
+    n, C = layout.texel_count, layout.channels
+    device = batches[0].s.device
+    trust_sum, trust_weight = wp.zeros(n, dtype=float, device=device), wp.zeros(n, dtype=float, device=device)
+    for batch, (numerator, denominator, _, _) in zip(batches, fields):
+        est = batch.estimator
+        a, b = est.texel_sums(name, numerator, denominator)
+        wp.launch(mask_kernels.accumulate_trust, dim=n, device=device,
+                  inputs=[a, b, est.maps[name].grad_weight, est.min_weight, C], outputs=[trust_sum, trust_weight])
+    eligible, use_eligible = wp.zeros(1, dtype=wp.uint8, device=device), 0
+    if config.untrusted_agreement < 1.0:  # a texel every view finds off the same way is unfinished
+        agree = texel_agreement(batches, fields, name) < config.untrusted_agreement
+        eligible, use_eligible = wp.array(agree.astype(np.uint8), dtype=wp.uint8, device=device), 1
+    use_pull = int(adam is not None and adam.t > 0 and np.isfinite(config.untrusted_pull))  # t = 0: every pull 0
+    if adam is None:
+        m = v = param = trust_sum  # not read
+        bias1 = bias2 = 1.0
+        eps, lo, hi = 1e-8, 1.0, -1.0
+    else:
+        m, v, param = adam.m, adam.v, adam.param
+        bias1, bias2 = 1.0 - adam.beta1 ** max(adam.t, 1), 1.0 - adam.beta2 ** max(adam.t, 1)
+        eps, lo, hi = adam.eps, adam.lo, adam.hi
+    seen, untrusted = wp.empty(n, dtype=wp.uint8, device=device), wp.empty(n, dtype=wp.uint8, device=device)
+    count = wp.zeros(1, dtype=wp.int32, device=device)
+    wp.launch(mask_kernels.untrusted_texels, dim=n, device=device,
+              inputs=[trust_sum, trust_weight, float(config.untrusted_fill), eligible, use_eligible, m, v, param,
+                      float(bias1), float(bias2), float(eps), float(lo), float(hi),
+                      float(config.untrusted_pull) if use_pull else 0.0, use_pull, C],
+              outputs=[seen, untrusted, count])
+    if int(count.numpy()[0]) == 0:
+        return seen, None
+    radius = int(config.untrusted_open)
+    if radius > 0:
+        scratch = wp.zeros_like(untrusted)
+        for mat in range(len(layout.offsets)):
+            if not layout.has(mat):
+                continue
+            o, w, h = int(layout.offsets[mat]) // C, int(layout.widths[mat]), int(layout.heights[mat])
+            a, b = untrusted, scratch
+            for erode in [1] * radius + [0] * radius:
+                wp.launch(mask_kernels.square_pass, dim=(h, w), device=device, inputs=[a, o, w, h, erode], outputs=[b])
+                a, b = b, a  # an even number of passes: the opening ends in `untrusted`
+    return seen, untrusted
+
+
+def fill_texels(data: wp.array, layout, seen: wp.array, target: wp.array, smooth_iterations: int = 16) -> dict:
+    """fill_from_sources on the device, in place in `data` (a map in MapLayout order), material by
+    material: the `target` texels (uint8 [texels]) from the `seen` texels that are not targets.
+    Returns {material: bool [Ht, Wt] of the texels filled}, materials with none left out."""
+    device, C = data.device, layout.channels
+    known = wp.empty_like(seen)
+    wp.launch(fill_kernels.fill_sources, dim=seen.shape[0], device=device, inputs=[seen, target], outputs=[known])
+    target_host, known_host = target.numpy().astype(bool), known.numpy().astype(bool)
+    known_next, counter = wp.clone(known), wp.zeros(1, dtype=wp.int32, device=device)
+    regions, scratch = {}, None
+    for mat in range(len(layout.offsets)):
+        if not layout.has(mat):
+            continue
+        o, w, h = int(layout.offsets[mat]) // C, int(layout.widths[mat]), int(layout.heights[mat])
+        local = np.flatnonzero(target_host[o: o + w * h])
+        if len(local) == 0 or not known_host[o: o + w * h].any():
+            continue
+        targets = wp.array(local.astype(np.int32), dtype=wp.int32, device=device)
+        geometry = [targets, o, w, h, C]
+        done = 0
+        while done < len(local):  # ring by ring inward; one 4-byte read-back a ring
+            counter.zero_()
+            wp.launch(fill_kernels.fill_ring, dim=len(local), device=device,
+                      inputs=[*geometry, known, known_next, data], outputs=[counter])
+            known, known_next = known_next, known  # every target is written each ring, the rest equal
+            ring = int(counter.numpy()[0])
+            if ring == 0:
+                break  # the rest touch no source
+            done += ring
+        wp.copy(known_next, known, o, o, w * h)  # both alike again on this material, for the next one
+        if done and smooth_iterations > 0:
+            scratch = wp.clone(data) if scratch is None else scratch
+            wp.copy(scratch, data, o * C, o * C, w * h * C)
+            src, dst = data, scratch
+            for _ in range(int(smooth_iterations)):
+                wp.launch(fill_kernels.fill_jacobi, dim=len(local), device=device,
+                          inputs=[*geometry, known, src], outputs=[dst])
+                src, dst = dst, src
+            if src is not data:
+                wp.copy(data, src, o * C, o * C, w * h * C)
+        if done:
+            regions[mat] = (o, w, h)
+    known_host = known.numpy().astype(bool)
+    return {mat: (known_host & target_host)[o: o + w * h].reshape(h, w) for mat, (o, w, h) in regions.items()}
+
+
+__all__ = ["fill_from_sources", "fill_texels", "fill_untrusted", "pixel_fields", "texel_agreement",
+           "untrusted_mask", "untrusted_patches"]
