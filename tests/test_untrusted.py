@@ -353,3 +353,27 @@ def test_fill_texels_matches_fill_from_sources(rng):
             np.testing.assert_allclose(out[o: o + w * h * C].reshape(h, w, C), ref.reshape(h, w, C), rtol=0, atol=2e-6)
             assert 0 < ref_done.sum() < targets[k].sum() or k == 1
         assert not done[0][11, 16]
+
+
+def test_the_agreement_bound_fills_a_subset(renderer):
+    """`untrusted_agreement` < 1 (Python API only): only untrusted texels whose pixels' errors
+    disagree are filled (untrusted.texel_agreement on the host, the kernel's `eligible`). Filled
+    after the last step only, the runs are the same up to the fill, so the texels it fills are a
+    subset of those filled without the bound (an opening keeps subsets), and a strict one."""
+    from warptex.failures import hallucinate
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 12, 48, 48)
+    truth = Textures.from_scene(renderer.scene)
+    clean = renderer.render_numpy(cams, truth)
+    targets = clean[..., :3].copy()
+    for v in range(0, len(cams), 3):
+        targets[v], _ = hallucinate(targets[v], clean[v, ..., 3], 0.2, "box", np.random.default_rng(v))
+    flat = truth.copy()
+    flat.data["base_color"][:] = 0.5
+    filled = {}
+    for agreement in (1.0, 0.5):
+        cfg = preset("multiphase", steps=120, maps=("base_color",), untrusted_fill=0.25, untrusted_at=1.0,
+                     untrusted_pull=np.inf, untrusted_open=0, untrusted_agreement=agreement)
+        filled[agreement] = optimize(renderer, cams, targets, None, cfg, textures=flat).untrusted_masks["base_color"][0]
+    assert not (filled[0.5] & ~filled[1.0]).any()
+    assert 0 < filled[0.5].sum() < filled[1.0].sum()  # 11 of 30 when written
