@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 import warp as wp
 
+from warptex.adam import Adam
 from warptex.cameras import fibonacci_cameras
 from warptex.config import preset
 from warptex.engine import Renderer
@@ -254,8 +255,8 @@ def _layout(sizes, channels):
 def test_untrusted_mask_kernels_match_numpy(rng):
     """kernels/untrusted_mask.py against numpy: accumulate_trust over two batches is
     estimator.texel_ratio's ratio weighted as untrusted.texel_mean sums it; untrusted_texels is
-    seen & trust < threshold & the largest channel's Adam pull (adam.Adam.pull's formula, 0 where
-    the clamp holds) < the bound; square_pass's erosions then dilations are scipy's binary_opening
+    seen & trust < threshold & the largest channel's Adam pull (adam.Adam.pull, 0 where the clamp
+    holds) < the bound; square_pass's erosions then dilations are scipy's binary_opening
     (untrusted.untrusted_patches) on each material, radius 1 and 2."""
     from warptex.kernels import untrusted_mask as mk
     from warptex.untrusted import untrusted_patches
@@ -281,10 +282,10 @@ def test_untrusted_mask_kernels_match_numpy(rng):
     v = (m.astype(np.float64) ** 2 / rng.uniform(0.01, 1.5, n * C) ** 2).astype(np.float32)
     param = rng.random(n * C).astype(np.float32)
     param[::7], param[3::11] = 0.0, 1.0  # at the clamp
-    t, beta1, beta2, eps, bound, threshold = 37, 0.9, 0.999, 1e-8, 0.3, 0.6
-    mh, vh = m / (1 - beta1 ** t), v / (1 - beta2 ** t)
-    pull = np.abs(mh) / (np.sqrt(vh) + eps)
-    pull[((param <= 0) & (mh > 0)) | ((param >= 1) & (mh < 0))] = 0.0
+    adam = Adam(wp.array(param, device="cpu"), lo=0.0, hi=1.0)
+    adam.m.assign(m), adam.v.assign(v)
+    adam.t, bound, threshold = 37, 0.3, 0.6
+    pull = adam.pull()  # the numpy reference of the kernel's test
     sampled = sums[1] > 0
     trust = np.where(sampled, sums[0] / np.where(sampled, sums[1], 1), 1.0)
     eligible = rng.random(n) > 0.2
@@ -293,8 +294,8 @@ def test_untrusted_mask_kernels_match_numpy(rng):
         count = wp.zeros(1, dtype=wp.int32, device="cpu")
         wp.launch(mk.untrusted_texels, dim=n, device="cpu",
                   inputs=[trust_sum, trust_weight, threshold, wp.array(eligible.astype(np.uint8), dtype=wp.uint8, device="cpu"),
-                          use_eligible, wp.array(m, device="cpu"), wp.array(v, device="cpu"), wp.array(param, device="cpu"),
-                          1 - beta1 ** t, 1 - beta2 ** t, eps, 0.0, 1.0, bound, use_pull, C],
+                          use_eligible, adam.m, adam.v, adam.param, 1 - adam.beta1 ** adam.t, 1 - adam.beta2 ** adam.t,
+                          adam.eps, adam.lo, adam.hi, bound, use_pull, C],
                   outputs=[seen, untrusted, count])
         expect = sampled & (trust < threshold)
         expect &= (pull.reshape(n, C).max(1) < bound) if use_pull else True

@@ -33,7 +33,8 @@ class Adam:
         mean gradient of the last ~1 / (1 - beta1) steps against its RMS over the run's
         ~1 / (1 - beta2). Near 1 where the gradient still pulls the element one way as hard as it
         ever did (unfinished); small where it has fallen away or flips sign (settled). An element
-        held at its clamp by a gradient pushing outward counts as settled (0): it cannot move."""
+        held at its clamp by a gradient pushing outward counts as settled (0): it cannot move. The
+        numpy reference of kernels/untrusted_mask.untrusted_texels' test, which the fill runs."""
         if self.t == 0:
             return np.zeros(self.param.shape[0])
         m = self.m.numpy().astype(np.float64) / (1.0 - self.beta1 ** self.t)

@@ -371,7 +371,7 @@ class FiniteDifferenceEstimator:
         gradient only (it needs W_t)."""
         t = self.maps[name]
         if not t.weight_ready:
-            raise RuntimeError("texel_ratio needs the texel weights of a first texture gradient")
+            raise RuntimeError("texel_sums needs the texel weights of a first texture gradient")
         uvm = self.uv_map
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
         lod = self._lod(name, t)

@@ -220,7 +220,7 @@ def fill_texels(data: wp.array, layout, seen: wp.array, target: wp.array, smooth
     device, C = data.device, layout.channels
     known = wp.empty_like(seen)
     wp.launch(fill_kernels.fill_sources, dim=seen.shape[0], device=device, inputs=[seen, target], outputs=[known])
-    target_host, known_host = target.numpy().astype(bool), known.numpy().astype(bool)
+    target_host = target.numpy().astype(bool)
     known_next, counter = wp.clone(known), wp.zeros(1, dtype=wp.int32, device=device)
     regions, scratch = {}, None
     for mat in range(len(layout.offsets)):
@@ -228,8 +228,8 @@ def fill_texels(data: wp.array, layout, seen: wp.array, target: wp.array, smooth
             continue
         o, w, h = int(layout.offsets[mat]) // C, int(layout.widths[mat]), int(layout.heights[mat])
         local = np.flatnonzero(target_host[o: o + w * h])
-        if len(local) == 0 or not known_host[o: o + w * h].any():
-            continue
+        if len(local) == 0:
+            continue  # (with no source, the first ring fills nothing)
         targets = wp.array(local.astype(np.int32), dtype=wp.int32, device=device)
         geometry = [targets, o, w, h, C]
         done = 0
@@ -244,8 +244,8 @@ def fill_texels(data: wp.array, layout, seen: wp.array, target: wp.array, smooth
             done += ring
         wp.copy(known_next, known, o, o, w * h)  # both alike again on this material, for the next one
         if done and smooth_iterations > 0:
-            scratch = wp.clone(data) if scratch is None else scratch
-            wp.copy(scratch, data, o * C, o * C, w * h * C)
+            scratch = wp.empty_like(data) if scratch is None else scratch
+            wp.copy(scratch, data, o * C, o * C, w * h * C)  # alike on the material: only targets are written
             src, dst = data, scratch
             for _ in range(int(smooth_iterations)):
                 wp.launch(fill_kernels.fill_jacobi, dim=len(local), device=device,
