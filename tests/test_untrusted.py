@@ -5,7 +5,7 @@ import warp as wp
 
 from warptex.adam import Adam
 from warptex.cameras import fibonacci_cameras
-from warptex.config import preset
+from warptex.config import OptimizeConfig, preset
 from warptex.engine import Renderer
 from warptex.estimator import FiniteDifferenceEstimator
 from warptex.kernels import trust as trust_kernels
@@ -378,3 +378,20 @@ def test_the_agreement_bound_fills_a_subset(renderer):
         filled[agreement] = optimize(renderer, cams, targets, None, cfg, textures=flat).untrusted_masks["base_color"][0]
     assert not (filled[0.5] & ~filled[1.0]).any()
     assert 0 < filled[0.5].sum() < filled[1.0].sum()  # 11 of 30 when written
+
+
+def test_the_fill_is_on_by_default_and_off_in_paper_and_plain(renderer):
+    """Session 31 made the fill the default: a default fit runs it (its count is reported, 0 or
+    more), while `paper` (the reproduction) and `plain` (no uncertainty) never do."""
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 6, 32, 32)
+    truth = Textures.from_scene(renderer.scene)
+    targets = renderer.render_numpy(cams, truth)[..., :3]
+    flat = truth.copy()
+    flat.data["base_color"][:] = 0.5
+    ran = {}
+    for name in ("multiphase", "paper", "plain"):
+        cfg = preset(name, steps=12, maps=("base_color",))
+        ran[name] = optimize(renderer, cams, targets, None, cfg, textures=flat).untrusted_texels
+    assert OptimizeConfig().untrusted_fill == 0.25 and preset("paper").untrusted_fill == 0.0
+    assert set(ran["multiphase"]) == {"base_color"}
+    assert ran["paper"] == {} and ran["plain"] == {}

@@ -157,11 +157,11 @@ def _add_optimize(sub):
                    help="fill the seen texels whose pixels the uncertainty trusts less than this (mean inlier "
                         "weight) from the trusted texels around them, so that a hallucination the texel followed is "
                         "replaced by its surroundings: at 75%% of the run (those texels then held) and after it; only "
-                        "texels whose steps have settled, and only compact patches (default 0: off; 0.25 measured). "
-                        "At 12 views of 128^2 it gained 0.1-1.8 dB on corrupted targets on five assets, Table 1 and "
-                        "clean targets unchanged; at 24 x 512^2 -0.02 to +0.25 dB, at 36 x 1024^2 -0.01 to +0.66 "
-                        "(one H200); it runs on the device, 0.1 s a run at 36 x 1024^2 "
-                        "(docs/results/quality.md, sessions 28-30)")
+                        "texels whose steps have settled, and only compact patches (default 0.25; 0 = off, as in "
+                        "--preset paper). At 12 views of 128^2 it gained 0.1-1.8 dB on corrupted targets on five "
+                        "assets, Table 1 and clean targets unchanged; at 24 x 512^2 -0.02 to +0.25 dB, at 36 x "
+                        "1024^2 -0.01 to +0.66 (one H200); on the device it adds 0.2 s and 1.4 GiB to a run at 36 x "
+                        "1024^2 (one H100; docs/results/quality.md, sessions 28-31)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
                         "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "

@@ -376,33 +376,28 @@ class OptimizeConfig:
     warm-up phase (k = 2; session 24, docs/results/session24/experiments/results.txt): the quick
     size's standard corruption over six draws +0.28 / +0.27 / +0.35 dB (bundled / Spot / Suzanne,
     17 of the 18 draws up), and at 24 x 512^2 (one draw, CPU) Spot -0.59, Suzanne -0.09."""
-    untrusted_fill: float = 0.0
-    """At the end of the run, seen texels whose trust is below this are filled from the trusted
-    texels around them (warptex/untrusted.py); 0 = off (the default, and the paper). A texel's trust
-    is the sampler-weighted mean, over the pixels that sample it, of the inlier weight the texture
-    sees, or the same weight of the pixel's error now against its view's, or 1 where that error is
-    within `untrusted_level`, whichever trusts the pixel most: near 0 where the views of a texel
-    are outliers the texture still disagrees with, a hallucinated patch that the texel has
-    followed part of the way before the uncertainty down-weighted it. With the uncertainty and the
-    inlier weights (inlier_threshold > 0) only. Measured at 0.25 (session 28,
-    docs/results/session28/, docs/results/quality.md "Session 28"): at the quick size (12 x
-    128^2, a 256^2 map, the default rates, multiphase) it lifted the standard corruption's mean
-    train PSNR over three draws by +0.43 to +1.63 dB on all five assets, and half of each view
-    hallucinated (boxes or pasted texture, 12 or 36 views) by +0.02 to +7.16 dB, clean targets bit
-    for bit the same; but at the paper's size (one H100 / H200) it moved the
-    standard corruption by -0.12 to +0.83 dB and cost about 15 s of host time a run (measured before
-    its Jacobi steps became a sparse matrix: the fill 3.3x faster on a 2048^2 map on a CPU), and on the
-    speed suite's workload (the paper's slow rates, a degraded start), where the texture has not
-    converged, it took the detail the texture had not yet fitted for outliers and filled 19% of
-    the texels: 29.63 -> 24.08 dB. Session 29 added three conditions (untrusted_pull, untrusted_at,
-    untrusted_open below): with them the speed workload keeps 29.62 dB, and the quick size's
-    standard corruption gains +0.07 to +1.78 dB on the five assets (three draws, 2-core CPU). On
-    one H200 (session 30) that form moves the standard corruption by -0.02 to +0.25 dB at 24 x
-    512^2 (five assets, three draws; no draw below -0.09) and by -0.01 to +0.66 at 36 x 1024^2
-    (four assets, two draws), and since session 30 it runs on the device: 0.09 s for the two
-    fills of the speed workload, where the host code took 2.77 s. It stays opt-in
-    (`--untrusted-fill`) until every README figure it would move has been re-measured with it
-    (docs/results/quality.md, "Session 30")."""
+    untrusted_fill: float = 0.25
+    """At the end of the run (and at `untrusted_at`), seen texels whose trust is below this are
+    filled from the trusted texels around them (warptex/untrusted.py); 0 = off (the paper). A
+    texel's trust is the sampler-weighted mean, over the pixels that sample it, of the inlier
+    weight the texture sees, or the same weight of the pixel's error now against its view's, or 1
+    where that error is within `untrusted_level`, whichever trusts the pixel most: near 0 where the
+    views of a texel are outliers the texture still disagrees with, a hallucinated patch that the
+    texel has followed part of the way before the uncertainty down-weighted it. With the
+    uncertainty and the inlier weights (inlier_threshold > 0) only, so `plain` and `deformation`
+    never fill. The default since session 31, measured at 0.25 with its three conditions below
+    (docs/results/quality.md, "Session 28" to "Session 31"): the standard corruption's mean train
+    PSNR over three draws at the quick size (12 x 128^2, a 256^2 map) +0.07 to +1.78 dB on five
+    assets; at 24 x 512^2 -0.02 to +0.25 dB (one H200; no draw below -0.09) and at 36 x 1024^2
+    -0.01 to +0.66 (two draws, four assets); half of each view hallucinated (boxes or pasted
+    texture, 12 or 36 views) +0.00 to +2.79 dB; clean targets bit for bit the same at the quick
+    size. The defaults stay within 0.06 dB of the best of the rate sweep at 24 x 512^2 with it in
+    every fit (one H100).
+    It costs 0.1-0.2 s a run at 36 x 1024^2 and 1.4 GiB of peak memory there (speed suite, one
+    H100: 5.99 -> 6.18 s, 8.76 -> 10.20 GiB). Without its conditions (session 28) it took detail
+    the texture had not yet fitted for outliers where the texture had not converged (the speed
+    suite's slow rates: 29.63 -> 24.08 dB, 19% of the map filled); with them that workload keeps
+    29.63 dB."""
     untrusted_agreement: float = 1.0
     """With `untrusted_fill`: only texels whose pixels' errors agree less than this are filled,
     the agreement sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (near 1 where every pixel that sees

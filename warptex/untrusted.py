@@ -1,5 +1,5 @@
 """Texels that only untrusted pixels see: found from the uncertainty at the end of a run and
-filled from the trusted texels around them (`OptimizeConfig.untrusted_fill`, opt-in).
+filled from the trusted texels around them (`OptimizeConfig.untrusted_fill`, 0.25 by default).
 
 In its first ~50 steps the default rate carries the texture most of the way to a hallucinated
 patch, before the uncertainty down-weights the patch's pixels (docs/results/session27/). A texel
@@ -10,8 +10,9 @@ weight of the pixel's error now against its view's errors, or 1 where that error
 `untrusted_level`, whichever trusts the pixel most); seen texels whose trust is below
 `untrusted_fill` take the fill of the trusted seen texels around them (onion peel, then harmonic
 smoothing). A patch the texture has followed all the way agrees with it and is kept: nothing
-tells it from detail only that view shows. Nor is detail the texture has not fitted yet told from
-a hallucination, which is why the fill is off by default (config.py has the measurements).
+tells it from detail only that view shows. Nor does trust alone tell detail the texture has not
+fitted yet from a hallucination: hence the fill's three conditions (settled texels, a fill at
+`untrusted_at` too, compact patches; config.py has the measurements).
 Texels no view sees are neither filled nor used (they keep their start, as everywhere in
 warptex). The engine is reached only through the uv map the estimator holds.
 """
