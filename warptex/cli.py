@@ -16,13 +16,24 @@ from .errors import WarptexError, printable
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 
 
-def _positive_int(text: str) -> int:
+def _integer(text: str) -> int:
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+
+
+def _positive_int(text: str) -> int:
+    value = _integer(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _odd_window(text: str) -> int:
+    value = _integer(text)
+    if value < 0 or (value and value % 2 == 0):
+        raise argparse.ArgumentTypeError(f"must be 0 (off) or an odd number of pixels, got {value}")
     return value
 
 
@@ -162,6 +173,13 @@ def _add_optimize(sub):
                         "assets, Table 1 and clean targets unchanged; at 24 x 512^2 -0.02 to +0.25 dB, at 36 x "
                         "1024^2 -0.01 to +0.66 (one H200); on the device it adds 0.2 s and 1.4 GiB to a run at 36 x "
                         "1024^2 (one H100; docs/results/quality.md, sessions 28-31)")
+    p.add_argument("--uncertainty-spread", type=_odd_window, default=None, metavar="K",
+                   help="spread the uncertainty's distrust in image space: for the first half of the run each "
+                        "view's log-variance is raised to its mean over a K x K window of covered pixels, so that a "
+                        "hallucinated patch's pixels the texture followed before the uncertainty learned them lose "
+                        "their weight with the rest of the patch (default 0: off; odd K). K = 3 gained +0.05 to "
+                        "+4.52 dB on corrupted targets with 12 views of 128^2 on five assets (three draws); not "
+                        "measured at larger sizes (docs/results/quality.md, session 31)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
                         "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "

@@ -398,6 +398,22 @@ class OptimizeConfig:
     the texture had not yet fitted for outliers where the texture had not converged (the speed
     suite's slow rates: 29.63 -> 24.08 dB, 19% of the map filled); with them that workload keeps
     29.63 dB."""
+    uncertainty_spread: int = 0
+    """Distrust spread in image space: after each step until `uncertainty_spread_until` of the
+    run, each view's log-variance s is raised to its own mean over the covered pixels of a K x K
+    window, s <- max(s, mean), K this (odd; 0 = off; kernels/spread.py). A hallucinated box whose
+    pixels sample texels other views see is flagged by the uncertainty, but its pixels over texels
+    that one clean and one boxed view share are not: the texture followed the box before the
+    uncertainty learned it, and there the clean pixel looks like the outlier (session 31,
+    docs/results/session31/experiments/torus_split.py: on the torus at 12 x 128^2, 7% of the
+    pixels carried 53% of the defaults' error). The mean hands the flagged part's distrust to the
+    rest of the box. K = 3 at the quick size (12 x 128^2, the standard corruption, three draws):
+    +0.05 / +1.61 / +2.79 / +4.52 / +1.28 dB (bundled / Spot / Suzanne / torus / vase; 14 of 15
+    draws up), clean targets beyond 8-bit precision. Opt-in: not measured at the medium and paper
+    sizes, where a box is 4-8 times as many pixels across (docs/results/quality.md "Session 31")."""
+    uncertainty_spread_until: float = 0.5
+    """With `uncertainty_spread`: the fraction of the run after which s is left alone (K = 9 kept
+    to the end cost the quick size's torus 1.7 dB and Suzanne 4.7 on draw 0; session 31)."""
     untrusted_agreement: float = 1.0
     """With `untrusted_fill`: only texels whose pixels' errors agree less than this are filled,
     the agreement sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (near 1 where every pixel that sees
@@ -441,6 +457,8 @@ class OptimizeConfig:
     def __post_init__(self):
         if self.steps < 1:
             raise WarptexError(f"steps must be >= 1, got {self.steps}")
+        if self.uncertainty_spread < 0 or (self.uncertainty_spread and self.uncertainty_spread % 2 == 0):
+            raise WarptexError(f"uncertainty_spread must be 0 (off) or an odd window side in pixels, got {self.uncertainty_spread}")
         for name in ("inlier_quantile", "colour_robust_quantile"):
             if not 0.0 < getattr(self, name) < 1.0:
                 raise WarptexError(f"{name} must be between 0 and 1 (exclusive), got {getattr(self, name)}")

@@ -323,6 +323,7 @@ def optimize_job(args) -> int:
                                       inlier_ceiling=getattr(args, "inlier_ceiling", None),
                                       texture_gradient_blur=getattr(args, "gradient_blur", None),
                                       untrusted_fill=getattr(args, "untrusted_fill", None),
+                                      uncertainty_spread=getattr(args, "uncertainty_spread", None),
                                       texture_step_agreement=getattr(args, "step_agreement", None),
                                       texture_step_agreement_until=getattr(args, "step_agreement_until", None),
                                       colour_init=getattr(args, "colour_init", None)).items()

@@ -32,6 +32,7 @@ from .kernels.deformation import move_field
 from .kernels.elementwise import alpha_channel, channel_leak, fill_per_view, multiply
 from .kernels.loss import pixel_log_variance
 from .textures import MAP_NAMES, MAP_RANGE, Textures
+from .spread import spread_distrust
 from .untrusted import fill_untrusted
 
 
@@ -425,6 +426,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         bar.__enter__()
     untrusted_masks, frozen = {}, None
     fill_on = (config.use_uncertainty and config.inlier_threshold > 0 and config.untrusted_fill > 0)
+    spread_on = config.use_uncertainty and config.uncertainty_spread > 0
     fill_step = int(round(config.untrusted_at * config.steps)) if fill_on and config.untrusted_at < 1.0 else None
 
     def fill_now():
@@ -485,6 +487,9 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                                   batch.grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale,
                                   frozen)
                 batch.image = step_loss.pop("image")
+                if spread_on and step < config.uncertainty_spread_until * config.steps:
+                    timed("loss", spread_distrust, batch.s, batch.estimator.uv_map.material, H, W,
+                          config.uncertainty_spread)
                 steps_done = step + 1
                 if batch.loss.want_value:
                     # `loss`: mean squared RGB error against the warped target (comparable between

@@ -1,0 +1,34 @@
+"""Distrust spread in image space (`OptimizeConfig.uncertainty_spread`, opt-in): each view's
+log-variance raised to its own masked box mean (kernels/spread.py has why). The numpy
+reference is `spread_reference`."""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+from scipy import ndimage
+
+from .kernels import spread as spread_kernels
+
+
+def spread_distrust(s: wp.array, material: wp.array, height: int, width: int, window: int) -> None:
+    """s (flat [V*H*W] float32, in place) <- max(s, the mean of s over the covered pixels
+    (material >= 0) of the window x window square around each covered pixel; borders reflect)."""
+    n, device = s.shape[0], s.device
+    a, b = wp.empty(n, dtype=float, device=device), wp.empty(n, dtype=float, device=device)
+    a2, b2 = wp.empty(n, dtype=float, device=device), wp.empty(n, dtype=float, device=device)
+    radius = window // 2
+    wp.launch(spread_kernels.masked_values, dim=n, device=device, inputs=[s, material], outputs=[a, b])
+    wp.launch(spread_kernels.box_sum, dim=n, device=device, inputs=[a, b, height, width, radius, 1], outputs=[a2, b2])
+    wp.launch(spread_kernels.box_sum, dim=n, device=device, inputs=[a2, b2, height, width, radius, 0], outputs=[a, b])
+    wp.launch(spread_kernels.raise_to_mean, dim=n, device=device, inputs=[a, b, material], outputs=[s])
+
+
+def spread_reference(s: np.ndarray, covered: np.ndarray, window: int) -> np.ndarray:
+    """numpy spread_distrust on [V, H, W] arrays (float64): scipy's uniform_filter, mode reflect."""
+    out = np.array(s, np.float64)
+    for v in range(out.shape[0]):
+        num = ndimage.uniform_filter(np.where(covered[v], out[v], 0.0), window, mode="reflect")
+        den = ndimage.uniform_filter(covered[v].astype(np.float64), window, mode="reflect")
+        mean = np.where(den > 0, num / np.where(den > 0, den, 1.0), out[v])
+        out[v] = np.where(covered[v], np.maximum(out[v], mean), out[v])
+    return out
