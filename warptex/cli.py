@@ -178,8 +178,9 @@ def _add_optimize(sub):
                         "view's log-variance is raised to its mean over a K x K window of covered pixels, so that a "
                         "hallucinated patch's pixels the texture followed before the uncertainty learned them lose "
                         "their weight with the rest of the patch (default 0: off; odd K). K = 3 gained +0.05 to "
-                        "+4.52 dB on corrupted targets with 12 views of 128^2 on five assets (three draws); not "
-                        "measured at larger sizes (docs/results/quality.md, session 31)")
+                        "+4.52 dB on corrupted targets with 12 views of 128^2 on five assets (three draws), but cost 0.6-1.0 "
+                        "dB where half of each view is hallucinated; not measured at larger sizes "
+                        "(docs/results/quality.md, session 31)")
     p.add_argument("--step-agreement", type=_nonnegative_float, default=None, metavar="POWER",
                    help="agreement-scaled texture steps: scale each texel's step by the agreement of the pixels that "
                         "see it to this power at the start, falling to 0 at --step-agreement-until (default 0: off; 2 "

@@ -409,8 +409,9 @@ class OptimizeConfig:
     pixels carried 53% of the defaults' error). The mean hands the flagged part's distrust to the
     rest of the box. K = 3 at the quick size (12 x 128^2, the standard corruption, three draws):
     +0.05 / +1.61 / +2.79 / +4.52 / +1.28 dB (bundled / Spot / Suzanne / torus / vase; 14 of 15
-    draws up), clean targets beyond 8-bit precision. Opt-in: not measured at the medium and paper
-    sizes, where a box is 4-8 times as many pixels across (docs/results/quality.md "Session 31")."""
+    draws up), clean targets beyond 8-bit precision; but with half of each view in boxes it cost
+    4 of the 5 assets 0.6-1.0 dB. Opt-in: not measured at the medium and paper sizes either,
+    where a box is 4-8 times as many pixels across (docs/results/quality.md "Session 31")."""
     uncertainty_spread_until: float = 0.5
     """With `uncertainty_spread`: the fraction of the run after which s is left alone (K = 9 kept
     to the end cost the quick size's torus 1.7 dB and Suzanne 4.7 on draw 0; session 31)."""
