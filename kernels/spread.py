@@ -23,60 +23,54 @@ def reflect(i: int, n: int):
 
 
 @wp.kernel(enable_backward=False)
-def masked_values(
+def row_sums(
     s: wp.array(dtype=float),  # [V*H*W] log-variance
     material: wp.array(dtype=wp.int32),  # [V*H*W] uv map material, -1 = not covered
-    a: wp.array(dtype=float),  # out: s where covered, else 0
-    b: wp.array(dtype=float),  # out: 1 where covered, else 0
-):
-    """dim = V*H*W."""
-    p = wp.tid()
-    if material[p] >= 0:
-        a[p] = s[p]
-        b[p] = 1.0
-    else:
-        a[p] = 0.0
-        b[p] = 0.0
-
-
-@wp.kernel(enable_backward=False)
-def box_sum(
-    a: wp.array(dtype=float),  # [V*H*W]
-    b: wp.array(dtype=float),  # [V*H*W]
     height: int,
     width: int,
     radius: int,
-    along_x: int,  # 1: the window runs along x, 0: along y
-    a_out: wp.array(dtype=float),
-    b_out: wp.array(dtype=float),
+    a: wp.array(dtype=float),  # out: sum of s over the covered pixels of the row's 2 r + 1 window
+    b: wp.array(dtype=float),  # out: how many of them are covered
 ):
-    """Sums of a and b over 2 * radius + 1 pixels along one axis of each view. dim = V*H*W."""
+    """The window's first, horizontal pass. dim = V*H*W."""
     p = wp.tid()
-    base = p - p % (height * width)
+    row = p - p % width
+    x = p % width
+    sa = float(0.0)
+    sb = float(0.0)
+    for d in range(-radius, radius + 1):
+        q = row + reflect(x + d, width)
+        if material[q] >= 0:
+            sa = sa + s[q]
+            sb = sb + 1.0
+    a[p] = sa
+    b[p] = sb
+
+
+@wp.kernel(enable_backward=False)
+def raise_to_column_mean(
+    a: wp.array(dtype=float),  # [V*H*W] row_sums'
+    b: wp.array(dtype=float),
+    material: wp.array(dtype=wp.int32),
+    height: int,
+    width: int,
+    radius: int,
+    s: wp.array(dtype=float),  # in/out
+):
+    """The vertical pass, then s = max(s, sum a / sum b) on covered pixels (the pixel counts
+    itself, so the count is > 0). It reads only a and b of other pixels, so s is written in
+    place. dim = V*H*W."""
+    p = wp.tid()
+    if material[p] < 0:
+        return
+    view = p - p % (height * width)
     y = (p % (height * width)) // width
     x = p % width
     sa = float(0.0)
     sb = float(0.0)
     for d in range(-radius, radius + 1):
-        q = int(0)
-        if along_x != 0:
-            q = base + y * width + reflect(x + d, width)
-        else:
-            q = base + reflect(y + d, height) * width + x
+        q = view + reflect(y + d, height) * width + x
         sa = sa + a[q]
         sb = sb + b[q]
-    a_out[p] = sa
-    b_out[p] = sb
-
-
-@wp.kernel(enable_backward=False)
-def raise_to_mean(
-    a: wp.array(dtype=float),  # [V*H*W] box sums of s over covered pixels
-    b: wp.array(dtype=float),  # [V*H*W] box counts of covered pixels
-    material: wp.array(dtype=wp.int32),
-    s: wp.array(dtype=float),  # in/out
-):
-    """s = max(s, a / b) on covered pixels (b > 0 there: the pixel counts itself). dim = V*H*W."""
-    p = wp.tid()
-    if material[p] >= 0 and b[p] > 0.0:
-        s[p] = wp.max(s[p], a[p] / b[p])
+    if sb > 0.0:
+        s[p] = wp.max(s[p], sa / sb)

@@ -26,11 +26,14 @@ def test_spread_kernel_matches_numpy(window):
     assert (got[covered] >= s[covered]).all() and (got[covered] > s[covered] + 1e-3).any()
 
 
-def test_spread_window_must_be_odd():
+def test_spread_window_must_be_odd_and_fit_the_views():
     assert OptimizeConfig(uncertainty_spread=5).uncertainty_spread == 5
     for bad in (-1, 4):
         with pytest.raises(WarptexError, match="uncertainty_spread"):
             OptimizeConfig(uncertainty_spread=bad)
+    s = wp.zeros(2 * 6 * 6, dtype=float, device="cpu")
+    with pytest.raises(WarptexError, match="wider than the 6 x 6 views"):
+        spread_distrust(s, wp.zeros(s.shape[0], dtype=wp.int32, device="cpu"), 6, 6, 13)
 
 
 def test_the_optimizer_spreads_only_when_asked():

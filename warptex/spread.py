@@ -7,20 +7,22 @@ import numpy as np
 import warp as wp
 from scipy import ndimage
 
+from .errors import WarptexError
 from .kernels import spread as spread_kernels
 
 
 def spread_distrust(s: wp.array, material: wp.array, height: int, width: int, window: int) -> None:
     """s (flat [V*H*W] float32, in place) <- max(s, the mean of s over the covered pixels
     (material >= 0) of the window x window square around each covered pixel; borders reflect)."""
+    radius = window // 2
+    if radius >= min(height, width):
+        raise WarptexError(f"uncertainty_spread {window} is wider than the {width} x {height} views")
     n, device = s.shape[0], s.device
     a, b = wp.empty(n, dtype=float, device=device), wp.empty(n, dtype=float, device=device)
-    a2, b2 = wp.empty(n, dtype=float, device=device), wp.empty(n, dtype=float, device=device)
-    radius = window // 2
-    wp.launch(spread_kernels.masked_values, dim=n, device=device, inputs=[s, material], outputs=[a, b])
-    wp.launch(spread_kernels.box_sum, dim=n, device=device, inputs=[a, b, height, width, radius, 1], outputs=[a2, b2])
-    wp.launch(spread_kernels.box_sum, dim=n, device=device, inputs=[a2, b2, height, width, radius, 0], outputs=[a, b])
-    wp.launch(spread_kernels.raise_to_mean, dim=n, device=device, inputs=[a, b, material], outputs=[s])
+    wp.launch(spread_kernels.row_sums, dim=n, device=device, inputs=[s, material, height, width, radius],
+              outputs=[a, b])
+    wp.launch(spread_kernels.raise_to_column_mean, dim=n, device=device,
+              inputs=[a, b, material, height, width, radius], outputs=[s])
 
 
 def spread_reference(s: np.ndarray, covered: np.ndarray, window: int) -> np.ndarray:
