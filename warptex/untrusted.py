@@ -103,18 +103,21 @@ def pixel_fields(batches, render_batch, rgb_weights, config, height: int, width:
         reference = batch.loss.log_medians(image, warped, weight, *rgb_weights, config.inlier_threshold, None,
                                            config.inlier_quantile, config.inlier_ceiling)
         P, device = batch.s.shape[0], batch.s.device
-        numerator = wp.empty(P, dtype=wp.vec3, device=device)
-        denominator = wp.empty(P, dtype=wp.vec3, device=device)
-        wp.launch(trust_kernels.pixel_trust, dim=P, device=device,
-                  inputs=[batch.s, batch.loss.s_reference, batch.loss.loss, wp.array(reference, dtype=float, device=device),
-                          weight, float(config.untrusted_level), height * width],
-                  outputs=[numerator, denominator])
         residual = residual_abs = None
         if config.untrusted_agreement < 1.0:
             residual = wp.empty(P, dtype=wp.vec3, device=device)
             residual_abs = wp.empty(P, dtype=wp.vec3, device=device)
             wp.launch(trust_kernels.pixel_residual, dim=P, device=device, inputs=[image, warped, weight],
                       outputs=[residual, residual_abs])
+        # The render is a fresh vec4 per pixel (0.6 GB at 36 x 1024^2) that the trust does not
+        # read: released before the trust fields are allocated, it stays out of the run's peak.
+        image = None
+        numerator = wp.empty(P, dtype=wp.vec3, device=device)
+        denominator = wp.empty(P, dtype=wp.vec3, device=device)
+        wp.launch(trust_kernels.pixel_trust, dim=P, device=device,
+                  inputs=[batch.s, batch.loss.s_reference, batch.loss.loss, wp.array(reference, dtype=float, device=device),
+                          weight, float(config.untrusted_level), height * width],
+                  outputs=[numerator, denominator])
         fields.append((numerator, denominator, residual, residual_abs))
     return fields
 
