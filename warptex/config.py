@@ -394,7 +394,8 @@ class OptimizeConfig:
     size. The defaults stay within 0.06 dB of the best of the rate sweep at 24 x 512^2 with it in
     every fit (one H100).
     It costs 0.1-0.2 s a run at 36 x 1024^2 and 1.4 GiB of peak memory there (speed suite, one
-    H100: 5.99 -> 6.18 s, 8.76 -> 10.20 GiB). Without its conditions (session 28) it took detail
+    H100: 5.99 -> 6.18 s, 8.76 -> 10.20 GiB; 9.77 GiB since session 32 releases its fresh render
+    early, one H200). Without its conditions (session 28) it took detail
     the texture had not yet fitted for outliers where the texture had not converged (the speed
     suite's slow rates: 29.63 -> 24.08 dB, 19% of the map filled); with them that workload keeps
     29.63 dB."""
