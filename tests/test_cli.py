@@ -360,6 +360,10 @@ def test_usage_errors_exit_2(tmp_path, capsys):
     assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"),
                  "--untrusted-fill", "-0.1"]) == 2
     assert "--untrusted-fill" in capsys.readouterr().err
+    for bad in ("0", "1.5"):  # a final fraction of the rate: (0, 1]
+        assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"),
+                     "--lr-decay", bad]) == 2
+        assert "--lr-decay" in capsys.readouterr().err
     assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"),
                  "--step-agreement-until", "0"]) == 2
     assert "--step-agreement-until" in capsys.readouterr().err
@@ -472,7 +476,7 @@ def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
     assert main(optimize_argv(dataset / "transforms.json", tmp_path / "out", "--inlier-quantile", "0.25",
                               "--reframe", "similarity", "--inlier-ceiling", "0.004", "--gradient-blur", "2.5",
                               "--step-agreement", "1.5", "--step-agreement-until", "1", "--colour-init", "identity",
-                              "--untrusted-fill", "0.3", steps=1)) == 0
+                              "--untrusted-fill", "0.3", "--lr-decay", "1", steps=1)) == 0
     assert seen["config"].inlier_quantile == 0.25 and seen["config"].colour_robust_quantile == 0.25
     assert seen["config"].reframe_silhouettes == "similarity"
     assert seen["config"].inlier_ceiling == 0.004
@@ -480,4 +484,5 @@ def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
     assert seen["config"].texture_step_agreement == 1.5
     assert seen["config"].texture_step_agreement_until == 1.0  # to the last step, as the config allows
     assert seen["config"].colour_init == "identity"  # the default is overlap
-    assert seen["config"].untrusted_fill == 0.3  # the default is 0: off
+    assert seen["config"].untrusted_fill == 0.3  # the default is 0.25
+    assert seen["config"].lr_decay == 1.0  # a constant rate; the default is 0.02

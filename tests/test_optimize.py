@@ -579,3 +579,12 @@ def test_only_the_alignment_phase_blurs(renderer, monkeypatch):
             assert gates[:3] == [0.5] * 3 and set(gates[3:]) == {0.2}, gates
         else:
             assert len(seen) == 40 and not any(seen), (name, max(seen))
+
+
+def test_the_texture_rate_decays_to_a_fraction_in_0_1():
+    """lr_decay is the final fraction of texture_lr (1 = constant): 0 would stop the texture before
+    the end and above 1 would grow the rate, so both are refused in the config itself."""
+    assert OptimizeConfig().lr_decay == 0.02 and preset("paper").lr_decay == 1.0
+    for bad in (0.0, -0.1, 1.5):
+        with pytest.raises(WarptexError, match="lr_decay"):
+            OptimizeConfig(lr_decay=bad)

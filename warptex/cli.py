@@ -65,6 +65,14 @@ def _unit_fraction(text: str) -> float:
     return value
 
 
+def _final_fraction(text: str) -> float:
+    """A rate's final fraction of its start, in (0, 1] (1: constant)."""
+    value = _number(text)
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be above 0 and at most 1, got {text}")
+    return value
+
+
 def _fraction_of_run(text: str) -> float:
     """A point of the run as a fraction of its steps, in (0, 1] (1: the last step)."""
     value = _number(text)
@@ -141,7 +149,10 @@ def _add_optimize(sub):
     p.add_argument("--steps", type=_positive_int, default=None, help="optimization steps (default 400)")
     p.add_argument("--texture-lr", type=_positive_float, default=None,
                    help="Adam rate of the texture maps at the start, texture units (0..1) per step, decayed (cosine) to "
-                        "2e-4 of it (default 0.1; --preset paper: 1e-3, constant)")
+                        "--lr-decay times it (default 0.1; --preset paper: 1e-3, constant)")
+    p.add_argument("--lr-decay", type=_final_fraction, default=None,
+                   help="the texture rate's final fraction of --texture-lr, reached by a cosine over the run; 1 = a "
+                        "constant rate (default 0.02, so 2e-3 at the end; --preset paper: 1)")
     p.add_argument("--grid-lr", type=_positive_float, default=None,
                    help="Adam rate of the deformation grids, fractions of the image side per step; used by --preset paper "
                         "only (the default grids take Gauss-Newton steps, which have no rate) (1e-4)")

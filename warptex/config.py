@@ -330,9 +330,14 @@ class OptimizeConfig:
     dB with "pixel", 45.14 with "view"; docs/method.md)."""
     views_per_step: int | None = None
     """Views rendered per step (a random subset); None = all views every step, as the paper."""
-    lr_decay: float = 0.002
-    """Final fraction of the texture rate (cosine decay; 1.0 = constant, as the paper): 2e-4 at the
-    end, which averages out the finite-difference noise a constant rate leaves in the texture."""
+    lr_decay: float = 0.02
+    """Final fraction of the texture rate (cosine decay; 1.0 = constant, as the paper): 2e-3 at the
+    end, which averages out most of the finite-difference noise a constant rate leaves in the
+    texture. Until session 32 it was 0.002 (2e-4 at the end); 0.02 ends +0.00 to +0.27 dB higher
+    on every draw measured at 24 x 512^2 (five assets, three draws) and 36 x 1024^2 (five
+    assets, draw 0, and two more draws), one H100, standard corruption, and within -0.28 to +0.20
+    dB of it at the quick size (three draws, 2-core CPU); clean targets stay beyond 8-bit
+    precision (docs/method.md, "Session 32"). 0.01 fell between the two on every GPU draw."""
     texture_gradient_blur: float = 0.0
     """Coarse-to-fine texture steps: each map's texel gradient is blurred in texture space by a
     Gaussian of this many texels (over the seen texels only, kernels/smoothing.py) at the first
@@ -475,6 +480,8 @@ class OptimizeConfig:
         if self.uncertainty_start not in UNCERTAINTY_STARTS:
             raise WarptexError(f"uncertainty_start must be one of {', '.join(UNCERTAINTY_STARTS)}, "
                                f"got {self.uncertainty_start!r}")
+        if not 0.0 < self.lr_decay <= 1.0:
+            raise WarptexError(f"lr_decay must be above 0 and at most 1 (1 = a constant rate), got {self.lr_decay}")
         if self.grid_solver not in ("gauss_newton", "adam"):
             raise WarptexError(f"grid_solver must be 'gauss_newton' or 'adam', got {self.grid_solver!r}")
         if self.grid_levels < 1:

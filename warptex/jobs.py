@@ -316,7 +316,8 @@ def optimize_job(args) -> int:
     # Every input is read and checked before any work; OUT is created only when the results exist.
     folder = RunFolder(args.out, OPTIMIZE_OUTPUTS, force=args.force,
                        inputs=_input_paths(args.asset, args.cameras)).check()
-    overrides = {k: v for k, v in dict(steps=args.steps, texture_lr=args.texture_lr, grid_lr=args.grid_lr,
+    overrides = {k: v for k, v in dict(steps=args.steps, texture_lr=args.texture_lr,
+                                      lr_decay=getattr(args, "lr_decay", None), grid_lr=args.grid_lr,
                                       uncertainty_lr=args.uncertainty_lr, seed=args.seed,
                                       estimator=getattr(args, "estimator", None),
                                       reframe_silhouettes=getattr(args, "reframe", None),
