@@ -65,16 +65,9 @@ def _unit_fraction(text: str) -> float:
     return value
 
 
-def _final_fraction(text: str) -> float:
-    """A rate's final fraction of its start, in (0, 1] (1: constant)."""
-    value = _number(text)
-    if not 0.0 < value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be above 0 and at most 1, got {text}")
-    return value
-
-
-def _fraction_of_run(text: str) -> float:
-    """A point of the run as a fraction of its steps, in (0, 1] (1: the last step)."""
+def _fraction_up_to_1(text: str) -> float:
+    """A fraction in (0, 1]: a point of the run (1: the last step), or a rate's final fraction of
+    its start (1: constant)."""
     value = _number(text)
     if not 0.0 < value <= 1.0:
         raise argparse.ArgumentTypeError(f"must be above 0 and at most 1, got {text}")
@@ -150,7 +143,7 @@ def _add_optimize(sub):
     p.add_argument("--texture-lr", type=_positive_float, default=None,
                    help="Adam rate of the texture maps at the start, texture units (0..1) per step, decayed (cosine) to "
                         "--lr-decay times it (default 0.1; --preset paper: 1e-3, constant)")
-    p.add_argument("--lr-decay", type=_final_fraction, default=None,
+    p.add_argument("--lr-decay", type=_fraction_up_to_1, default=None,
                    help="the texture rate's final fraction of --texture-lr, reached by a cosine over the run; 1 = a "
                         "constant rate (default 0.02, so 2e-3 at the end; --preset paper: 1)")
     p.add_argument("--grid-lr", type=_positive_float, default=None,
@@ -198,7 +191,7 @@ def _add_optimize(sub):
                         "measured). "
                         "With 12 views of 128^2 and a 256^2 map, 2 to halfway gained 0.27-2.9 dB on corrupted targets (Suzanne the most) "
                         "and moved clean ones by -1.7 to +0.6 dB at 89-101 dB (docs/results/quality.md, Rates)")
-    p.add_argument("--step-agreement-until", type=_fraction_of_run, default=None, metavar="FRACTION",
+    p.add_argument("--step-agreement-until", type=_fraction_up_to_1, default=None, metavar="FRACTION",
                    help="the fraction of the steps at which --step-agreement's power has fallen to 0 (default 0.5). "
                         "0.3 (the end of the warm-up phase) with power 2 gained 0.27-0.35 dB on corrupted targets "
                         "over six draws with 12 views of 128^2 and a 256^2 map, and cost 0.09-0.59 dB with 24 views "
