@@ -189,3 +189,37 @@ def test_optimizer_strided_start_takes_out_the_casts(monkeypatch):
             assert np.all(np.abs(left) < 0.6 * np.abs(cast)), (v, cast, left)
         else:
             np.testing.assert_allclose(left, 0.0, atol=0.05)
+
+
+def test_first_step_sees_the_start_maps(monkeypatch):
+    """The start maps apply from the first step on (and to the uncertainty's start), not only from
+    the first refit: with every cast view's map started at its cast's exact inverse, the cast
+    targets give the first step the loss the uncast targets give with identity maps. Until
+    session 33 the warped target cached before the maps existed was used until the first refit
+    (here: never), and the two losses differed by 2.6% here (10% on Suzanne at the quick size)."""
+    import importlib
+
+    from warptex.bench_quality import _cast_views
+    from warptex.engine import Renderer
+    from warptex.failures import colour_shift
+    from warptex.lights import default_light_rig
+    from warptex.procedural import default_scene
+    from warptex.synthetic import make_case
+
+    optimize_module = importlib.import_module("warptex.optimize")  # the module, not the function
+    renderer = Renderer(default_scene(texture_size=64, stand=False), shader="lambert", device="cpu",
+                        lights=default_light_rig("none"))
+    case = make_case(renderer, views=12, resolution=64, heldout=1, seed=0)
+    inverse = np.repeat(np.eye(3, 4)[None], 12, 0)
+    for v in range(1, 12, 3):  # the casts _cast_views draws
+        _, m = colour_shift(np.zeros((1, 1, 3), np.float32), "exposure", np.random.default_rng([0, v, 5]))
+        inverse[v, :, :3] = np.linalg.inv(m.astype(np.float64))
+    losses = []
+    for targets, maps in ((_cast_views(case.clean_train[..., :3], "exposure"), inverse),
+                          (case.clean_train[..., :3], np.repeat(np.eye(3, 4)[None], 12, 0))):
+        monkeypatch.setattr(optimize_module, "overlap_maps", lambda *a, maps=maps, **k: maps.copy())
+        res = optimize(renderer, case.train, targets, case.masks,
+                       preset("multiphase", steps=1, maps=("base_color",), colour_start=0.99),
+                       textures=case.start_textures)
+        losses.append(res.history["loss"][0])
+    np.testing.assert_allclose(losses[0], losses[1], rtol=1e-4)

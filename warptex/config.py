@@ -257,7 +257,10 @@ class OptimizeConfig:
     8 px warp 40.68 -> 45.21; Spot's hue casts cost 0.06 dB instead of 0.73) and loses at most
     0.36 dB against it elsewhere but on Spot's 10% boxes (-0.30 over four draws of them); paper
     size (one H200, one draw): bundled -0.01, Spot +0.25, Suzanne +0.27 (docs/results/quality.md's issue-10
-    section, "Session 23"; docs/results/session22/, docs/results/session23/)."""
+    section, "Session 23"; docs/results/session22/, docs/results/session23/). Those figures are of
+    code that applied the start only from the first refit (colour_start); since session 33 it is in
+    force from the first step: exposure casts in a third of the views cost Suzanne 0.04 dB instead
+    of 1.00 (quick size, three draws), the standard corruption moves -0.05 to +0.01 dB."""
     colour_prior: float = 0.05
     """With colour_init "overlap": the pull of each view's map toward its start, per unit of pixel
     weight (as colour_shrinkage), at the first refit, falling linearly to 0 at `colour_prior_end`
@@ -399,8 +402,9 @@ class OptimizeConfig:
     size. The defaults stay within 0.06 dB of the best of the rate sweep at 24 x 512^2 with it in
     every fit (one H100).
     It costs 0.1-0.2 s a run at 36 x 1024^2 and 1.4 GiB of peak memory there (speed suite, one
-    H100: 5.99 -> 6.18 s, 8.76 -> 10.20 GiB; 9.77 GiB since session 32 releases its fresh render
-    early, one H200). Without its conditions (session 28) it took detail
+    H100: 5.99 -> 6.18 s, 8.76 -> 10.20 GiB); 9.77 GiB since session 32 releases its fresh render
+    early (one H200), 9.35 since session 33 makes its two trust fields one at a time (one H100).
+    Without its conditions (session 28) it took detail
     the texture had not yet fitted for outliers where the texture had not converged (the speed
     suite's slow rates: 29.63 -> 24.08 dB, 19% of the map filled); with them that workload keeps
     29.63 dB."""

@@ -240,6 +240,10 @@ class _ViewBatch:
                 Hs, Ws = -(-H // stride), -(-W // stride)
                 self.grids.colour.start_from(overlap_maps(host(uvm.uv, 2), material, valid, host(self.grids.target, 3),
                                                           int(material.max()) + 1, cells_for(Hs, Ws)))
+            # The warped target above was cached before there were maps: without this the first
+            # steps, and the uncertainty's start, saw the uncast targets until the first refit
+            # (colour_start), and a cast view pulled the texture toward its cast (session 33).
+            self.grids.mark_dirty()
         self.image = None
 
     def _outline_mattes(self, device) -> None:
