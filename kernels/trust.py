@@ -1,6 +1,6 @@
 """The uncertainty's trust in each pixel, as the two responses whose texel scatters give each
 texel's trust (warptex/untrusted.py): numerator w_p u_p and denominator w_p, as vec3 for the
-sampled scatter (kernels/sampled.py)."""
+sampled scatter (kernels/sampled.py), one at a time."""
 import warp as wp
 
 wp.set_module_options({"enable_backward": False})
@@ -15,8 +15,8 @@ def pixel_trust(
     weight: wp.array(dtype=float),  # [P] pixel weight (warped target mask x coverage)
     level: float,  # squared error at or below which a pixel is trusted whatever its sigma (> 0)
     pixels_per_view: int,
-    numerator: wp.array(dtype=wp.vec3),  # [P] out: w_p u_p
-    denominator: wp.array(dtype=wp.vec3),  # [P] out: w_p
+    which: int,  # 0: the numerator w_p u_p, 1: the denominator w_p
+    field: wp.array(dtype=wp.vec3),  # [P] out: that field in each channel
 ):
     """u_p = max(min(1, exp(s_ref_v - s_p)), min(1, exp(e_ref_v) / e_p^2), min(1, level / e_p^2)):
     the inlier weight the texture sees (kernels/loss.pixel_loss_update, relative weights), or the
@@ -24,7 +24,8 @@ def pixel_trust(
     within `level`, whichever trusts the pixel most. A pixel the texture now agrees with is no
     outlier, whatever its sigma says: sigmas follow a falling error at most uncertainty_lr per
     step, so after a short run, or at the paper's 3e-3, they still hold the start's errors.
-    dim = P."""
+    One field a launch, so that the fill holds one vec3 per pixel at a time, not two (0.45 GB at
+    36 x 1024^2). dim = P."""
     p = wp.tid()
     s = log_variance[p]
     v = p // pixels_per_view
@@ -37,8 +38,9 @@ def pixel_trust(
         now = wp.min(1.0, wp.exp(e_reference[v]) / e2)
     u = wp.max(relative, wp.max(now, absolute))
     w = weight[p]
-    numerator[p] = wp.vec3(w * u, w * u, w * u)
-    denominator[p] = wp.vec3(w, w, w)
+    if which == 0:
+        w = w * u
+    field[p] = wp.vec3(w, w, w)
 
 
 @wp.kernel(enable_backward=False)

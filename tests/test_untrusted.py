@@ -37,10 +37,11 @@ def test_pixel_trust_kernel_matches_numpy(rng):
     e2[:5] = 0.0
     e_ref = rng.uniform(-12, -6, V).astype(np.float32)
     num, den = wp.zeros(V * HW, dtype=wp.vec3, device="cpu"), wp.zeros(V * HW, dtype=wp.vec3, device="cpu")
-    wp.launch(trust_kernels.pixel_trust, dim=V * HW, device="cpu",
-              inputs=[wp.array(s, device="cpu"), wp.array(s_ref, device="cpu"), wp.array(e2, device="cpu"),
-                      wp.array(e_ref, device="cpu"), wp.array(w, device="cpu"), 1e-4, HW],
-              outputs=[num, den])
+    for which, out in ((0, num), (1, den)):  # one field a launch
+        wp.launch(trust_kernels.pixel_trust, dim=V * HW, device="cpu",
+                  inputs=[wp.array(s, device="cpu"), wp.array(s_ref, device="cpu"), wp.array(e2, device="cpu"),
+                          wp.array(e_ref, device="cpu"), wp.array(w, device="cpu"), 1e-4, HW, which],
+                  outputs=[out])
     ref_num, ref_den = pixel_trust_reference(s.astype(np.float64), s_ref.astype(np.float64), e2.astype(np.float64),
                                              e_ref.astype(np.float64), w, 1e-4, HW)
     for c in range(3):
@@ -254,7 +255,7 @@ def _layout(sizes, channels):
 
 def test_untrusted_mask_kernels_match_numpy(rng):
     """kernels/untrusted_mask.py against numpy: accumulate_trust over two batches is
-    estimator.texel_ratio's ratio weighted as untrusted.texel_mean sums it; untrusted_texels is
+    estimator.texel_ratio's ratio weighted as untrusted.untrusted_mask sums it; untrusted_texels is
     seen & trust < threshold & the largest channel's Adam pull (adam.Adam.pull, 0 where the clamp
     holds) < the bound; square_pass's erosions then dilations are scipy's binary_opening
     (untrusted.untrusted_patches) on each material, radius 1 and 2."""

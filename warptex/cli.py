@@ -175,8 +175,8 @@ def _add_optimize(sub):
                         "texels whose steps have settled, and only compact patches (default 0.25; 0 = off, as in "
                         "--preset paper). At 12 views of 128^2 it gained 0.1-1.8 dB on corrupted targets on five "
                         "assets, Table 1 and clean targets unchanged; at 24 x 512^2 -0.02 to +0.25 dB, at 36 x "
-                        "1024^2 -0.01 to +0.66 (one H200); on the device it adds 0.2 s and 1.4 GiB to a run at 36 x "
-                        "1024^2 (one H100; docs/results/quality.md, sessions 28-31)")
+                        "1024^2 -0.01 to +0.66 (one H200); on the device it adds 0.2 s and about 0.6 GiB to a run at "
+                        "36 x 1024^2 (one H100; docs/results/quality.md, sessions 28-33)")
     p.add_argument("--uncertainty-spread", type=_odd_window, default=None, metavar="K",
                    help="spread the uncertainty's distrust in image space: for the first half of the run each "
                         "view's log-variance is raised to its mean over a K x K window of covered pixels, so that a "

@@ -363,32 +363,31 @@ class FiniteDifferenceEstimator:
                       outputs=[out])
         return t.grad
 
-    def texel_sums(self, name, numerator3: wp.array, denominator3: wp.array) -> tuple[wp.array, wp.array]:
-        """Per level-0 element of map `name` (MapLayout order), on the device: sum_p S_pt a_p and
-        sum_p S_pt b_p of two per-pixel vec3 fields, S the sampler's weights (the sampled
-        estimator's scatter and gather, kernels/sampled.py, whichever estimator runs), each scaled
-        by the same 1 / W_t (the gather's), which cancels in their ratio. After the first texture
-        gradient only (it needs W_t)."""
+    def texel_sum(self, name, field3: wp.array) -> wp.array:
+        """Per level-0 element of map `name` (MapLayout order), on the device: sum_p S_pt a_p of a
+        per-pixel vec3 field, S the sampler's weights (the sampled estimator's scatter and gather,
+        kernels/sampled.py, whichever estimator runs), scaled by the gather's 1 / W_t, which
+        cancels in a ratio of two such sums. After the first texture gradient only (it needs W_t)."""
         t = self.maps[name]
         if not t.weight_ready:
-            raise RuntimeError("texel_sums needs the texel weights of a first texture gradient")
+            raise RuntimeError("texel_sum needs the texel weights of a first texture gradient")
         uvm = self.uv_map
         tables = [t.level_offset, t.level_width, t.level_height, t.levels, t.channels]
-        lod = self._lod(name, t)
         if getattr(t, "sampled_accumulator", None) is None:
             t.sampled_accumulator = wp.zeros(t.texel_weight.shape[0], dtype=wp.vec4, device=self.device)
         gather_dim = (t.rows, t.level_texels[0] if t.max_levels else 1)
-        sums = []
-        for field in (numerator3, denominator3):
-            t.sampled_accumulator.zero_()
-            out = wp.zeros_like(t.grad)
-            wp.launch(sampled_kernels.scatter_sampled, dim=field.shape[0], device=self.device,
-                      inputs=[field, uvm.material, uvm.uv, lod, *tables, 0], outputs=[t.sampled_accumulator])
-            # seed = step = map_id = 0 in both gathers: the same sign zeta_c and 1 / W_t cancel in the ratio
-            wp.launch(sampled_kernels.gather_sampled, dim=gather_dim, device=self.device,
-                      inputs=[t.sampled_accumulator, t.grad_weight, 0, 0, 0, *tables, self.min_weight], outputs=[out])
-            sums.append(out)
-        return sums[0], sums[1]
+        t.sampled_accumulator.zero_()
+        out = wp.zeros_like(t.grad)
+        wp.launch(sampled_kernels.scatter_sampled, dim=field3.shape[0], device=self.device,
+                  inputs=[field3, uvm.material, uvm.uv, self._lod(name, t), *tables, 0], outputs=[t.sampled_accumulator])
+        # seed = step = map_id = 0 in every gather: the same sign zeta_c and 1 / W_t cancel in a ratio
+        wp.launch(sampled_kernels.gather_sampled, dim=gather_dim, device=self.device,
+                  inputs=[t.sampled_accumulator, t.grad_weight, 0, 0, 0, *tables, self.min_weight], outputs=[out])
+        return out
+
+    def texel_sums(self, name, numerator3: wp.array, denominator3: wp.array) -> tuple[wp.array, wp.array]:
+        """(texel_sum of `numerator3`, texel_sum of `denominator3`) of map `name`."""
+        return self.texel_sum(name, numerator3), self.texel_sum(name, denominator3)
 
     def texel_ratio(self, name, numerator3: wp.array, denominator3: wp.array, all_channels: bool = False):
         """Per level-0 texel of map `name` (MapLayout order over its channels): the ratio

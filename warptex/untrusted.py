@@ -87,14 +87,37 @@ def untrusted_patches(untrusted: np.ndarray, radius: int) -> np.ndarray:
     return ndimage.binary_opening(untrusted, structure=np.ones((3, 3), bool), iterations=int(radius))
 
 
+class TrustFields:
+    """One view batch's per-pixel fields whose texel scatters give the texels' trust and agreement
+    (kernels/trust.py): `field(0)` w_p u_p and `field(1)` w_p, made on demand one at a time in
+    one vec3 buffer (two at once were 0.9 GB at 36 x 1024^2, the run's peak); `residual` w_p e_p
+    and `residual_abs` w_p |e_p| as vec3, None unless `config.untrusted_agreement` < 1."""
+
+    def __init__(self, batch, reference, weight, level: float, pixels_per_view: int, residual, residual_abs):
+        self.batch, self.reference, self.weight = batch, reference, weight
+        self.level, self.pixels_per_view = float(level), int(pixels_per_view)
+        self.residual, self.residual_abs = residual, residual_abs
+        self._buffer = None
+
+    def field(self, which: int) -> wp.array:
+        """The numerator (0) or the denominator (1) field, in the one buffer: a field read by a
+        launch already queued (texel_sum) is safe, as launches run in order."""
+        batch = self.batch
+        if self._buffer is None:
+            self._buffer = wp.empty(batch.s.shape[0], dtype=wp.vec3, device=batch.s.device)
+        wp.launch(trust_kernels.pixel_trust, dim=batch.s.shape[0], device=batch.s.device,
+                  inputs=[batch.s, batch.loss.s_reference, batch.loss.loss, self.reference, self.weight,
+                          self.level, self.pixels_per_view, int(which)], outputs=[self._buffer])
+        return self._buffer
+
+
 def pixel_fields(batches, render_batch, rgb_weights, config, height: int, width: int) -> list:
-    """Per batch, the per-pixel fields whose texel scatters give the texels' trust and agreement:
-    (w_p u_p, w_p, w_p e_p, w_p |e_p|) as wp.array [P] vec3 (kernels/trust.py), the last two None
-    unless `config.untrusted_agreement` < 1. e_p is the error now: a fresh render of the maps
-    (`render_batch(batch)`) against the warped, colour-mapped target, weighed as the texture's
-    inlier weights are (`config.inlier_threshold` x the view's `inlier_quantile`, held at most
-    `inlier_ceiling`; estimator.PixelLoss.log_medians). `rgb_weights` are
-    PixelLoss.mean_squared_error's (colour weights, ycocg)."""
+    """Per batch, the TrustFields whose texel scatters give the texels' trust and agreement. e_p is
+    the error now: a fresh render of the maps (`render_batch(batch)`) against the warped,
+    colour-mapped target, weighed as the texture's inlier weights are (`config.inlier_threshold` x
+    the view's `inlier_quantile`, held at most `inlier_ceiling`; estimator.PixelLoss.log_medians);
+    ||e_p||^2 stays in the batch's loss buffer, which nothing writes until the fill is done.
+    `rgb_weights` are PixelLoss.mean_squared_error's (colour weights, ycocg)."""
     fields = []
     for batch in batches:
         warped, weight = batch.grids.warp(batch.coverage)
@@ -110,35 +133,22 @@ def pixel_fields(batches, render_batch, rgb_weights, config, height: int, width:
             wp.launch(trust_kernels.pixel_residual, dim=P, device=device, inputs=[image, warped, weight],
                       outputs=[residual, residual_abs])
         # The render is a fresh vec4 per pixel (0.6 GB at 36 x 1024^2) that the trust does not
-        # read: released before the trust fields are allocated, it stays out of the run's peak.
+        # read: released before the trust field is allocated, it stays out of the run's peak.
         image = None
-        numerator = wp.empty(P, dtype=wp.vec3, device=device)
-        denominator = wp.empty(P, dtype=wp.vec3, device=device)
-        wp.launch(trust_kernels.pixel_trust, dim=P, device=device,
-                  inputs=[batch.s, batch.loss.s_reference, batch.loss.loss, wp.array(reference, dtype=float, device=device),
-                          weight, float(config.untrusted_level), height * width],
-                  outputs=[numerator, denominator])
-        fields.append((numerator, denominator, residual, residual_abs))
+        fields.append(TrustFields(batch, wp.array(reference, dtype=float, device=device), weight,
+                                  config.untrusted_level, height * width, residual, residual_abs))
     return fields
-
-
-def texel_mean(batches, fields, name: str, numerator: int, denominator: int, all_channels: bool = False):
-    """Per level-0 texel of map `name`, over all view batches: (sum_p S a_p, sum_p S b_p) of the
-    fields at positions `numerator`, `denominator` of each batch's `pixel_fields` (channel 0, or
-    [n, C] with `all_channels`), S the sampler's weights (estimator.texel_ratio)."""
-    numerator_sum, denominator_sum = 0.0, 0.0
-    for batch, batch_fields in zip(batches, fields):
-        ratio, weight = batch.estimator.texel_ratio(name, batch_fields[numerator], batch_fields[denominator],
-                                                    all_channels)
-        numerator_sum = numerator_sum + ratio * weight
-        denominator_sum = denominator_sum + weight
-    return numerator_sum, denominator_sum
 
 
 def texel_agreement(batches, fields, name: str) -> np.ndarray:
     """Per level-0 texel of map `name`: sum_c |sum_p S e_pc| / sum_c sum_p S |e_pc| (1 where no
-    pixel samples it). Near 1 where the pixels that see the texel all say it is off the same way."""
-    signed, absolute = texel_mean(batches, fields, name, 2, 3, all_channels=True)
+    pixel samples it), S the sampler's weights (estimator.texel_ratio), over all view batches.
+    Near 1 where the pixels that see the texel all say it is off the same way."""
+    signed, absolute = 0.0, 0.0
+    for batch, trust in zip(batches, fields):
+        ratio, weight = batch.estimator.texel_ratio(name, trust.residual, trust.residual_abs, all_channels=True)
+        signed = signed + ratio * weight
+        absolute = absolute + weight
     total = np.asarray(absolute).sum(1)
     return np.where(total > 0, np.abs(signed).sum(1) / np.where(total > 0, total, 1.0), 1.0)
 
@@ -176,9 +186,10 @@ def untrusted_mask(batches, fields, name: str, layout, config, adam=None):
     n, C = layout.texel_count, layout.channels
     device = batches[0].s.device
     trust_sum, trust_weight = wp.zeros(n, dtype=float, device=device), wp.zeros(n, dtype=float, device=device)
-    for batch, (numerator, denominator, _, _) in zip(batches, fields):
+    for batch, trust in zip(batches, fields):
         est = batch.estimator
-        a, b = est.texel_sums(name, numerator, denominator)
+        a = est.texel_sum(name, trust.field(0))
+        b = est.texel_sum(name, trust.field(1))
         wp.launch(mask_kernels.accumulate_trust, dim=n, device=device,
                   inputs=[a, b, est.maps[name].grad_weight, est.min_weight, C], outputs=[trust_sum, trust_weight])
     eligible, use_eligible = wp.zeros(1, dtype=wp.uint8, device=device), 0
@@ -263,5 +274,5 @@ def fill_texels(data: wp.array, layout, seen: wp.array, target: wp.array, smooth
     return {mat: (known_host & target_host)[o: o + w * h].reshape(h, w) for mat, (o, w, h) in regions.items()}
 
 
-__all__ = ["fill_from_sources", "fill_texels", "fill_untrusted", "pixel_fields", "texel_agreement",
+__all__ = ["fill_from_sources", "fill_texels", "fill_untrusted", "pixel_fields", "TrustFields", "texel_agreement",
            "untrusted_mask", "untrusted_patches"]
