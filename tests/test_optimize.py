@@ -177,23 +177,28 @@ def test_ceiling_keeps_the_inliers_where_half_is_hallucinated(renderer):
 
 def test_early_colour_maps_keep_exposure_casts_out_of_the_texture(renderer):
     """Clean targets, every third view a stop brighter or darker, from a flat start: with the
-    inliers' ceiling every pixel of a cast view weighs as an outlier until its colour map is
-    fitted, so the default first fit (5% of the run) ends closer to the truth than one at 20%
-    (the bench's colour suite measures the full size: Spot 37.63 -> 69.22 dB). Measured here:
-    45.7 dB against 33.8."""
+    inliers' ceiling every pixel of a cast view weighs as an outlier while its map does not hold
+    its cast. From the identity start the default first fit (5% of the run) ends closer to the
+    truth than one at 20% (the bench's colour suite measures the full size: Spot 37.63 -> 69.22
+    dB); the overlap start (the default) holds the casts from the first step, so it ends far
+    above the identity start even with the first fit at 20%. Measured here: identity 58.6 dB at
+    20%, 75.4 at 5%; overlap 80.7 at 20%, 82.5 at 5% (78.3 and 83.4 before session 33 put the
+    overlap start in force from the first step; tests/test_colour_overlap.py holds that fix)."""
     from warptex.bench_quality import _cast_views
 
     case = _clean_case_from_flat(renderer, views=6)
     targets = _cast_views(case.clean_train[..., :3], "exposure")
     covered = case.clean_train[..., 3]
     got = {}
-    for start in (0.2, OptimizeConfig().colour_start):
+    for init, start in (("identity", 0.2), ("identity", OptimizeConfig().colour_start), ("overlap", 0.2)):
         res = optimize(renderer, case.train, targets, case.masks,
-                       preset("uncertainty", steps=400, maps=("base_color",), colour_start=start),
+                       preset("uncertainty", steps=400, maps=("base_color",), colour_start=start, colour_init=init),
                        textures=case.start_textures)
-        got[start] = psnr(renderer.render_numpy(case.train, res.textures)[..., :3], case.clean_train[..., :3], covered)
-    assert OptimizeConfig().colour_start < 0.2
-    assert got[OptimizeConfig().colour_start] > got[0.2] + 3.0, got
+        got[init, start] = psnr(renderer.render_numpy(case.train, res.textures)[..., :3], case.clean_train[..., :3],
+                                covered)
+    assert OptimizeConfig().colour_start < 0.2 and OptimizeConfig().colour_init == "overlap"
+    assert got["identity", OptimizeConfig().colour_start] > got["identity", 0.2] + 3.0, got
+    assert got["overlap", 0.2] > got["identity", 0.2] + 10.0, got
 
 
 def test_black_box_engine_behind_post_effect(renderer):
