@@ -385,19 +385,15 @@ class FiniteDifferenceEstimator:
                   inputs=[t.sampled_accumulator, t.grad_weight, 0, 0, 0, *tables, self.min_weight], outputs=[out])
         return out
 
-    def texel_sums(self, name, numerator3: wp.array, denominator3: wp.array) -> tuple[wp.array, wp.array]:
-        """(texel_sum of `numerator3`, texel_sum of `denominator3`) of map `name`."""
-        return self.texel_sum(name, numerator3), self.texel_sum(name, denominator3)
-
     def texel_ratio(self, name, numerator3: wp.array, denominator3: wp.array, all_channels: bool = False):
         """Per level-0 texel of map `name` (MapLayout order over its channels): the ratio
-        sum_p S_pt a_p / sum_p S_pt b_p of two per-pixel vec3 fields (channel 0; texel_sums), and
+        sum_p S_pt a_p / sum_p S_pt b_p of two per-pixel vec3 fields (channel 0; texel_sum), and
         sum_p S_pt b_p itself; numpy float64, (0, 0) where no pixel samples the texel; with
         `all_channels`, [n, C] arrays of every channel of the map. After the first texture
         gradient only (it needs W_t)."""
         t = self.maps[name]
         sums = [out.numpy().reshape(-1, t.channels).astype(np.float64)
-                for out in self.texel_sums(name, numerator3, denominator3)]
+                for out in (self.texel_sum(name, numerator3), self.texel_sum(name, denominator3))]
         numerator, denominator = sums if all_channels else (sums[0][:, 0], sums[1][:, 0])
         texel_weight = np.maximum(t.grad_weight.numpy().astype(np.float64), self.min_weight)
         if all_channels:
