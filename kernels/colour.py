@@ -17,6 +17,8 @@ wp.set_module_options({"enable_backward": False})
 MOMENTS = 23
 TRANSFORM = 12
 mat43 = wp.types.matrix(shape=(4, 3), dtype=float)
+CLIP_LOW = wp.constant(1e-4)
+"""A target channel at or below this (linear) is clipped at black: 8-bit code 1 is 3e-4."""
 
 
 @wp.func
@@ -28,6 +30,37 @@ def view_colour(transforms: wp.array(dtype=float), view: int, t: wp.vec3, affine
         out[r] = transforms[o + r * 4] * t[0] + transforms[o + r * 4 + 1] * t[1] + transforms[o + r * 4 + 2] * t[2]
         if affine != 0:
             out[r] = out[r] + transforms[o + r * 4 + 3]
+    return out
+
+
+@wp.func
+def censored_error(e: wp.vec3, bits: int, transforms: wp.array(dtype=float), view: int, use_colour: int) -> wp.vec3:
+    """The error e = I - C_v(t) against the nearest target the clipped channels allow. A channel
+    clipped low (bit c) only says that the true t_c is at most t_c, so C_v(t) may move along
+    -A_v[:, c] (identity without a colour map), and along +A_v[:, c] when clipped high (bit 3 + c).
+    Each such move is taken in turn as far as it brings the target nearer to the render I:
+    clipped pixels pull the texture only where it is on the wrong side of the bound. Without it
+    a view cast darker in hue clips 4-9% of its pixels at 0, and even exact colour maps leave
+    their error in the texture (docs/method.md)."""
+    out = e
+    if bits == 0:
+        return out
+    o = view * 12
+    for c in range(3):
+        sign = float(0.0)
+        if (bits >> c) & 1 != 0:
+            sign = -1.0
+        elif (bits >> (3 + c)) & 1 != 0:
+            sign = 1.0
+        if sign != 0.0:
+            d = wp.vec3(0.0)
+            if use_colour != 0:
+                d = sign * wp.vec3(transforms[o + c], transforms[o + 4 + c], transforms[o + 8 + c])
+            else:
+                d[c] = sign
+            dd = wp.dot(d, d)
+            if dd > 0.0:
+                out = out - wp.max(0.0, wp.dot(out, d) / dd) * d
     return out
 
 

@@ -19,7 +19,7 @@ Conventions (shared by every kernel and func here and by warptex/reference/defor
 """
 import warp as wp
 
-from .colour import view_colour
+from .colour import CLIP_LOW, view_colour
 from .robust import robust_loss, weighted_sq_norm_grad
 
 wp.set_module_options({"enable_backward": False})
@@ -174,18 +174,29 @@ def warp_targets(
     coverage: wp.array(dtype=float),  # [P] the rendering's coverage (the weight's other factor)
     transforms: wp.array(dtype=float),  # [V*12] per-view colour maps (kernels/colour.py), read if use_colour
     use_colour: int,
+    clip_high: float,  # a sampled channel at or above this is clipped high (CLIP_LOW: low)
     warped_rgb: wp.array(dtype=wp.vec3),  # [P] out: C_v(I_tgt(p + G(p))), C_v the view's colour map or identity
     warped_weight: wp.array(dtype=float),  # [P] out: the mask sampled at the same point (0 outside the image) * coverage
+    clipped: wp.array(dtype=wp.uint8),  # [P] out: bit c: channel c of I_tgt(p + G(p)) clipped low, bit 3 + c: high
 ):
     """dim = P. The texture loss weights each pixel by warped_weight. The colour map and the
     coverage are applied here rather than in passes of their own: the warp reruns after every
-    grid step, and the two extra passes cost 155 ms of a paper workload on an H100."""
+    grid step, and the two extra passes cost 155 ms of a paper workload on an H100. The clipped
+    channels are flagged before the colour map, where the image's range ends (kernels/colour.py
+    censored_error)."""
     p = wp.tid()
     view = p / (width * height)
     q = warped_position(grids, p, g, height, width)
     sx = q[0]
     sy = q[1]
     rgb = sample_target_rgb(target_rgb, view, height, width, sx, sy)
+    bits = int(0)
+    for c in range(3):
+        if rgb[c] <= CLIP_LOW:
+            bits = bits | (1 << c)
+        elif rgb[c] >= clip_high:
+            bits = bits | (8 << c)
+    clipped[p] = wp.uint8(bits)
     if use_colour != 0:
         rgb = view_colour(transforms, view, rgb, 1)
     warped_rgb[p] = rgb

@@ -7,6 +7,7 @@ Z, which kernels/scatter.py turns into a per-texel gradient.
 """
 import warp as wp
 
+from .colour import censored_error
 from .robust import robust_loss, robust_loss_grad_e, robust_loss_grad_s, weighted_sq_norm, weighted_sq_norm_grad
 
 wp.set_module_options({"enable_backward": False})
@@ -109,6 +110,10 @@ def pixel_loss_update(
     pixels_per_view: int,  # H*W
     relative: int,  # 1 (with uncertainty): texture weights min(1, exp(s_reference[v] - s)) on the L2 gradient
     channel_response: int,  # 0: d_p into `response`; 1: w g_c dI_c per channel, 2: d_p in all three, into `response3`
+    clipped: wp.array(dtype=wp.uint8),  # [P] the target's clipped channels (kernels/deformation.warp_targets), read if censor
+    transforms: wp.array(dtype=float),  # [V*12] the views' colour maps (kernels/colour.py), read if censor and use_colour
+    use_colour: int,
+    censor: int,  # 1: the error against clipped channels is one-sided (kernels/colour.censored_error)
     loss: wp.array(dtype=float),  # [P] out: w * L_p (when want_loss = 1)
     response: wp.array(dtype=float),  # [P] out: d_p (channel_response = 0)
     response3: wp.array(dtype=wp.vec3),  # [P] out: r_p for the sampled estimator (kernels/sampled.py)
@@ -129,6 +134,8 @@ def pixel_loss_update(
             response3[p] = wp.vec3(0.0)
         return
     rgb, e, s = pixel_error(image, target, log_variance, p, use_uncertainty)
+    if censor != 0:
+        e = censored_error(e, int(clipped[p]), transforms, p // pixels_per_view, use_colour)
     g = robust_loss_grad_e(e, s, colour_weights, ycocg, use_uncertainty, eps_stab)
     if relative != 0 and use_uncertainty != 0:
         # The learned sigma as a weight relative to the view's inlier level, capped at 1: outliers

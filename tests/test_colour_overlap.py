@@ -223,3 +223,45 @@ def test_first_step_sees_the_start_maps(monkeypatch):
                        textures=case.start_textures)
         losses.append(res.history["loss"][0])
     np.testing.assert_allclose(losses[0], losses[1], rtol=1e-4)
+
+
+def test_clipped_channels_do_not_pull_the_texture(monkeypatch):
+    """A hue cast clips 6% of its views' object pixels at 0. With the maps held at the casts'
+    exact inverses, the censored loss (OptimizeConfig.censor_clipped, kernels/colour.py
+    censored_error) ends where the uncast targets do (58.0 against 58.3 dB when written); compared
+    two-sidedly the clipped pixels pull their texels toward the wrong colour (49.0 dB)."""
+    import importlib
+
+    from warptex.bench_quality import _cast_views
+    from warptex.engine import Renderer
+    from warptex.failures import colour_shift
+    from warptex.lights import default_light_rig
+    from warptex.procedural import default_scene
+    from warptex.synthetic import make_case
+
+    optimize_module = importlib.import_module("warptex.optimize")
+    renderer = Renderer(default_scene(texture_size=64, stand=False), shader="lambert", device="cpu",
+                        lights=default_light_rig("none"))
+    case = make_case(renderer, views=12, resolution=64, heldout=1, seed=0)
+    identity = np.repeat(np.eye(3, 4)[None], 12, 0)
+    inverse = identity.copy()
+    for v in range(1, 12, 3):
+        _, m = colour_shift(np.zeros((1, 1, 3), np.float32), "hue", np.random.default_rng([0, v, 5]))
+        inverse[v, :, :3] = np.linalg.inv(m.astype(np.float64))
+    clean = case.clean_train[..., :3]
+    cast = _cast_views(clean, "hue")
+    assert (cast[1::3] <= 1e-4).any(-1)[case.masks[1::3] > 0.5].mean() > 0.03  # the case clips
+
+    def psnr(targets, maps, censor):
+        monkeypatch.setattr(optimize_module, "overlap_maps", lambda *a, **k: maps.copy())
+        config = preset("multiphase", steps=60, maps=("base_color",), colour_start=0.99, texture_lr=3e-2,
+                        censor_clipped=censor)
+        res = optimize(renderer, case.train, targets, case.masks, config, textures=case.start_textures)
+        r = renderer.render_numpy(case.train, res.textures.data)[..., :3]
+        m = case.masks[..., None]
+        return -10 * np.log10((((r - clean) ** 2) * m).sum() / (3 * m.sum()))
+
+    uncast = psnr(clean, identity, True)
+    censored, two_sided = psnr(cast, inverse, True), psnr(cast, inverse, False)
+    assert censored > uncast - 1.0, (censored, uncast)
+    assert two_sided < censored - 5.0, (two_sided, censored)

@@ -16,17 +16,20 @@ def _arr(a, dtype, device):
     return wp.array(np.ascontiguousarray(a, np.float32).reshape(shape), dtype=dtype, device=device)
 
 
-def _launch_warp(tgt, mask, grids, device, coverage=None, colour=None):
+def _launch_warp(tgt, mask, grids, device, coverage=None, colour=None, flags=False):
     V, H, W, _ = tgt.shape
     g = grids.shape[1]
     out_rgb = wp.zeros(V * H * W, dtype=wp.vec3, device=device)
     out_mask = wp.zeros(V * H * W, dtype=float, device=device)
+    clipped = wp.zeros(V * H * W, dtype=wp.uint8, device=device)
     coverage = np.ones((V, H, W)) if coverage is None else coverage
     maps = np.zeros((V, 3, 4)) if colour is None else colour
     wp.launch(K.warp_targets, dim=V * H * W, device=device,
               inputs=[_arr(tgt, wp.vec3, device), _arr(mask, float, device), _arr(grids, wp.vec2, device), g, H, W,
-                      _arr(coverage, float, device), _arr(maps, float, device), int(colour is not None)],
-              outputs=[out_rgb, out_mask])
+                      _arr(coverage, float, device), _arr(maps, float, device), int(colour is not None), 1.0 - 1e-4],
+              outputs=[out_rgb, out_mask, clipped])
+    if flags:
+        return out_rgb.numpy().reshape(V, H, W, 3), out_mask.numpy().reshape(V, H, W), clipped.numpy()
     return out_rgb.numpy().reshape(V, H, W, 3), out_mask.numpy().reshape(V, H, W)
 
 
@@ -103,6 +106,22 @@ def test_warp_targets_matches_reference(V, H, W, g, rng, device):
     np.testing.assert_allclose(rgb, RC.apply_colour_transform(ref_rgb.reshape(-1, 3), maps, V).reshape(rgb.shape),
                                rtol=1e-5, atol=1e-5)
     np.testing.assert_allclose(m, ref_m * coverage, atol=1e-5)
+
+
+def test_warp_flags_the_clipped_channels(rng, device):
+    """The channels of the sampled target at 0 or 1 are flagged before the colour map
+    (warptex/reference/colour.clipped_flags); a map does not move the flags."""
+    tgt, mask, grids, _, _ = _random_case(rng, 2, 12, 16, 4)
+    tgt = np.clip(tgt * 1.6 - 0.3, 0.0, 1.0)  # a fifth of the channels at each bound
+    maps = np.repeat(np.eye(3, 4)[None], 2, 0) * 0.7
+    for g in (np.zeros_like(grids), grids):
+        rgb, _, bits = _launch_warp(tgt, mask, g, device, colour=maps, flags=True)
+        raw, _ = R.warp_targets(tgt, mask, g)
+        expect = RC.clipped_flags(raw.reshape(-1, 3), 1e-4, 1.0 - 1e-4)
+        near = (np.abs(raw.reshape(-1, 3) - 1e-4) < 1e-5) | (np.abs(raw.reshape(-1, 3) - (1 - 1e-4)) < 1e-5)
+        same = (bits == expect) | near.any(1)  # float rounding at the thresholds aside
+        assert same.all() and (bits & 7).any() and (bits >> 3).any()
+        np.testing.assert_allclose(rgb, 0.7 * raw, atol=1e-5)
 
 
 def test_warp_zero_grid_is_identity(rng, device):

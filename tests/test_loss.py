@@ -70,7 +70,7 @@ def test_pixel_loss_update_is_loss_then_adam(update, central, device, rng):
               inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
                       arr(weight, float), s_arr, m_arr, v_arr, wp.vec3(*colour_w), 1, 1, eps_stab, eps, central,
                       update, lr, b1, b2, adam_eps, 1 - b1**t, 1 - b2**t, 1, arr(np.zeros(V, np.float32), float),
-                      H * W, 0, 0], outputs=[loss, response, wp.zeros(1, dtype=wp.vec3, device=device)])
+                      H * W, 0, 0, *_no_censor(device)], outputs=[loss, response, wp.zeros(1, dtype=wp.vec3, device=device)])
     exp_loss, exp_d, exp_ds = R.pixel_loss(image, image_plus, image_minus, target, weight, s, colour_w, 1, 1,
                                            eps_stab, eps, central)
     np.testing.assert_allclose(loss.numpy(), exp_loss, rtol=1e-5, atol=1e-5 * np.abs(exp_loss).max())
@@ -98,7 +98,7 @@ def test_channel_responses(channel_response, device, rng):
     wp.launch(K.pixel_loss_update, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
                       arr(weight, float), arr(s, float), zeros(), zeros(), wp.vec3(*colour_w), 1, 0, 1e-6, 1e-3, 0,
-                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, zeros(), H * W, 0, channel_response],
+                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, zeros(), H * W, 0, channel_response, *_no_censor(device)],
               outputs=[zeros(), zeros(), response3])
     _, per_channel, _ = R.pixel_loss(image, image_plus, image_minus, target, weight, s, colour_w, 1, 0, 1e-6, 1e-3, 0,
                                      per_channel=True)
@@ -123,7 +123,7 @@ def test_relative_weights_and_median_reference(device, rng):
     wp.launch(K.pixel_loss_update, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
                       arr(weight, float), arr(s, float), zeros(), zeros(), wp.vec3(1.0, 1.0, 1.0), 0, 1, 1e-6, 1e-3, 0,
-                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, arr(ref, float), H * W, 1, 0],
+                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, arr(ref, float), H * W, 1, 0, *_no_censor(device)],
               outputs=[zeros(), response, wp.zeros(1, dtype=wp.vec3, device=device)])
     _, plain, _ = R.pixel_loss(image, image_plus, image_minus, target, weight, s, (1, 1, 1), 0, 0, 1e-6, 1e-3, 0)
     scale = np.minimum(1.0, np.exp(np.repeat(ref, H * W) - s))
@@ -195,3 +195,47 @@ def test_channel_leak(device, rng):
               outputs=[out])
     d = np.abs(plus - image)[weight > 0]
     np.testing.assert_allclose(out.numpy(), [d[:, 0].max(), d[:, 1:3].max()], rtol=1e-5)
+
+
+def _no_censor(device):
+    """pixel_loss_update's censoring inputs, off."""
+    return [wp.zeros(1, dtype=wp.uint8, device=device), wp.zeros(12, dtype=float, device=device), 0, 0]
+
+
+@pytest.mark.parametrize("use_colour", [0, 1])
+def test_censored_error_matches_reference(use_colour, device, rng):
+    """With censoring the response is the reference's against the one-sided error
+    (warptex/reference/colour.censored_error), and moves where a clipped channel is crossed."""
+    from warptex.reference import colour as RC
+
+    image, image_plus, image_minus, target, weight, s = _inputs(rng)
+    bits = rng.integers(0, 64, P).astype(np.uint8)
+    bits[rng.random(P) < 0.3] = 0
+    bits = np.where((bits & 7) & (bits >> 3), bits & 7, bits).astype(np.uint8)  # low and high never together
+    maps = np.repeat(np.eye(3, 4)[None], V, 0) + rng.normal(0, 0.3, (V, 3, 4))
+    arr = lambda a, dt: wp.array(a, dtype=dt, device=device)  # noqa: E731
+    zeros = lambda: arr(np.zeros(P, np.float32), float)  # noqa: E731
+    response = zeros()
+    wp.launch(K.pixel_loss_update, dim=P, device=device,
+              inputs=[arr(image, wp.vec4), arr(image_plus, wp.vec4), arr(image_minus, wp.vec4), arr(target, wp.vec3),
+                      arr(weight, float), arr(s, float), zeros(), zeros(), wp.vec3(1.0, 1.0, 1.0), 0, 0, 1e-6, 1e-3, 0,
+                      0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, zeros(), H * W, 0, 0,
+                      arr(bits, wp.uint8), arr(maps.astype(np.float32).reshape(-1), float), use_colour, 1],
+              outputs=[zeros(), response, wp.zeros(1, dtype=wp.vec3, device=device)])
+    e = RC.censored_error(image[:, :3].astype(np.float64) - target, bits, maps.astype(np.float32), V, use_colour)
+    di = (image_plus[:, :3].astype(np.float64) - image[:, :3]) / 1e-3
+    expect = weight * (2.0 * e * di).sum(1)  # the plain L2 gradient 2 e . dI
+    np.testing.assert_allclose(response.numpy(), expect, rtol=1e-4, atol=1e-4 * np.abs(expect).max())
+    _, uncensored, _ = R.pixel_loss(image, image_plus, image_minus, target, weight, s, (1, 1, 1), 0, 0, 1e-6, 1e-3, 0)
+    moved = np.abs(uncensored - expect) > 1e-3 * np.abs(expect).max()
+    assert moved[bits > 0].mean() > 0.2 and not moved[bits == 0].any()
+
+
+def test_censoring_keeps_the_error_beyond_the_bound():
+    """A channel clipped at 0 keeps the error of a render above 0 and drops that of one below;
+    clipped at 1 the reverse (identity map)."""
+    from warptex.reference import colour as RC
+
+    e = np.array([[0.2, -0.2, 0.1], [-0.3, 0.1, 0.4]])
+    out = RC.censored_error(e, np.array([1 | 2, 8 | 16]), np.eye(3, 4)[None], 1, 0)
+    np.testing.assert_allclose(out, [[0.2, 0.0, 0.1], [-0.3, 0.0, 0.4]])

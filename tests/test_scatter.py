@@ -480,7 +480,8 @@ def _sampled_vs_dense(device, rng, channel_response, steps, central):
         wp.launch(L.pixel_loss_update, dim=n, device=device,
                   inputs=[image, image_plus, image_minus, tgt_arr, w_arr, zeros, zeros, zeros, wp.vec3(*colour_w), 1,
                           0, 1e-6, eps, int(central), 0, 0.0, 0.9, 0.999, 1e-8, 1.0, 1.0, 0, zeros, n, 0,
-                          channel_response], outputs=[zeros, zeros, response3])
+                          channel_response, wp.zeros(1, dtype=wp.uint8, device=device),
+                          wp.zeros(12, dtype=float, device=device), 0, 0], outputs=[zeros, zeros, response3])
         acc += _sampled(layout, device, response3, geo[0], geo[1], lod, _v(gw, float, device), step, 0.0)
     dense = _dense_gradient(total_loss, texels)
     w_texel = np.repeat(gw, layout.channels)

@@ -23,7 +23,7 @@ UNCERTAINTY_STARTS = ("auto", "pixel", "view")
 PRESETS = ("plain", "uncertainty", "deformation", "single_phase", "multiphase", "paper")
 PAPER = dict(estimator="texel", align_texture=False, uncertainty_start="view", grid_size=64, texture_lr=1e-3, lr_decay=1.0, uncertainty_lr=3e-3, grid_lr=1e-4, grid_solver="adam", grid_levels=1, refine_grids=False, recentre_cameras=(), reframe_silhouettes="off", grid_outline_blur=0.0,
              inlier_threshold=0.0, inlier_ceiling=0.0,
-             color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False, untrusted_fill=0.0)
+             color_weights=(0.1, 1.0, 1.0), ycocg=True, colour_correction=False, censor_clipped=False, untrusted_fill=0.0)
 """The paper's Sec. 4.1 settings (with its YCoCg weights and Adam on the grids)."""
 
 
@@ -239,6 +239,11 @@ class OptimizeConfig:
     """Per-view linear colour maps of the targets (warptex/colour.py), fitted by robust least
     squares to the render with the views' median map factored out: views that disagree in exposure, white
     balance or hue are corrected toward the majority instead of tinting the texture."""
+    censor_clipped: bool = True
+    """Compare the target's clipped channels one-sidedly (kernels/colour.censored_error): a channel
+    at 0 (or at 1 in targets within [0, 1]) only bounds the true value, and after a view's colour
+    map the bound lies along that channel's column of the map. A texture on the right side of it
+    is not pulled toward the clipped value. Off in `plain` and `paper`, the references."""
     colour_start: float = 0.05
     """Fraction of `steps` after which the colour maps are fitted (the texture must carry the
     views' consensus first). With the inliers' ceiling every pixel of a cast view is an outlier
@@ -573,7 +578,8 @@ def preset(name: str, **overrides) -> OptimizeConfig:
                  on the grids, no colour correction): the reproduction.
     """
     base = {
-        "plain": dict(use_uncertainty=False, use_deformation=False, multiphase=False, colour_correction=False),
+        "plain": dict(use_uncertainty=False, use_deformation=False, multiphase=False, colour_correction=False,
+                      censor_clipped=False),
         "uncertainty": dict(use_uncertainty=True, use_deformation=False, multiphase=False),
         "deformation": dict(use_uncertainty=False, use_deformation=True, multiphase=False),
         "single_phase": dict(use_uncertainty=True, use_deformation=True, multiphase=False),

@@ -32,6 +32,10 @@ def gaussian_taps(sigma: float) -> np.ndarray:
     return (w / w.sum()).astype(np.float32)
 
 
+CLIP_HIGH = 1.0 - 1e-4
+"""In targets within [0, 1], a channel at or above this is clipped at white (kernels/colour.py
+CLIP_LOW is the black end)."""
+
 COARSE_SUPPORT = 1e-3
 """Blurred coverage above which a pixel counts in a coarse level's grid fit (weight 1)."""
 
@@ -94,6 +98,10 @@ class DeformationGrids:
         self.smoothness_loss = wp.zeros(V, dtype=float, device=device)  # the kernel fills it only with want_loss = 1
         self.warped = wp.zeros(P, dtype=wp.vec3, device=device)
         self.weight = wp.zeros(P, dtype=float, device=device)  # the warped mask, then times coverage
+        self.clipped = wp.zeros(P, dtype=wp.uint8, device=device)  # the warped target's clipped channels
+        # Targets within [0, 1] are display images, clipped at white too; brighter ones (HDR)
+        # have no upper bound to be clipped at.
+        self.clip_high = CLIP_HIGH if float(np.max(targets[..., :3], initial=0.0)) <= 1.0 else float(np.finfo(np.float32).max)
         self._no_colour = wp.zeros(12, dtype=float, device=device)
         self.colour = None  # ViewColourTransforms applied after the warp (warptex/colour.py), or None
         self._dirty = True
@@ -107,10 +115,16 @@ class DeformationGrids:
             colour = self.colour is not None
             wp.launch(kernels.warp_targets, dim=self.warped.shape[0], device=self.device,
                       inputs=[self.target, self.mask, self.offsets, self.g, self.H, self.W, coverage,
-                              self.colour.transforms if colour else self._no_colour, int(colour)],
-                      outputs=[self.warped, self.weight])
+                              self.colour.transforms if colour else self._no_colour, int(colour), self.clip_high],
+                      outputs=[self.warped, self.weight, self.clipped])
             self._dirty = False
         return self.warped, self.weight
+
+    def censoring(self) -> tuple:
+        """(clipped flags [P], colour maps [V*12], 1 if they apply) of the last `warp`, for the
+        texture loss's one-sided error at clipped channels (kernels/colour.censored_error)."""
+        colour = self.colour is not None
+        return self.clipped, self.colour.transforms if colour else self._no_colour, int(colour)
 
     def gradient(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta, smoothness):
         """Fills `gradient_flat` with d(loss)/d(offsets): the mean per-pixel FD gradient of each

@@ -48,6 +48,8 @@ class PixelLoss:
         self.view_weight = wp.zeros(views, dtype=float, device=device)
         self.d3 = None  # [P] vec3 responses of the sampled estimator, allocated at first use
         self._no_d3 = wp.zeros(1, dtype=wp.vec3, device=device)  # the kernel's unused output otherwise
+        self._no_clip = wp.zeros(1, dtype=wp.uint8, device=device)  # its unused inputs without censoring
+        self._no_colour = wp.zeros(12, dtype=float, device=device)
         self.want_value = True  # False: skip the per-view reduction and its host read-back
         # Per view, the log squared error an inlier may have (set_reference). Without it the
         # texture sees the paper's weights 1 / sigma_p^2 with sigma_p following |e_p| down: the
@@ -62,13 +64,15 @@ class PixelLoss:
 
     def evaluate(self, image, image_plus, image_minus, target, weight, log_variance, color_weights, ycocg,
                  use_uncertainty, eps_stab, eps, central, update=None, lr: float = 0.0,
-                 channel_response: int = 0) -> float:
+                 channel_response: int = 0, censoring: tuple | None = None) -> float:
         """Fills `d` (channel_response 0) or `d3` (1: per channel, 2: summed; the sampled
         estimator, kernels/sampled.py), and `loss` when `want_value`; returns the weighted mean
         loss over all views (None when `want_value` is off, so a GPU step never waits for the host).
 
         update: the uncertainty's `Adam` (over `log_variance`): its step with rate `lr` on
-        w * dL/ds is fused into the same pass (kernels/loss.pixel_loss_update)."""
+        w * dL/ds is fused into the same pass (kernels/loss.pixel_loss_update).
+        censoring: DeformationGrids.censoring() to make the error one-sided at the target's
+        clipped channels, or None."""
         minus = image_minus if image_minus is not None else image
         step = update is not None and bool(use_uncertainty)
         if step:
@@ -85,7 +89,8 @@ class PixelLoss:
                   inputs=[image, image_plus, minus, target, weight, log_variance, *moments, color_weights, int(ycocg),
                           int(use_uncertainty), float(eps_stab), float(eps), int(bool(central)), int(step), *adam,
                           int(self.want_value), self.s_reference, self.H * self.W, int(self.relative),
-                          int(channel_response)],
+                          int(channel_response), *(censoring or (self._no_clip, self._no_colour, 0)),
+                          int(censoring is not None)],
                   outputs=[self.loss, self.d, self.d3 if channel_response else self._no_d3])
         if not self.want_value:
             return None

@@ -750,7 +750,8 @@ def _step(step, phase: Phase, config, names, params, image, render, timed, estim
         channels = estimator.channel_response[name]
         value = timed("loss", loss.evaluate, image, image_plus, image_minus, warped, weight, s, w, ycc,
                       int(config.use_uncertainty), config.eps_stab, config.eps, config.central,
-                      s_adam if phase.uncertainty else None, config.uncertainty_lr, channels)
+                      s_adam if phase.uncertainty else None, config.uncertainty_lr, channels,
+                      grids.censoring() if config.censor_clipped else None)
         total = value if total is None else total
         power = _step_agreement(config, step) if estimator.sampled else 0.0
         grad = timed("scatter", estimator.texture_gradient, name, loss.d3 if channels else loss.d, weight,

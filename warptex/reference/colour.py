@@ -27,3 +27,31 @@ def apply_colour_transform(target, transforms, views):
     t = np.asarray(target, np.float64).reshape(views, -1, 3)
     m = np.asarray(transforms, np.float64).reshape(views, 3, 4)
     return (np.einsum("vrc,vpc->vpr", m[:, :, :3], t) + m[:, None, :, 3]).reshape(-1, 3)
+
+
+def clipped_flags(target, clip_low, clip_high):
+    """[P] int: bit c where channel c of the (warped, unmapped) target is <= clip_low, bit 3 + c
+    where it is >= clip_high (kernels/deformation.warp_targets)."""
+    t = np.asarray(target, np.float64)
+    low = (t <= clip_low).astype(int)
+    high = ((t >= clip_high) & (t > clip_low)).astype(int)
+    return (low * (1 << np.arange(3))).sum(1) + (high * (8 << np.arange(3))).sum(1)
+
+
+def censored_error(error, bits, transforms, views, use_colour):
+    """[P, 3] float64 (kernels/colour.censored_error): per clipped channel c in turn, the error
+    e moved to e - max(0, e.d / d.d) d, d = -+A_v[:, c] (the identity's column without colour maps)."""
+    e = np.array(error, np.float64)
+    bits = np.asarray(bits, int)
+    m = np.asarray(transforms, np.float64).reshape(views, 3, 4)
+    per_view = len(e) // views
+    for p in range(len(e)):
+        for c in range(3):
+            sign = -1.0 if bits[p] >> c & 1 else 1.0 if bits[p] >> (3 + c) & 1 else 0.0
+            if sign == 0.0:
+                continue
+            d = sign * (m[p // per_view, :, c] if use_colour else np.eye(3)[c])
+            dd = d @ d
+            if dd > 0:
+                e[p] = e[p] - max(0.0, e[p] @ d / dd) * d
+    return e
