@@ -356,3 +356,20 @@ def test_move_field_matches_reference(rng, device):
     got = out.numpy().reshape(V, H, W)
     assert np.allclose(got, R.move_field(field, maps), atol=1e-5)
     assert np.array_equal(got[3], field[3].astype(np.float32))
+
+def test_only_display_images_are_clipped_at_white(device):
+    """Targets within [0, 1] are flagged at white; an HDR target (any value above 1) has no upper
+    bound, so its bright channels are not flagged (warptex/deformation.py CLIP_HIGH)."""
+    from warptex.deformation import DeformationGrids
+
+    tgt = np.full((1, 4, 4, 3), 0.5, np.float32)
+    tgt[0, 0, 0] = (1.0, 0.0, 0.5)
+    ldr = DeformationGrids(tgt, None, 2, device)
+    ldr.warp(wp.full(16, 1.0, dtype=float, device=device))
+    assert ldr.clipped.numpy()[0] == (8 | 2)  # red at white, green at black
+    hdr_tgt = tgt.copy()
+    hdr_tgt[0, 3, 3] = (2.0, 0.5, 0.5)
+    hdr = DeformationGrids(hdr_tgt, None, 2, device)
+    hdr.warp(wp.full(16, 1.0, dtype=float, device=device))
+    flags = hdr.clipped.numpy()
+    assert flags[0] == 2 and not flags[1:].any()
