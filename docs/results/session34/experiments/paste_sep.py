@@ -2,8 +2,9 @@
 paste 0.5 12), how well the run's uncertainty tells the pasted pixels from the clean ones: the
 AUC of the log-variance s at the end (pasted pixels should have the larger s) over covered object
 pixels, and the render's mean squared error against the clean renders on both.
-usage: paste_sep.py ASSET [MODE]"""
-import json, sys
+With env OVERRIDES (JSON) multiphase runs with them.
+usage: [OVERRIDES=JSON] paste_sep.py ASSET [MODE]"""
+import json, os, sys
 from dataclasses import replace
 import numpy as np
 from warptex import bench_quality as bq
@@ -21,7 +22,8 @@ for v in range(len(tgt)):
 obj = case.clean_train[..., 3] > 0.5
 # Pasted pixels that happen to match the truth are not outliers: count those off by more than 0.05.
 off = np.abs(tgt - case.clean_train[..., :3]).max(-1) > 0.05
-res = optimize(case.renderer, case.train, tgt, case.masks, preset("multiphase", maps=("base_color",)),
+ov = json.loads(os.environ.get("OVERRIDES", "{}"))
+res = optimize(case.renderer, case.train, tgt, case.masks, preset("multiphase", maps=("base_color",), **ov),
                textures=case.start_textures)
 s = res.uncertainty
 img = case.renderer.render_numpy(case.train, res.textures)[..., :3]
@@ -29,7 +31,7 @@ err = ((img - case.clean_train[..., :3]) ** 2).sum(-1)
 pos, neg = s[obj & painted & off], s[obj & ~painted]
 ranks = np.concatenate([pos, neg]).argsort().argsort() + 1.0
 auc = float((ranks[:len(pos)].sum() - len(pos) * (len(pos) + 1) / 2) / (len(pos) * len(neg)))
-print(json.dumps({"asset": asset[-12:], "mode": mode, "auc_s": round(auc, 3),
+print(json.dumps({"asset": asset[-12:], "mode": mode, "ov": ov, "auc_s": round(auc, 3),
                   "painted_off_share": round(float((painted & off)[obj].mean()), 3),
                   "mse_painted": float(err[obj & painted].mean()), "mse_clean": float(err[obj & ~painted].mean()),
                   "train": round(bq._metrics(case, res.textures)["train_psnr_masked"], 3)}), flush=True)
