@@ -243,7 +243,10 @@ class OptimizeConfig:
     """Compare the target's clipped channels one-sidedly (kernels/colour.censored_error): a channel
     at 0 (or at 1 in targets within [0, 1]) only bounds the true value, and after a view's colour
     map the bound lies along that channel's column of the map. A texture on the right side of it
-    is not pulled toward the clipped value. Off in `plain` and `paper`, the references."""
+    is not pulled toward the clipped value. Off in `plain` and `paper`, the references. Measured
+    (session 34, docs/method.md): hue casts in a third of the views, which clip 4-9% of the
+    bundled asset's cast pixels at 0, cost it 0.22 dB instead of 0.53 (quick size, three draws)
+    and 0.24 instead of 0.40 at 24 x 512^2; elsewhere within 0.02 dB."""
     colour_start: float = 0.05
     """Fraction of `steps` after which the colour maps are fitted (the texture must carry the
     views' consensus first). With the inliers' ceiling every pixel of a cast view is an outlier
