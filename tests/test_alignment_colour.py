@@ -6,7 +6,8 @@ import pytest
 import warp as wp
 from scipy import ndimage
 
-from warptex.colour import ViewColourTransforms, median_gauge, residual_energy, select_transforms, solve_transforms
+from warptex.colour import (ViewColourTransforms, hue_rotation, median_gauge, residual_energy, select_transforms,
+                            solve_hue_transforms, solve_transforms)
 from warptex.config import OptimizeConfig
 from warptex.corrupt import apply_displacement
 from warptex.deformation import DeformationGrids
@@ -226,6 +227,47 @@ def test_cross_terms_only_where_they_explain_the_residual(rng):
     w = 1.0 / (1.0 + ((target - render) ** 2).sum(-1) / np.exp(scale)[:, None])  # the fit's Cauchy weights
     direct = [(w[v] * ((target[v] @ full[v][:, :3].T - render[v]) ** 2).sum(-1)).sum() for v in range(2)]
     np.testing.assert_allclose(residual_energy(moments, full), direct, rtol=1e-6)
+
+
+def test_hue_maps_undo_a_hue_cast_where_the_colours_lie_near_one_line(rng):
+    """A view whose colours lie near one line (Suzanne: one grey-blue, 99% of its variance on one
+    axis) does not determine a full 3 x 3 map, and no diagonal map undoes a hue rotation of it;
+    the hue map (gains, then a rotation about the grey axis) is determined, and recovers the
+    inverse rotation. A grey view keeps its diagonal map: a rotation about the grey axis explains
+    nothing there."""
+    line = np.array([0.3, 0.35, 0.5]) + rng.uniform(-1, 1, (3, 500, 1)) * np.array([0.1, 0.12, 0.2])
+    render = line + rng.normal(0, 0.003, line.shape)
+    render[2] = np.repeat(rng.uniform(0.05, 0.8, (500, 1)), 3, -1) * (1 + rng.normal(0, 0.01, (500, 3)))
+    target = render.copy()
+    target[1] = render[1] @ hue_rotation(np.deg2rad(30)).T
+    target[2] = render[2] * 1.2
+    image = np.concatenate([render, np.ones((3, 500, 1))], -1).reshape(-1, 4)
+    scale = np.log(9 * np.median(((target - render) ** 2).sum(-1), 1) + 1e-12)
+    moments = RC.colour_moments(target.reshape(-1, 3), image, np.ones(1500), np.zeros(1500), scale, 0, 3)
+    undo = hue_rotation(np.deg2rad(-30))
+    without = select_transforms(moments, 1e-6, 1e-5, False, 0.2)
+    assert np.abs(without[1][:, :3] - undo).max() > 0.1  # what the hue maps are for
+    maps = select_transforms(moments, 1e-6, 1e-5, False, 0.2, min_hue_gain=0.05)
+    np.testing.assert_allclose(maps[1][:, :3], undo, atol=1e-3)
+    np.testing.assert_allclose(maps[0][:, :3], np.eye(3), atol=1e-3)
+    off = ~np.eye(3, dtype=bool)
+    assert np.abs(maps[2][:, :3][off]).max() < 1e-5
+    np.testing.assert_allclose(np.diag(maps[2][:, :3]), 1 / 1.2, atol=0.01)
+    # theta = 0 is in the family: the hue map never explains less than the diagonal one.
+    diagonal = solve_transforms(moments, 1e-6, False, 1e6)
+    hue = solve_hue_transforms(moments, 1e-6)
+    assert (residual_energy(moments, hue) <= residual_energy(moments, diagonal) + 1e-8).all()  # rounding: 1e-11
+
+
+def test_hue_maps_are_pulled_toward_their_centre():
+    """With no pixel evidence beyond the pull, the hue map stays at a centre it can represent."""
+    rng = np.random.default_rng(3)
+    render = np.repeat(rng.uniform(0.05, 0.8, (1, 300, 1)), 3, -1)  # grey: theta undetermined
+    image = np.concatenate([render, np.ones((1, 300, 1))], -1).reshape(-1, 4)
+    moments = RC.colour_moments(render.reshape(-1, 3), image, np.ones(300), np.zeros(300), np.zeros(1), 0, 1)
+    centre = np.zeros((1, 3, 4))
+    centre[0, :, :3] = hue_rotation(np.deg2rad(12))
+    np.testing.assert_allclose(solve_hue_transforms(moments, 1e-6, 1.0, centre)[0], centre[0], atol=2e-3)
 
 
 def test_each_refit_fits_the_whole_map_again(device, rng):

@@ -105,17 +105,105 @@ def residual_energy(moments: np.ndarray, transforms: np.ndarray) -> np.ndarray:
     return np.trace(b @ xx @ np.swapaxes(b, 1, 2), axis1=1, axis2=2) - 2.0 * np.trace(b @ xy, axis1=1, axis2=2) + ii
 
 
+def hue_rotation(angles: np.ndarray) -> np.ndarray:
+    """[...] angles (radians) -> [..., 3, 3] rotations about the grey axis (Rodrigues)."""
+    k = np.ones(3) / np.sqrt(3.0)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    a = np.asarray(angles, np.float64)[..., None, None]
+    return np.eye(3) + np.sin(a) * kx + (1.0 - np.cos(a)) * (kx @ kx)
+
+
+HUE_RANGE = np.deg2rad(60.0)
+"""The hue maps' search covers rotations of up to this either way (the benchmark's casts are
+20-40 degrees); HUE_STEP apart, then refined by a parabola through the best three."""
+HUE_STEP = np.deg2rad(1.0)
+
+
+def hue_grid() -> np.ndarray:
+    """The angles the hue search tries: -HUE_RANGE to HUE_RANGE, HUE_STEP apart."""
+    return np.arange(-HUE_RANGE, HUE_RANGE + 0.5 * HUE_STEP, HUE_STEP)
+
+
+def refine_minimum(grid: np.ndarray, objective: np.ndarray) -> np.ndarray:
+    """[V] each row's minimum of `objective` [V, len(grid)], refined by the parabola through the
+    best grid point and its two neighbours (held within one step of it)."""
+    best = np.clip(objective.argmin(1), 1, grid.size - 2)
+    f0, f1, f2 = (np.take_along_axis(objective, (best + k)[:, None], 1)[:, 0] for k in (-1, 0, 1))
+    curve = f0 - 2.0 * f1 + f2
+    shift = np.where(curve > 0, 0.5 * (f0 - f2) / np.where(curve > 0, curve, 1.0), 0.0)
+    return grid[best] + np.clip(shift, -1.0, 1.0) * (grid[1] - grid[0])
+
+
+def solve_hue_transforms(moments: np.ndarray, shrinkage: float, prior: float = 0.0,
+                         centre: np.ndarray | None = None) -> np.ndarray:
+    """[V,23] moments -> [V,3,4] linear maps A = R(theta) D: per-channel gains D, then a rotation
+    about the grey axis. Four numbers a view, where the full 3 x 3 has nine: a hue cast is a
+    rotation about the grey axis, and on an asset whose colours lie near one line (Suzanne: 99%
+    of its variance on one axis) the full map's extra terms are not determined by the view at
+    all, while the rotation and the gains are.
+
+    For a given theta the gains have a closed form (||R D t - I|| = ||D t - R^T I||: a diagonal
+    fit onto the rotated render), with the same pulls as solve_transforms: each gain toward 1 by
+    `shrinkage`, the whole map toward `centre` by `prior` (||R D - C|| = ||D - R^T C||).
+    theta is searched over +-HUE_RANGE."""
+    V = moments.shape[0]
+    xx, xy, ii = _unpack(moments)
+    n = xx[:, 3, 3]
+    centre = (np.broadcast_to(_IDENTITY, (V, 3, 4)) if centre is None else np.asarray(centre, np.float64))[:, :, :3]
+    # R = I + sin(theta) K + (1 - cos(theta)) K^2, so each quantity linear in R is three terms
+    # computed once: b_c = sum_p w t_c (R^T I)_c = (Y R)_cc and (R^T C)_cc, and, with R
+    # orthogonal, ||R D t - I||^2 summed = sum_c d_c^2 X_cc - 2 sum_c d_c b_c + sum ||I||^2 and
+    # ||R D - C||^2 = sum_c (d_c - (R^T C)_cc)^2 + ||C||^2 - sum_c (R^T C)_cc^2.
+    k = np.ones(3) / np.sqrt(3.0)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    basis = np.stack([np.eye(3), kx, kx @ kx])  # [3 terms, 3, 3]
+    # Channel-first [3 channels, V, 3 terms]: the channel sums below are two adds, where numpy's
+    # reductions over a trailing axis of 3 were most of the search's time.
+    b_terms = np.einsum("vcr,jrc->cvj", xy[:, :3, :3], basis)  # (Y R_j)_cc
+    c_terms = np.einsum("jrc,vrc->cvj", basis, centre)  # (R_j^T C)_cc
+    x_diag = np.diagonal(xx[:, :3, :3], axis1=1, axis2=2).T[:, :, None]  # [3,V,1]
+    c_norm = (centre ** 2).sum((1, 2))[:, None]
+    pull_s, pull_p = (shrinkage * n)[:, None], (prior * n)[:, None]  # [V,1]
+    den = np.maximum(x_diag + pull_s + pull_p, 1e-30)
+
+    def fit(theta):  # theta [V, T] -> (gains [3,V,T], objective [V,T])
+        s1, c1 = np.sin(theta), 1.0 - np.cos(theta)
+        b = b_terms[..., :1] + b_terms[..., 1:2] * s1 + b_terms[..., 2:] * c1  # [3,V,T]
+        rcd = c_terms[..., :1] + c_terms[..., 1:2] * s1 + c_terms[..., 2:] * c1
+        d = (b + pull_s + pull_p * rcd) / den
+        per = d * d * x_diag - 2.0 * d * b + pull_s * (d - 1.0) ** 2 + pull_p * ((d - rcd) ** 2 - rcd * rcd)
+        return d, per[0] + per[1] + per[2] + ii[:, None] + pull_p * c_norm
+
+    grid = hue_grid()
+    theta = refine_minimum(grid, fit(np.broadcast_to(grid, (V, grid.size)))[1])
+    d, _ = fit(theta[:, None])
+    out = np.repeat(_IDENTITY[None], V, 0)
+    fitted = n > 0
+    out[fitted, :, :3] = (hue_rotation(theta) * d[:, :, 0].T[:, None, :])[fitted]
+    return out
+
+
 def select_transforms(moments: np.ndarray, shrinkage: float, cross_shrinkage: float, offset: bool,
-                      min_cross_gain: float, prior: float = 0.0, centre: np.ndarray | None = None) -> np.ndarray:
-    """Per view, the full map where it leaves at most (1 - min_cross_gain) of the residual energy
-    the diagonal map (gains, plus c with offset) leaves, else the diagonal map; both pulled toward
-    `centre` by `prior` (solve_transforms)."""
+                      min_cross_gain: float, prior: float = 0.0, centre: np.ndarray | None = None,
+                      min_hue_gain: float | None = None) -> np.ndarray:
+    """Per view, the diagonal map (gains, plus c with offset); the hue map (solve_hue_transforms,
+    linear maps only) where it leaves at most (1 - min_hue_gain) of the diagonal map's residual
+    energy (None: never); and the full map where it leaves at most (1 - min_cross_gain) of what
+    the map chosen so far leaves. All are pulled toward `centre` by `prior` (solve_transforms)."""
     full = solve_transforms(moments, shrinkage, offset, cross_shrinkage, prior, centre)
+    full_energy = residual_energy(moments, full)
     # The same solver with the cross terms pinned at 0 (a pull 1e6 x the pixel weight: below
     # 1e-6 of a gain, and no second code path).
-    diagonal = solve_transforms(moments, shrinkage, offset, 1e6, prior, centre)
-    keep = residual_energy(moments, full) < (1.0 - min_cross_gain) * residual_energy(moments, diagonal)
-    return np.where(keep[:, None, None], full, diagonal)
+    chosen = solve_transforms(moments, shrinkage, offset, 1e6, prior, centre)
+    energy = residual_energy(moments, chosen)
+    if min_hue_gain is not None and not offset:
+        hue = solve_hue_transforms(moments, shrinkage, prior, centre)
+        hue_energy = residual_energy(moments, hue)
+        take = hue_energy < (1.0 - min_hue_gain) * energy
+        chosen = np.where(take[:, None, None], hue, chosen)
+        energy = np.where(take, hue_energy, energy)
+    keep = full_energy < (1.0 - min_cross_gain) * energy
+    return np.where(keep[:, None, None], full, chosen)
 
 
 def median_gauge(transforms: np.ndarray) -> np.ndarray:
@@ -146,10 +234,11 @@ class ViewColourTransforms:
     """The per-view maps of one batch of views, on the device ([V*12] floats)."""
 
     def __init__(self, views: int, pixels_per_view: int, device, shrinkage: float = 1e-6, offset: bool = False,
-                 cross_shrinkage: float = 1e-5, min_cross_gain: float = 0.2):
+                 cross_shrinkage: float = 1e-5, min_cross_gain: float = 0.2, min_hue_gain: float | None = None):
         self.V, self.pixels_per_view, self.device = views, pixels_per_view, device
         self.shrinkage, self.cross_shrinkage = float(shrinkage), float(cross_shrinkage)
         self.min_cross_gain = float(min_cross_gain)
+        self.min_hue_gain = None if min_hue_gain is None else float(min_hue_gain)
         self.offset = bool(offset)  # False: linear maps, c = 0
         self.current = np.repeat(_IDENTITY[None], views, 0)
         self.centre = self.current.copy()  # where the maps started: what `prior` pulls toward
@@ -170,7 +259,8 @@ class ViewColourTransforms:
                           self.pixels_per_view, threads], outputs=[self._moments])
         moments = self._moments.numpy().reshape(self.V, kernels.MOMENTS).astype(np.float64)
         fitted = select_transforms(untransform_moments(moments, self.current), self.shrinkage,
-                                   self.cross_shrinkage, self.offset, self.min_cross_gain, prior, self.centre)
+                                   self.cross_shrinkage, self.offset, self.min_cross_gain, prior, self.centre,
+                                   self.min_hue_gain)
         fitted = np.where(plausible(fitted)[:, None, None], fitted, self.current)
         self.current = median_gauge(fitted)
         self.transforms.assign(self.current.reshape(-1).astype(np.float32))

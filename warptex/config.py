@@ -298,6 +298,18 @@ class OptimizeConfig:
     colour_min_cross_gain: float = 0.2
     """A view's map has cross terms only where the full 3 x 3 leaves at most (1 - this) of the
     residual energy the diagonal map (per-channel gains) leaves; else it is diagonal."""
+    colour_min_hue_gain: float = 0.05
+    """Between the diagonal and the full map: a view's map is R D (its gains, then a rotation
+    about the grey axis; colour.solve_hue_transforms) where that leaves at most (1 - this) of the
+    diagonal map's residual energy; negative = never (linear maps only; colour_offset keeps the
+    diagonal and full maps). A hue cast is a rotation about the grey axis; on an asset whose
+    colours lie near one line the full map's extra terms are not determined (the refits kept
+    Suzanne's cast views diagonal, and a lower bar for the full map let the boxes bend it), the
+    rotation is. Measured at 0.05 (session 35, multiphase, three draws): hue casts in a third of
+    the views cost Suzanne -0.10 dB instead of 0.73 against its uncast run at the quick size
+    (2-core CPU) and 0.08 instead of 0.96 at 24 x 512^2 (one H200), Spot 0.06 instead of 0.43
+    and 0.09 instead of 0.19; the bundled asset's casts, which its full maps already undid, and
+    the uncast runs move by at most 0.02 dB (docs/results/quality.md "Session 35")."""
     colour_robust_scale: float = 9.0
     """The colour fit weighs pixel p by 1 / (1 + r_p^2 / c_v^2), r_p its RGB residual, c_v^2 this
     factor times the view's median r^2: pixels a few times the typical error (hallucinated boxes,
