@@ -429,7 +429,8 @@ class OptimizeConfig:
     suite's slow rates: 29.63 -> 24.08 dB, 19% of the map filled); with them that workload keeps
     29.63 dB. At 0.35 (session 35, quick size only) half of each of 12 views hallucinated gains
     +0.01 to +2.70 dB and the standard corruption moves by -0.08 to +1.17; at 0.5 the latter
-    loses 1.0-2.7 dB on three of five assets (docs/results/quality.md "Session 35")."""
+    loses 1.0-2.7 dB on three of five assets; at 24 x 512^2 0.35 costs it 0.42-0.75 dB on three
+    (one H200; docs/results/quality.md "Session 35")."""
     uncertainty_spread: int = 0
     """Distrust spread in image space: after each step until `uncertainty_spread_until` of the
     run, each view's log-variance s is raised to its own mean over the covered pixels of a K x K
