@@ -105,12 +105,15 @@ def residual_energy(moments: np.ndarray, transforms: np.ndarray) -> np.ndarray:
     return np.trace(b @ xx @ np.swapaxes(b, 1, 2), axis1=1, axis2=2) - 2.0 * np.trace(b @ xy, axis1=1, axis2=2) + ii
 
 
+_GREY = np.ones(3) / np.sqrt(3.0)
+_GREY_CROSS = np.array([[0, -_GREY[2], _GREY[1]], [_GREY[2], 0, -_GREY[0]], [-_GREY[1], _GREY[0], 0]])
+"""K, the cross product with the unit grey axis: R(theta) = I + sin(theta) K + (1 - cos(theta)) K^2."""
+
+
 def hue_rotation(angles: np.ndarray) -> np.ndarray:
     """[...] angles (radians) -> [..., 3, 3] rotations about the grey axis (Rodrigues)."""
-    k = np.ones(3) / np.sqrt(3.0)
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
     a = np.asarray(angles, np.float64)[..., None, None]
-    return np.eye(3) + np.sin(a) * kx + (1.0 - np.cos(a)) * (kx @ kx)
+    return np.eye(3) + np.sin(a) * _GREY_CROSS + (1.0 - np.cos(a)) * (_GREY_CROSS @ _GREY_CROSS)
 
 
 HUE_RANGE = np.deg2rad(60.0)
@@ -154,9 +157,7 @@ def solve_hue_transforms(moments: np.ndarray, shrinkage: float, prior: float = 0
     # computed once: b_c = sum_p w t_c (R^T I)_c = (Y R)_cc and (R^T C)_cc, and, with R
     # orthogonal, ||R D t - I||^2 summed = sum_c d_c^2 X_cc - 2 sum_c d_c b_c + sum ||I||^2 and
     # ||R D - C||^2 = sum_c (d_c - (R^T C)_cc)^2 + ||C||^2 - sum_c (R^T C)_cc^2.
-    k = np.ones(3) / np.sqrt(3.0)
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    basis = np.stack([np.eye(3), kx, kx @ kx])  # [3 terms, 3, 3]
+    basis = np.stack([np.eye(3), _GREY_CROSS, _GREY_CROSS @ _GREY_CROSS])  # [3 terms, 3, 3]
     # Channel-first [3 channels, V, 3 terms]: the channel sums below are two adds, where numpy's
     # reductions over a trailing axis of 3 were most of the search's time.
     b_terms = np.einsum("vcr,jrc->cvj", xy[:, :3, :3], basis)  # (Y R_j)_cc
