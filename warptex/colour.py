@@ -186,10 +186,10 @@ def solve_hue_transforms(moments: np.ndarray, shrinkage: float, prior: float = 0
 
 def select_transforms(moments: np.ndarray, shrinkage: float, cross_shrinkage: float, offset: bool,
                       min_cross_gain: float, prior: float = 0.0, centre: np.ndarray | None = None,
-                      min_hue_gain: float | None = None) -> np.ndarray:
+                      min_hue_gain: float = -1.0) -> np.ndarray:
     """Per view, the diagonal map (gains, plus c with offset); the hue map (solve_hue_transforms,
     linear maps only) where it leaves at most (1 - min_hue_gain) of the diagonal map's residual
-    energy (None: never); and the full map where it leaves at most (1 - min_cross_gain) of what
+    energy (negative: never); and the full map where it leaves at most (1 - min_cross_gain) of what
     the map chosen so far leaves. All are pulled toward `centre` by `prior` (solve_transforms)."""
     full = solve_transforms(moments, shrinkage, offset, cross_shrinkage, prior, centre)
     full_energy = residual_energy(moments, full)
@@ -197,7 +197,7 @@ def select_transforms(moments: np.ndarray, shrinkage: float, cross_shrinkage: fl
     # 1e-6 of a gain, and no second code path).
     chosen = solve_transforms(moments, shrinkage, offset, 1e6, prior, centre)
     energy = residual_energy(moments, chosen)
-    if min_hue_gain is not None and not offset:
+    if min_hue_gain >= 0 and not offset:
         hue = solve_hue_transforms(moments, shrinkage, prior, centre)
         hue_energy = residual_energy(moments, hue)
         take = hue_energy < (1.0 - min_hue_gain) * energy
@@ -235,11 +235,11 @@ class ViewColourTransforms:
     """The per-view maps of one batch of views, on the device ([V*12] floats)."""
 
     def __init__(self, views: int, pixels_per_view: int, device, shrinkage: float = 1e-6, offset: bool = False,
-                 cross_shrinkage: float = 1e-5, min_cross_gain: float = 0.2, min_hue_gain: float | None = None):
+                 cross_shrinkage: float = 1e-5, min_cross_gain: float = 0.2, min_hue_gain: float = -1.0):
         self.V, self.pixels_per_view, self.device = views, pixels_per_view, device
         self.shrinkage, self.cross_shrinkage = float(shrinkage), float(cross_shrinkage)
         self.min_cross_gain = float(min_cross_gain)
-        self.min_hue_gain = None if min_hue_gain is None else float(min_hue_gain)
+        self.min_hue_gain = float(min_hue_gain)  # negative: no hue maps
         self.offset = bool(offset)  # False: linear maps, c = 0
         self.current = np.repeat(_IDENTITY[None], views, 0)
         self.centre = self.current.copy()  # where the maps started: what `prior` pulls toward

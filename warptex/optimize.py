@@ -226,8 +226,7 @@ class _ViewBatch:
         if config.colour_correction and V > 1:
             self.grids.colour = ViewColourTransforms(V, H * W, device, config.colour_shrinkage,
                                                      config.colour_offset, config.colour_cross_shrinkage,
-                                                     config.colour_min_cross_gain,
-                                                     None if config.colour_min_hue_gain < 0 else config.colour_min_hue_gain)
+                                                     config.colour_min_cross_gain, config.colour_min_hue_gain)
             if config.colour_init == "overlap":
                 # The maps start from the views' overlap (colour_overlap.py), on the host, from every
                 # stride-th pixel: the strided views are copied on the device and only they come back.
