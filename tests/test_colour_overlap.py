@@ -54,6 +54,30 @@ def test_gains_recovered_despite_boxes_and_content(rng):
     assert np.all(maps[:, :, 3] == 0.0) and np.all(maps[:, [0, 0, 1, 1, 2, 2], [1, 2, 0, 2, 0, 1]] == 0.0)
 
 
+def test_a_hue_cast_of_saturated_colours_starts_from_its_grey_gain(rng):
+    """Saturated reds rotated about the grey axis (clipped at 0, as a display image is) give
+    per-channel median ratios far apart, a diagonal that is not the cast: that view keeps only
+    their geometric mean, while exposure and white balance views keep their three gains."""
+    from warptex.failures import colour_shift
+
+    gains = np.ones((9, 3))
+    gains[1] = 2.0 ** 0.8
+    gains[4] = (0.8, 1.0, 1.2)
+    uv, material, valid, target = _views(rng, gains, box=False)
+    u, v = uv[..., 0], uv[..., 1]
+    red = np.stack([0.45 + 0.2 * u, 0.2 + 0.1 * v, 0.1 + 0.05 * u * v], -1)  # browns and reds, as the vase
+    target = red * gains[:, None, :]
+    hue_rng = np.random.default_rng([0, 7, 5])
+    target[7], _ = colour_shift(target[7].reshape(1, -1, 3).astype(np.float32), "hue", hue_rng)
+    every = overlap_gains(cell_colours(uv, material, valid, target, CELLS, 1), max_chroma=np.inf)
+    assert every[7].max() > 2.0 * every[7].min()  # what the diagonal alone would have started from
+    est = overlap_gains(cell_colours(uv, material, valid, target, CELLS, 1))
+    np.testing.assert_allclose(est[7], np.exp(np.log(every[7]).mean()), rtol=1e-9)
+    keep = np.arange(9) != 7
+    np.testing.assert_array_equal(est[keep], every[keep])
+    np.testing.assert_allclose(est[keep] * gains[keep], 1.0, atol=0.03)
+
+
 def test_mean_colour_would_have_been_wrong(rng):
     """What the median over shared cells is for: the views' own mean colours differ by what
     part of the surface they see, here by more than the casts' tolerance."""

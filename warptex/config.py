@@ -280,6 +280,11 @@ class OptimizeConfig:
     31.02 -> 31.71 (docs/results/quality.md "Per-view colour casts", docs/results/session22/). Not used from the
     identity start (`colour_init` "identity"), where it would hold a cast view at the identity (what
     colour_start 0.05 avoids)."""
+    colour_init_max_chroma: float = 2.0
+    """With colour_init "overlap": a view whose start gains lie more than this factor apart (its
+    largest over its smallest) starts from their geometric mean alone; such gains come from a
+    hue cast, not a white balance (warptex/colour_overlap.MAX_CHROMA has why and the measurements).
+    inf: every view keeps its three gains (sessions 23-35)."""
     colour_prior_end: float = 0.25
     """Fraction of `steps` at which `colour_prior` has fallen to 0 (chosen on Spot and Suzanne
     against 0.5 and 1.0; held all run, the maps cannot take a hue cast's cross terms)."""
@@ -527,6 +532,8 @@ class OptimizeConfig:
             raise WarptexError(f"phase_split must be three non-negative fractions, got {self.phase_split}")
         if self.colour_init not in ("identity", "overlap"):
             raise WarptexError(f"colour_init must be 'identity' or 'overlap', got {self.colour_init!r}")
+        if not self.colour_init_max_chroma > 1:
+            raise WarptexError(f"colour_init_max_chroma must be > 1 (inf: off), got {self.colour_init_max_chroma}")
         if not self.colour_prior >= 0:
             raise WarptexError(f"colour_prior must be >= 0 (0: off), got {self.colour_prior}")
         if not 0.0 < self.colour_prior_end <= 1.0:

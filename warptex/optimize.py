@@ -239,7 +239,8 @@ class _ViewBatch:
                 valid = (host(self.coverage) > 0.5) & (host(self.grids.mask) > 0.5)
                 Hs, Ws = -(-H // stride), -(-W // stride)
                 self.grids.colour.start_from(overlap_maps(host(uvm.uv, 2), material, valid, host(self.grids.target, 3),
-                                                          int(material.max()) + 1, cells_for(Hs, Ws)))
+                                                          int(material.max()) + 1, cells_for(Hs, Ws),
+                                                          config.colour_init_max_chroma))
             # The warped target above was cached before there were maps: without this the first
             # steps, and the uncertainty's start, saw the uncast targets until the first refit
             # (colour_start), and a cast view pulled the texture toward its cast (session 33).
