@@ -69,9 +69,10 @@ def test_a_hue_cast_of_saturated_colours_starts_from_its_grey_gain(rng):
     target = red * gains[:, None, :]
     hue_rng = np.random.default_rng([0, 7, 5])
     target[7], _ = colour_shift(target[7].reshape(1, -1, 3).astype(np.float32), "hue", hue_rng)
-    every = overlap_gains(cell_colours(uv, material, valid, target, CELLS, 1), max_chroma=np.inf)
-    assert every[7].max() > 2.0 * every[7].min()  # what the diagonal alone would have started from
-    est = overlap_gains(cell_colours(uv, material, valid, target, CELLS, 1))
+    bound = OptimizeConfig().colour_init_max_chroma
+    every = overlap_gains(cell_colours(uv, material, valid, target, CELLS, 1))  # no bound
+    assert every[7].max() > bound * every[7].min()  # what the diagonal alone would have started from
+    est = overlap_gains(cell_colours(uv, material, valid, target, CELLS, 1), max_chroma=bound)
     np.testing.assert_allclose(est[7], np.exp(np.log(every[7]).mean()), rtol=1e-9)
     keep = np.arange(9) != 7
     np.testing.assert_array_equal(est[keep], every[keep])

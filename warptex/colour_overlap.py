@@ -96,25 +96,14 @@ def cell_colours(uv: np.ndarray, material: np.ndarray, valid: np.ndarray, target
     return out.reshape(V, n_cells, 3)
 
 
-MAX_CHROMA = 2.0
-"""The most a view's start may scale one channel against another (its largest gain over its
-smallest). A white balance is a diagonal map, but one that far apart is not what a camera or a
-generator does (the benchmark's white balance: gains 0.75-1.25, at most 1.67 apart); a hue cast
-of saturated colours is what gives such gains. The vase's reds, rotated by 20-40 degrees, have
-per-channel median ratios as far apart as (1.0, 2.8, 0.35): a diagonal that fits the view's
-colours badly, and that the refits are then pulled toward (colour_prior). Such a view starts
-from its grey gain alone (the geometric mean of the three), and the refits find the rotation.
-Measured (session 36, quick size, three draws, a third of the views cast, mean train PSNR; the
-vase's hue casts are the only case of the benchmark where a start is that far apart): the vase's
-hue casts cost 0.58 dB instead of 1.10, its mixed casts 0.26 instead of 0.76."""
-
-
 def overlap_gains(colours: np.ndarray, min_views: int = 3, min_cells: int = 8, floor: float = 1e-4,
-                  max_chroma: float = MAX_CHROMA) -> np.ndarray:
+                  max_chroma: float = np.inf) -> np.ndarray:
     """[V,3] per-view, per-channel gains that bring each view's cell colours to the cells' median
     over the views (the median log ratio over the view's shared cells); 1 for a view with fewer
     than `min_cells` shared cells. Colours below `floor` (black, clipped) are left out. A view
-    whose gains lie more than `max_chroma` apart keeps only their geometric mean (MAX_CHROMA)."""
+    whose gains lie more than `max_chroma` apart (largest over smallest) keeps only their
+    geometric mean: such gains are a hue cast's, not a white balance's
+    (OptimizeConfig.colour_init_max_chroma)."""
     V = colours.shape[0]
     seen = np.isfinite(colours).all(-1)
     shared = seen.sum(0) >= min_views
@@ -133,7 +122,7 @@ def overlap_gains(colours: np.ndarray, min_views: int = 3, min_cells: int = 8, f
     return gains
 
 
-def overlap_maps(uv, material, valid, target, materials: int, cells: int, max_chroma: float = MAX_CHROMA) -> np.ndarray:
+def overlap_maps(uv, material, valid, target, materials: int, cells: int, max_chroma: float = np.inf) -> np.ndarray:
     """[V,3,4] diagonal per-view maps [diag(gains) | 0] from the views' overlap, with the views'
     median map factored out (colour.median_gauge), as ViewColourTransforms holds them."""
     gains = overlap_gains(cell_colours(uv, material, valid, target, cells, materials), max_chroma=max_chroma)

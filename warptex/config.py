@@ -282,9 +282,18 @@ class OptimizeConfig:
     colour_start 0.05 avoids)."""
     colour_init_max_chroma: float = 2.0
     """With colour_init "overlap": a view whose start gains lie more than this factor apart (its
-    largest over its smallest) starts from their geometric mean alone; such gains come from a
-    hue cast, not a white balance (warptex/colour_overlap.MAX_CHROMA has why and the measurements).
-    inf: every view keeps its three gains (sessions 23-35)."""
+    largest over its smallest) starts from their geometric mean alone (colour_overlap.overlap_gains);
+    inf: every view keeps its three gains (sessions 23-35). A white balance is a diagonal map, but
+    not one that far apart (the benchmark's: gains 0.75-1.25, at most 1.67 apart); a hue cast of
+    saturated colours gives such gains. The vase's reds, rotated 20-40 degrees and clipped at 0,
+    gave per-channel median ratios as far apart as (1.0, 2.8, 0.35): a diagonal that fits the view
+    badly and that the refits are then pulled toward (colour_prior). From the grey gain the refits
+    find the rotation. Measured (session 36, three draws, a third of the views cast, mean train
+    PSNR): the vase's hue casts cost 0.58 dB instead of 1.10 and its mixed casts 0.26 instead of
+    0.76 at the quick size (2-core CPU), 1.63 instead of 1.70 and 0.58 instead of 0.59 at
+    24 x 512^2 (one H100); the torus, whose hue-cast view 10 it also catches, moves by +0.01 to
+    +0.09 dB; the bundled asset's, Spot's and Suzanne's casts at most 0.02 (bit for bit at the
+    quick size), and no uncast run of the benchmark triggers it (docs/results/quality.md "Session 36")."""
     colour_prior_end: float = 0.25
     """Fraction of `steps` at which `colour_prior` has fallen to 0 (chosen on Spot and Suzanne
     against 0.5 and 1.0; held all run, the maps cannot take a hue cast's cross terms)."""
