@@ -396,3 +396,47 @@ def test_the_fill_is_on_by_default_and_off_in_paper_and_plain(renderer):
     assert OptimizeConfig().untrusted_fill == 0.25 and preset("paper").untrusted_fill == 0.0
     assert set(ran["multiphase"]) == {"base_color"}
     assert ran["paper"] == {} and ran["plain"] == {}
+
+
+def test_the_fill_compares_the_render_of_the_maps_as_they_are(renderer, monkeypatch):
+    """With one batch the fill reuses the batch's image instead of rendering again (a frame batch
+    less at its peak): at both fills (75% of the run and after the last step) that image is the
+    render of the maps as they are then, bit for bit, through the batch's current cameras (the
+    targets are drawn 1.5 px off theirs, for the recentring to act on)."""
+    import warptex.untrusted as untrusted
+    from warptex.failures import hallucinate, shift_cameras
+
+    cams = fibonacci_cameras(*renderer.scene.bounding_sphere(), 6, 32, 32)
+    truth = Textures.from_scene(renderer.scene)
+    moved, _ = shift_cameras(cams, 1.5)
+    clean = renderer.render_numpy(moved, truth)
+    targets = clean[..., :3].copy()
+    for v in range(0, len(cams), 2):
+        targets[v], _ = hallucinate(targets[v], clean[v, ..., 3], 0.3, "box", np.random.default_rng(v))
+    flat = truth.copy()
+    flat.data["base_color"][:] = 0.5
+    seen = []
+    original = untrusted.pixel_fields
+
+    def checked(batches, render_batch, *args, **kwargs):
+        for batch in batches:
+            given = render_batch(batch).numpy()
+            maps = {n: a.numpy().copy() for n, a in seen_params[0].items()}
+            fresh = renderer.render_numpy(batch.cameras, {**truth.data, **maps})
+            seen.append(np.array_equal(given.reshape(fresh.shape), fresh))
+        return original(batches, render_batch, *args, **kwargs)
+
+    seen_params = []
+    original_fill = untrusted.fill_untrusted
+
+    def fill(batches, params, *args, **kwargs):
+        seen_params[:] = [params]
+        return original_fill(batches, params, *args, **kwargs)
+
+    import sys
+    optimize_module = sys.modules["warptex.optimize"]  # the package's `optimize` is the function
+    monkeypatch.setattr(untrusted, "pixel_fields", checked)
+    monkeypatch.setattr(optimize_module, "fill_untrusted", fill)
+    cfg = preset("multiphase", steps=40, maps=("base_color",), untrusted_at=0.75)
+    optimize(renderer, cams, targets, clean[..., 3], cfg, textures=flat)
+    assert seen == [True, True]

@@ -55,7 +55,7 @@ class DeformationGrids:
         self.device = device
         # With a mask (or alpha) the target has an outline to align on at the coarse levels.
         self.has_silhouette = C == 4 or masks is not None
-        self._coarse = None  # the blurred images of the current coarse level (coarse_images)
+        self._coarse = None  # the blurred target of the current coarse level (coarse_images)
         # The mattes the outline comparison cuts the target and the rendering with
         # (set_outline_mattes); None: the target's mask, the rendering as it is.
         self.outline_mask = None
@@ -149,9 +149,12 @@ class DeformationGrids:
         are set), the rendering's .w the pixel weight (1 wherever the blurred object
         reaches), the mask all ones: the blurred outline is the evidence, so pixels outside
         either silhouette count. The blurred target is kept while sigma stays the same (a level,
-        or the whole refinement); a sharp grid step frees the arrays. The warped target and the
-        pixel weight serve as scratch (the grid step makes them stale, `warp` recomputes them):
-        600 MB less at 36 x 1024^2."""
+        or the whole refinement); a sharp grid step frees it. The warped target and the pixel
+        weight serve as scratch (the grid step makes them stale, `warp` recomputes them): 600 MB
+        less at 36 x 1024^2. The blurred rendering and its scratch are made fresh for each grid
+        step (the caller drops them after it): kept between steps they were 32 B a pixel (1.2 GB
+        at 36 x 1024^2) held through every texture step, the untrusted fill and the first
+        render, each of which peaked above a grid step."""
         P = self.V * self.H * self.W
         d = self.device
         c = self._coarse
@@ -159,25 +162,26 @@ class DeformationGrids:
             taps = wp.array(gaussian_taps(sigma), dtype=float, device=d)
             r = (taps.shape[0] - 1) // 2
             if c is None:
-                c = self._coarse = {"image": wp.empty(P, dtype=wp.vec4, device=d),
-                                    "scratch": wp.empty(P, dtype=wp.vec4, device=d),
-                                    "target": wp.empty(P, dtype=wp.vec3, device=d)}
+                c = self._coarse = {"target": wp.empty(P, dtype=wp.vec3, device=d)}
             c.update(sigma=sigma, taps=taps, radius=r)
             matte = self.mask if self.outline_mask is None else self.outline_mask
             wp.launch(pyramid_kernels.blur_axis_rgb, dim=P, device=d,
                       inputs=[self.target, matte, 1, taps, r, self.H, self.W, 0], outputs=[self.warped])
             wp.launch(pyramid_kernels.blur_axis_rgb, dim=P, device=d,
                       inputs=[self.warped, matte, 0, taps, r, self.H, self.W, 1], outputs=[c["target"]])
+        blurred = wp.empty(P, dtype=wp.vec4, device=d)
         if self.render_matte is not None:  # cut first; the blur then reads the cut copy
-            wp.launch(matte_kernels.cut_rgba, dim=P, device=d, inputs=[image, self.render_matte], outputs=[c["image"]])
-            image = c["image"]
+            wp.launch(matte_kernels.cut_rgba, dim=P, device=d, inputs=[image, self.render_matte], outputs=[blurred])
+            image = blurred
+        scratch = wp.empty(P, dtype=wp.vec4, device=d)
         wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
-                  inputs=[image, c["taps"], c["radius"], self.H, self.W, 0, 0.0], outputs=[c["scratch"]])
+                  inputs=[image, c["taps"], c["radius"], self.H, self.W, 0, 0.0], outputs=[scratch])
         wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
-                  inputs=[c["scratch"], c["taps"], c["radius"], self.H, self.W, 1, COARSE_SUPPORT], outputs=[c["image"]])
+                  inputs=[scratch, c["taps"], c["radius"], self.H, self.W, 1, COARSE_SUPPORT], outputs=[blurred])
+        del scratch
         self.weight.fill_(1.0)
         self._dirty = True
-        return c["image"], c["target"], self.weight
+        return blurred, c["target"], self.weight
 
     def gauss_newton_step(self, image, log_variance, color_weights, ycocg, use_uncertainty, eps_stab, delta,
                           smoothing, damping, min_explained, max_step, decay=0.0, noise_floor=0.0, gain=False,

@@ -434,11 +434,20 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     spread_on = config.use_uncertainty and config.uncertainty_spread > 0
     fill_step = int(round(config.untrusted_at * config.steps)) if fill_on and config.untrusted_at < 1.0 else None
 
+    def render_now(batch):
+        # One batch: its image is the render of the maps as they are (every step ends with it,
+        # and recentring re-renders it), so the fill need not hold a second frame batch (0.6 GB
+        # at 36 x 1024^2) at its peak. With several, each batch was rendered before the others'
+        # steps moved the maps.
+        if len(batches) == 1 and batch.image is not None:
+            return batch.image
+        return renderer_for(batch)(params)
+
     def fill_now():
         # Before the cameras move back: the uncertainty and the uv maps are the current cameras'.
         timings.setdefault("untrusted", 0.0)
         return timed("untrusted", fill_untrusted, batches, params, layouts, names, config, H, W,
-                     lambda b: renderer_for(b)(params), rgb_weights, tex_adam)
+                     render_now, rgb_weights, tex_adam)
 
     try:
         for phase in phases:
@@ -486,12 +495,16 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                         batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, scale,
                                                  config.use_uncertainty, _colour_prior(config, step))
                         batch.grids.mark_dirty()
-                image, batch.image = batch.image, None  # held only by the step, which frees it early
+                image, batch.image = batch.image, None  # the step's baseline, dropped after it
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
                                   batch.loss, batch.grids, batch.coverage, batch.s, batch.s_adam, tex_adam,
                                   batch.grid_adam, grid_lr_px, smoothness_px, color_space, grid_space, lr_scale,
                                   frozen)
                 batch.image = step_loss.pop("image")
+                # The step's baseline is stale now. A call's arguments stay referenced by the
+                # caller until it returns, so this name had kept a second frame batch alive
+                # between steps and through the untrusted fill (600 MB at 36 x 1024^2).
+                image = None
                 if spread_on and step < config.uncertainty_spread_until * config.steps:
                     timed("loss", spread_distrust, batch.s, batch.estimator.uv_map.material, H, W,
                           config.uncertainty_spread)

@@ -113,7 +113,7 @@ class TrustFields:
 
 def pixel_fields(batches, render_batch, rgb_weights, config, height: int, width: int) -> list:
     """Per batch, the TrustFields whose texel scatters give the texels' trust and agreement. e_p is
-    the error now: a fresh render of the maps (`render_batch(batch)`) against the warped,
+    the error now: the render of the maps as they are (`render_batch(batch)`) against the warped,
     colour-mapped target, weighed as the texture's inlier weights are (`config.inlier_threshold` x
     the view's `inlier_quantile`, held at most `inlier_ceiling`; estimator.PixelLoss.log_medians);
     ||e_p||^2 stays in the batch's loss buffer, which nothing writes until the fill is done.
@@ -132,8 +132,9 @@ def pixel_fields(batches, render_batch, rgb_weights, config, height: int, width:
             residual_abs = wp.empty(P, dtype=wp.vec3, device=device)
             wp.launch(trust_kernels.pixel_residual, dim=P, device=device, inputs=[image, warped, weight],
                       outputs=[residual, residual_abs])
-        # The render is a fresh vec4 per pixel (0.6 GB at 36 x 1024^2) that the trust does not
-        # read: released before the trust field is allocated, it stays out of the run's peak.
+        # A render made for the fill is a vec4 per pixel (0.6 GB at 36 x 1024^2) that the trust
+        # does not read: released before the trust field is allocated, it stays out of the
+        # run's peak (a batch's own image, which the optimizer passes where it is current, stays).
         image = None
         fields.append(TrustFields(batch, wp.array(reference, dtype=float, device=device), weight,
                                   config.untrusted_level, height * width, residual, residual_abs))
