@@ -151,10 +151,10 @@ class DeformationGrids:
         either silhouette count. The blurred target is kept while sigma stays the same (a level,
         or the whole refinement); a sharp grid step frees it. The warped target and the pixel
         weight serve as scratch (the grid step makes them stale, `warp` recomputes them): 600 MB
-        less at 36 x 1024^2. The blurred rendering and its scratch are made fresh for each grid
-        step (the caller drops them after it): kept between steps they were 32 B a pixel (1.2 GB
-        at 36 x 1024^2) held through every texture step, the untrusted fill and the first
-        render, each of which peaked above a grid step."""
+        less at 36 x 1024^2. The blurred rendering and its scratch are made for each grid step
+        (the caller drops the rendering after it): kept between steps they were 32 B a pixel
+        (1.2 GB at 36 x 1024^2) held through the texture steps and the untrusted fill, where the
+        run peaked."""
         P = self.V * self.H * self.W
         d = self.device
         c = self._coarse
@@ -178,7 +178,6 @@ class DeformationGrids:
                   inputs=[image, c["taps"], c["radius"], self.H, self.W, 0, 0.0], outputs=[scratch])
         wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
                   inputs=[scratch, c["taps"], c["radius"], self.H, self.W, 1, COARSE_SUPPORT], outputs=[blurred])
-        del scratch
         self.weight.fill_(1.0)
         self._dirty = True
         return blurred, c["target"], self.weight
