@@ -32,8 +32,33 @@ def axis_neighbour(p: int, k: int, height: int, width: int, axis: int) -> int:
 
 
 @wp.kernel(enable_backward=False)
-def blur_axis_rgba(
+def blur_axis_rgba_split(
     src: wp.array(dtype=wp.vec4),  # [P] rendering: premultiplied rgb, coverage in .w
+    taps: wp.array(dtype=float),  # [2r+1]
+    radius: int,
+    height: int,
+    width: int,
+    axis: int,
+    dst_rgb: wp.array(dtype=wp.vec3),  # [P] out: rgb of the blurred rendering
+    dst_a: wp.array(dtype=float),  # [P] out: its .w
+):
+    """dim = P. The first axis of the blur of the rendering, written as rgb and alpha apart: the
+    grids' warped target and pixel weight, stale during a grid step, hold it, so the blur needs no
+    vec4 scratch of its own (16 B a pixel at the run's peak)."""
+    p = wp.tid()
+    acc = wp.vec4(0.0)
+    for k in range(-radius, radius + 1):
+        q = axis_neighbour(p, k, height, width, axis)
+        if q >= 0:
+            acc += src[q] * taps[k + radius]
+    dst_rgb[p] = wp.vec3(acc[0], acc[1], acc[2])
+    dst_a[p] = acc[3]
+
+
+@wp.kernel(enable_backward=False)
+def blur_axis_rgba_join(
+    src_rgb: wp.array(dtype=wp.vec3),  # [P] blur_axis_rgba_split's rgb
+    src_a: wp.array(dtype=float),  # [P] and alpha
     taps: wp.array(dtype=float),  # [2r+1]
     radius: int,
     height: int,
@@ -42,16 +67,17 @@ def blur_axis_rgba(
     support: float,  # > 0: .w of the result becomes 1 where the blurred coverage exceeds it, else 0
     dst: wp.array(dtype=wp.vec4),  # [P] out
 ):
-    """dim = P. One axis of the blur of the rendering. With `support` (the second pass), .w turns
-    from blurred coverage into the pixel's weight in the grid fit: 1 wherever the blurred object
-    reaches, so the pixels just outside the outline, where a misaligned silhouette shows, count as
-    much as those inside."""
+    """dim = P. The second axis of the blur of the rendering, from the split first pass, the same
+    sums in the same order as one vec4 pass. With `support`, .w turns from blurred coverage into
+    the pixel's weight in the grid fit: 1 wherever the blurred object reaches, so the pixels just
+    outside the outline, where a misaligned silhouette shows, count as much as those inside."""
     p = wp.tid()
     acc = wp.vec4(0.0)
     for k in range(-radius, radius + 1):
         q = axis_neighbour(p, k, height, width, axis)
         if q >= 0:
-            acc += src[q] * taps[k + radius]
+            c = src_rgb[q]
+            acc += wp.vec4(c[0], c[1], c[2], src_a[q]) * taps[k + radius]
     if support > 0.0:
         acc[3] = wp.where(acc[3] > support, 1.0, 0.0)
     dst[p] = acc

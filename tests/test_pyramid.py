@@ -28,10 +28,14 @@ def test_blur_matches_reference(rng, device):
     image[0, :2, :3, 3] = 1.0  # one small patch: the blurred support ends within the image
     target, mask = rng.random((V, H, W, 3)), rng.random((V, H, W))
     P, t = V * H * W, _arr(taps, float, device)
-    scratch4, out4 = (wp.empty(P, dtype=wp.vec4, device=device) for _ in range(2))
-    wp.launch(K.blur_axis_rgba, dim=P, device=device, inputs=[_arr(image, wp.vec4, device), t, r, H, W, 0, 0.0],
-              outputs=[scratch4])
-    wp.launch(K.blur_axis_rgba, dim=P, device=device, inputs=[scratch4, t, r, H, W, 1, 0.05], outputs=[out4])
+    rgb, alpha = wp.empty(P, dtype=wp.vec3, device=device), wp.empty(P, dtype=float, device=device)
+    out4 = wp.empty(P, dtype=wp.vec4, device=device)
+    wp.launch(K.blur_axis_rgba_split, dim=P, device=device, inputs=[_arr(image, wp.vec4, device), t, r, H, W, 0],
+              outputs=[rgb, alpha])
+    half = R.blur_views(image, taps, axes=(2,))  # the first pass alone, along x
+    assert np.allclose(rgb.numpy().reshape(V, H, W, 3), half[..., :3], atol=1e-5)
+    assert np.allclose(alpha.numpy().reshape(V, H, W), half[..., 3], atol=1e-5)
+    wp.launch(K.blur_axis_rgba_join, dim=P, device=device, inputs=[rgb, alpha, t, r, H, W, 1, 0.05], outputs=[out4])
     ref = R.blur_views(image, taps, support=0.05)
     assert np.allclose(out4.numpy().reshape(V, H, W, 4), ref, atol=1e-5)
     assert 0 < ref[..., 3].mean() < 1  # the support step is exercised both ways

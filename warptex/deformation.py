@@ -151,10 +151,11 @@ class DeformationGrids:
         either silhouette count. The blurred target is kept while sigma stays the same (a level,
         or the whole refinement); a sharp grid step frees it. The warped target and the pixel
         weight serve as scratch (the grid step makes them stale, `warp` recomputes them): 600 MB
-        less at 36 x 1024^2. The blurred rendering and its scratch are made for each grid step
-        (the caller drops the rendering after it): kept between steps they were 32 B a pixel
-        (1.2 GB at 36 x 1024^2) held through the texture steps and the untrusted fill, where the
-        run peaked."""
+        less at 36 x 1024^2. The blurred rendering is made for each grid step (the caller drops
+        it after it): kept between steps with its scratch they were 32 B a pixel (1.2 GB at 36 x
+        1024^2) held through the texture steps and the untrusted fill, where the run peaked. Its
+        first blur axis goes into the same stale pair (kernels/pyramid.blur_axis_rgba_split): a
+        vec4 scratch had put the run's peak at the grid steps."""
         P = self.V * self.H * self.W
         d = self.device
         c = self._coarse
@@ -173,11 +174,12 @@ class DeformationGrids:
         if self.render_matte is not None:  # cut first; the blur then reads the cut copy
             wp.launch(matte_kernels.cut_rgba, dim=P, device=d, inputs=[image, self.render_matte], outputs=[blurred])
             image = blurred
-        scratch = wp.empty(P, dtype=wp.vec4, device=d)
-        wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
-                  inputs=[image, c["taps"], c["radius"], self.H, self.W, 0, 0.0], outputs=[scratch])
-        wp.launch(pyramid_kernels.blur_axis_rgba, dim=P, device=d,
-                  inputs=[scratch, c["taps"], c["radius"], self.H, self.W, 1, COARSE_SUPPORT], outputs=[blurred])
+        # The first axis goes into the warped target and the pixel weight (stale here, as above).
+        wp.launch(pyramid_kernels.blur_axis_rgba_split, dim=P, device=d,
+                  inputs=[image, c["taps"], c["radius"], self.H, self.W, 0], outputs=[self.warped, self.weight])
+        wp.launch(pyramid_kernels.blur_axis_rgba_join, dim=P, device=d,
+                  inputs=[self.warped, self.weight, c["taps"], c["radius"], self.H, self.W, 1, COARSE_SUPPORT],
+                  outputs=[blurred])
         self.weight.fill_(1.0)
         self._dirty = True
         return blurred, c["target"], self.weight

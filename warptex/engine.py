@@ -96,6 +96,9 @@ class Renderer:
         self._normals = wp.array(np.asarray(scene.normals, np.float32).reshape(3 * T, 3), dtype=wp.vec3, device=d)
         self._material_ids = wp.array(np.asarray(scene.material_ids, np.int32), dtype=wp.int32, device=d)
         self._has_uv = wp.array(np.asarray(scene.has_uv, np.int32), dtype=wp.int32, device=d)
+        # Where every triangle has uvs, the uv map's material is the G-buffer's, value for value
+        # (elementwise.uv_map_material), and the two can share one array.
+        self._all_uv = bool(np.all(np.asarray(scene.has_uv) != 0))
         mats = scene.materials
         self._base_color_factor = wp.array(np.array([m.base_color_factor for m in mats], np.float32).reshape(-1, 4),
                                            dtype=wp.vec4, device=d)
@@ -182,6 +185,13 @@ class Renderer:
                           inputs=[gb.material, gb.tangent, gb.uv, gb.uv_dx, gb.uv_dy, self._fixed_maps["normal"].struct],
                           outputs=[gb.normal])
                 gb.tangent = None  # only the mapping needs it (16 B per pixel: 600 MB at 36 x 1024^2)
+            # Shading reads neither the depth nor (past the uv map) the triangle, nor the
+            # rasterizer's coverage count: 12 B a pixel (450 MB at 36 x 1024^2) that the
+            # optimizer's peak had held. Only the uv map, built at k = 1, reads the triangle.
+            gb.depth = None
+            if k > 1:
+                gb.triangle = None
+            self._raster.coverage_count = None
             gb.camera_centers = centers
             slot["gb"] = gb
         return gb
@@ -240,10 +250,13 @@ class Renderer:
             return slot["uvm"]
         gb = self._gbuffer(cameras, 1, slot)
         n = gb.views * gb.height * gb.width
-        material = wp.empty(n, dtype=wp.int32, device=self.device)
+        # Shared with the G-buffer where every part has uvs (the kernel then writes each value
+        # back unchanged): 4 B a pixel less.
+        material = gb.material if self._all_uv else wp.empty(n, dtype=wp.int32, device=self.device)
         coverage = wp.empty(n, dtype=float, device=self.device)
         wp.launch(elementwise.uv_map_material, dim=n, device=self.device,
                   inputs=[gb.material, gb.triangle, self._has_uv], outputs=[material, coverage])
+        gb.triangle = None  # the uv map is kept in the slot with the G-buffer: nothing reads it again
         if self.supersample > 1:
             # Coverage is the supersampled alpha, which the shaded image carries in w.
             wp.launch(elementwise.alpha_channel, dim=n, device=self.device,

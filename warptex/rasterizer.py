@@ -29,14 +29,14 @@ class VisibilityBuffer:
 class GBuffer:
     """Flat per-pixel buffers of length V*H*W, same indexing as VisibilityBuffer."""
 
-    triangle: wp.array  # int32, -1 background
+    triangle: wp.array | None  # int32, -1 background (the Warp engine drops it once its uv map is built)
     material: wp.array  # int32, -1 background
     position: wp.array  # vec3 world
     normal: wp.array  # vec3 world, unit, flipped to face the camera (two-sided)
     uv: wp.array  # vec2 glTF convention; (0,0) where the triangle has no uv
     uv_dx: wp.array  # vec2 d uv / d pixel x, analytic; 0 where no uv
     uv_dy: wp.array  # vec2 d uv / d pixel y
-    depth: wp.array  # float32 camera-space depth, inf on background
+    depth: wp.array | None  # float32 camera-space depth, inf on background (the Warp engine drops it)
     views: int
     height: int
     width: int

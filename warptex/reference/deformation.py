@@ -247,17 +247,19 @@ def grid_gauss_newton_step(grids, b, h, c, curvature, smoothing, damping, min_ex
     return grids * (1.0 - decay) + u - np.asarray(curvature, np.float64) * (smoothing / 64.0)
 
 
-def blur_views(images, taps, mask=None, support=0.0):
+def blur_views(images, taps, mask=None, support=0.0, axes=(2, 1)):
     """Reference of the two passes of kernels/pyramid.py over [V,H,W,C] images: each view
     correlated with `taps` along x, then y, zero outside the image; `mask` [V,H,W] multiplies
-    the input first; with `support` > 0 channel 4 becomes 1 where the blurred value exceeds it."""
+    the input first; with `support` > 0 channel 4 becomes 1 where the blurred value exceeds it.
+    `axes`: the array axes blurred, in turn (2 = x, 1 = y; (2,) the first pass alone)."""
     from scipy.ndimage import correlate1d
 
     out = np.asarray(images, np.float64)
     if mask is not None:
         out = out * np.asarray(mask, np.float64)[..., None]
     taps = np.asarray(taps, np.float64)
-    out = correlate1d(correlate1d(out, taps, axis=2, mode="constant"), taps, axis=1, mode="constant")
+    for axis in axes:
+        out = correlate1d(out, taps, axis=axis, mode="constant")
     if support > 0:
         out[..., 3] = np.where(out[..., 3] > support, 1.0, 0.0)
     return out
