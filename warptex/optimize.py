@@ -446,6 +446,10 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
     def fill_now():
         # Before the cameras move back: the uncertainty and the uv maps are the current cameras'.
         timings.setdefault("untrusted", 0.0)
+        # The grid step's buffers (its band sums, the blurred target) are rebuilt, the same, at
+        # the next grid step: freed, they stay out of the fill's moment (17 B a pixel at 36 x 1024^2).
+        for b in batches:
+            b.grids.release_scratch()
         return timed("untrusted", fill_untrusted, batches, params, layouts, names, config, H, W,
                      render_now, rgb_weights, tex_adam)
 
