@@ -74,6 +74,8 @@ def colour_moments(
     use_uncertainty: int,  # 1: and by 1 / sigma^2
     pixels_per_view: int,
     threads_per_view: int,
+    clipped: wp.array(dtype=wp.uint8),  # [P] the target's clipped channels (kernels/deformation.warp_targets), read if skip_clipped
+    skip_clipped: int,  # 1: pixels with a clipped channel are left out of the fit
     moments: wp.array(dtype=float),  # [V*23] out, accumulated: zero it first
 ):
     """dim = V * threads_per_view; thread j of view v sums pixels j, j + T, ... of its view, then
@@ -90,6 +92,9 @@ def colour_moments(
     while k < pixels_per_view:
         p = base + k
         w = weight[p]
+        if skip_clipped != 0:
+            if clipped[p] != wp.uint8(0):
+                w = 0.0
         if w > 0.0:
             if use_uncertainty != 0:
                 w = w * wp.exp(-log_variance[p])

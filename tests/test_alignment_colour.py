@@ -30,9 +30,28 @@ def _scene(rng):
     return image, target, mask, grids, s, colour.astype(np.float32)
 
 
-@pytest.mark.parametrize("ycocg,use_uncertainty,use_colour", [(0, 0, 0), (1, 1, 0), (0, 1, 1)])
-def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, device, rng):
+def _clip(target):
+    """The scene's target with about half of its red at 0 and most of its blue at 1: a display
+    image whose channels clipped (CLIP_HIGH applies)."""
+    out = target.copy()
+    out[..., 0] = np.maximum(out[..., 0] - np.median(out[..., 0]), 0.0) * 2.0
+    out[..., 2] = np.minimum(out[..., 2] * 2.5, 1.0)
+    return out
+
+
+@pytest.mark.parametrize("ycocg,use_uncertainty,use_colour,censor", [(0, 0, 0, 0), (1, 1, 0, 0), (0, 1, 1, 0),
+                                                                      (0, 0, 0, 1), (0, 1, 1, 1)])
+def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, censor, device, rng):
+    """The per-pixel normal equations equal the reference's; with censor, those of the one-sided
+    error at the sampled target's clipped channels, which differ from the two-sided ones there."""
+    from warptex.deformation import CLIP_HIGH
+
     image, target, mask, grids, s, colour = _scene(rng)
+    if censor:
+        # Renders brighter than the clipped blue (HDR against a display image): where the
+        # identity's bound is crossed; the colour maps cross the others.
+        target = _clip(target)
+        image[..., 2] *= 2.5
     P = V * H * W
     arr = lambda a, dt: wp.array(np.ascontiguousarray(a).reshape(-1, *( (4,) if dt is wp.vec4 else (3,) if dt is wp.vec3 else (2,) if dt is wp.vec2 else ())), dtype=dt, device=device)  # noqa: E731
     out = [wp.zeros(P, dtype=wp.vec2, device=device) for _ in range(5)]
@@ -40,14 +59,22 @@ def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, de
     wp.launch(DK.grid_pixel_normal_equations, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(mask, float), arr(s, float), arr(grids, wp.vec2),
                       G, H, W, wp.vec3(*weights), ycocg, use_uncertainty, 1e-6, 0.7,
-                      wp.array(colour.reshape(-1), dtype=float, device=device), use_colour],
+                      wp.array(colour.reshape(-1), dtype=float, device=device), use_colour, CLIP_HIGH, censor],
               outputs=out)
     ref = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, ycocg, use_uncertainty, 1e-6, 0.7,
-                                         colour if use_colour else None)
+                                         colour if use_colour else None, CLIP_HIGH if censor else None)
     assert len(ref) == len(out)
     for got, exp in zip(out, ref):
         exp = exp.reshape(-1, 2)
         np.testing.assert_allclose(got.numpy(), exp, rtol=2e-4, atol=2e-5 * np.abs(exp).max())
+    if censor:  # the one-sided error moved the gradient and the residual energy where channels clipped
+        two_sided = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, ycocg, use_uncertainty,
+                                                   1e-6, 0.7, colour if use_colour else None)
+        moved = lambda a, b: (np.abs(a - b) > 1e-3 * np.abs(b).max()).mean()  # noqa: E731
+        # The residual energy wherever a bound is crossed (most of the clipped blue); b = J^T M e
+        # only where the clipped target also has a gradient (the edges of the clipped patches).
+        assert moved(two_sided[2][..., 1], ref[2][..., 1]) > 0.3
+        assert moved(two_sided[0], ref[0]) > 0.02
 
 
 def test_gauss_newton_step_matches_reference(device, rng):
@@ -169,15 +196,19 @@ def test_colour_kernels_match_reference(device, rng):
     weight[rng.random(P) < 0.2] = 0
     s = rng.normal(-2, 0.5, P).astype(np.float32)
     s_ref = rng.normal(-2, 0.3, V).astype(np.float32)  # c_v^2 about the median squared residual
-    for use in (0, 1):
+    clipped = np.where(rng.random(P) < 0.3, rng.integers(1, 64, P), 0).astype(np.uint8)
+    for use, skip in ((0, 0), (1, 0), (1, 1)):
         moments = wp.zeros(V * CK.MOMENTS, dtype=float, device=device)
         wp.launch(CK.colour_moments, dim=V * 3, device=device,
                   inputs=[wp.array(target, dtype=wp.vec3, device=device), wp.array(image, dtype=wp.vec4, device=device),
                           wp.array(weight, dtype=float, device=device), wp.array(s, dtype=float, device=device),
-                          wp.array(s_ref, dtype=float, device=device), use, H * W, 3],
+                          wp.array(s_ref, dtype=float, device=device), use, H * W, 3,
+                          wp.array(clipped, dtype=wp.uint8, device=device), skip],
                   outputs=[moments])
-        np.testing.assert_allclose(moments.numpy().reshape(V, -1),
-                                   RC.colour_moments(target, image, weight, s, s_ref, use, V), rtol=2e-4)
+        expect = RC.colour_moments(target, image, weight, s, s_ref, use, V, clipped if skip else None)
+        np.testing.assert_allclose(moments.numpy().reshape(V, -1), expect, rtol=2e-4)
+        if skip:  # the clipped pixels were left out, and they counted
+            assert not np.allclose(expect, RC.colour_moments(target, image, weight, s, s_ref, use, V), rtol=1e-2)
 
 
 def test_colour_fit_corrects_the_odd_view_and_keeps_the_majority():
@@ -295,6 +326,34 @@ def test_each_refit_fits_the_whole_map_again(device, rng):
     np.testing.assert_allclose(ends[0][[0, 1, 3]], np.repeat(np.eye(3, 4)[None], 3, 0), atol=1e-3)
 
 
+def test_a_refit_that_skips_clipped_pixels_undoes_a_clipping_cast(device, rng):
+    """A view of saturated colours cast by a hue rotation and clipped at 0 (as 8-bit generated
+    views are): with its clipped pixels in the fit (the default) the refit's map is pulled off
+    the cast's inverse; with them left out (colour_skip_clipped) it lands on it."""
+    from warptex.reference.colour import clipped_flags
+
+    views, pixels = 3, 600
+    render = np.stack([rng.uniform(0.3, 0.6, (views, pixels)), rng.uniform(0.02, 0.2, (views, pixels)),
+                       rng.uniform(0.0, 0.1, (views, pixels))], -1)  # reds and browns, like the vase
+    cast = hue_rotation(np.deg2rad(30.0))
+    target = render.copy()
+    target[1] = np.clip(target[1] @ cast.T, 0.0, None)
+    bits = clipped_flags(target.reshape(-1, 3), 1e-4, np.inf).astype(np.uint8)
+    assert 0.2 < (bits[pixels:2 * pixels] != 0).mean() < 0.9  # the cast clips a channel of many pixels
+    image = wp.array(np.concatenate([render, np.ones((views, pixels, 1))], -1).reshape(-1, 4).astype(np.float32),
+                     dtype=wp.vec4, device=device)
+    warped = wp.array(target.reshape(-1, 3).astype(np.float32), dtype=wp.vec3, device=device)
+    ones = wp.array(np.ones(views * pixels, np.float32), dtype=float, device=device)
+    zeros = wp.zeros(views * pixels, dtype=float, device=device)
+    errors = {}
+    for skip in (False, True):
+        maps = ViewColourTransforms(views, pixels, device, min_hue_gain=0.05)
+        maps.refit(warped, image, ones, zeros, np.full(views, 50.0), False,
+                   clipped=wp.array(bits, dtype=wp.uint8, device=device) if skip else None)
+        errors[skip] = np.abs(maps.numpy()[1][:, :3] - np.linalg.inv(cast)).max()
+    assert errors[True] < 0.02 and errors[False] > 0.1, errors
+
+
 def test_linear_colour_maps_keep_a_misaligned_views_contrast(rng):
     """A view shifted by 6 px against a textured rendering: the misregistered pixels dilute the
     regression. The affine fit puts the view's mean in the offset and flattens all its contrast;
@@ -312,21 +371,30 @@ def test_linear_colour_maps_keep_a_misaligned_views_contrast(rng):
     assert kept[True] < 0.8 and kept[False] > 0.97, kept
 
 
-@pytest.mark.parametrize("g,gain", [(G, 1), (1, 0), (2, 1), (7, 0)])
-def test_fused_gauss_newton_step_matches_reference(g, gain, device, rng):
+@pytest.mark.parametrize("g,gain,censor", [(G, 1, 0), (1, 0, 0), (2, 1, 0), (7, 0, 0), (G, 1, 1)])
+def test_fused_gauss_newton_step_matches_reference(g, gain, censor, device, rng):
     """The optimizer's two-pass step (normal equations reduced per band of rows as they are
     computed, then per node with the step) equals the per-pixel normal equations averaged over
-    each node's support (grid_downsample's mean) and stepped (grid_gauss_newton_step)."""
+    each node's support (grid_downsample's mean) and stepped (grid_gauss_newton_step); with
+    censor (DeformationGrids.censor), those of the one-sided error."""
+    from warptex.deformation import CLIP_HIGH
+
     image, target, mask, _, s, colour = _scene(rng)
+    if censor:
+        target = _clip(target)
+        image[..., 2] *= 2.5
     grids = rng.normal(0, 0.7, (V, g, g, 2)).astype(np.float32)
     weights = (0.3, 1.0, 0.7)
-    b, h, c, gv, ge = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, 0, 1, 1e-6, 0.7, colour)
+    b, h, c, gv, ge = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, 0, 1, 1e-6, 0.7, colour,
+                                                     CLIP_HIGH if censor else None)
     means = [RD.grid_downsample(a, g, True)[0] for a in (b, h, c, gv, ge)]
     curv = RD.smoothness_gradient(grids, 0.5)
     exp = RD.grid_gauss_newton_step(grids, *means[:3], curv, 0.5, 0.1, 0.2, 0.8, 0.01, 1e-7,
                                     *(means[3:] if gain else (None, None)))
     arr = lambda a, dt: wp.array(np.ascontiguousarray(a).reshape(-1, *( (4,) if dt is wp.vec4 else (3,) if dt is wp.vec3 else (2,) if dt is wp.vec2 else ())), dtype=dt, device=device)  # noqa: E731
     dg = DeformationGrids(target, mask, g, device)
+    dg.censor = bool(censor)
+    assert not censor or dg.clip_high == CLIP_HIGH  # a display image: clipped at white too
     dg.offsets.assign(arr(grids, wp.vec2))
     dg.colour = type("Colour", (), {"transforms": wp.array(colour.reshape(-1), dtype=float, device=device)})()
     dg.gauss_newton_step(arr(image, wp.vec4), arr(s, float), wp.vec3(*weights), 0, 1, 1e-6, 0.7, 0.5, 0.1, 0.2, 0.8,

@@ -476,7 +476,7 @@ def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
     assert main(optimize_argv(dataset / "transforms.json", tmp_path / "out", "--inlier-quantile", "0.25",
                               "--reframe", "similarity", "--inlier-ceiling", "0.004", "--gradient-blur", "2.5",
                               "--step-agreement", "1.5", "--step-agreement-until", "1", "--colour-init", "identity",
-                              "--untrusted-fill", "0.3", "--lr-decay", "1", steps=1)) == 0
+                              "--untrusted-fill", "0.3", "--lr-decay", "1", "--colour-skip-clipped", steps=1)) == 0
     assert seen["config"].inlier_quantile == 0.25 and seen["config"].colour_robust_quantile == 0.25
     assert seen["config"].reframe_silhouettes == "similarity"
     assert seen["config"].inlier_ceiling == 0.004
@@ -486,3 +486,4 @@ def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
     assert seen["config"].colour_init == "identity"  # the default is overlap
     assert seen["config"].untrusted_fill == 0.3  # the default is 0.25
     assert seen["config"].lr_decay == 1.0  # a constant rate; the default is 0.02
+    assert seen["config"].colour_skip_clipped  # off by default

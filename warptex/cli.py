@@ -202,6 +202,12 @@ def _add_optimize(sub):
                         "exposure or colour cast do not pull the texture before the maps are first fitted; the refits "
                         "are then held near that start for the first quarter of the run, while the texture is still "
                         "far off; or identity (the default until session 23) (docs/results/quality.md, Per-view colour casts)")
+    p.add_argument("--colour-skip-clipped", action="store_const", const=True, default=None,
+                   help="leave target pixels with a clipped channel (at 0, or at 1 in targets within [0, 1]) out "
+                        "of the colour maps' refits. Opt-in: for views with strong colour casts on saturated "
+                        "colours, and for runs longer than the default 400 steps. With the vase's hue casts (12 "
+                        "views of 128^2, 800 steps) it ended 3.9 dB higher; at 400 steps 0.16 dB lower "
+                        "(docs/results/quality.md, Sessions 38-39)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "

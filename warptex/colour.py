@@ -246,18 +246,23 @@ class ViewColourTransforms:
         self.transforms = wp.array(self.current.reshape(-1).astype(np.float32), dtype=float, device=device)
         self._moments = wp.zeros(views * kernels.MOMENTS, dtype=float, device=device)
         self._scale = wp.zeros(views, dtype=float, device=device)  # log c_v^2 of the robust weights
+        self._no_clip = wp.zeros(1, dtype=wp.uint8, device=device)  # the kernel's unread flags without skip
 
     def refit(self, warped: wp.array, image: wp.array, weight: wp.array, log_variance: wp.array,
-              log_scale: np.ndarray, use_uncertainty: bool, prior: float = 0.0) -> None:
+              log_scale: np.ndarray, use_uncertainty: bool, prior: float = 0.0,
+              clipped: wp.array | None = None) -> None:
         """Fit each view's whole map onto `image` again: the moments of the currently transformed
         targets, carried back through the current maps, then the gauge; `prior` pulls the maps
-        toward where they started (OptimizeConfig.colour_prior)."""
+        toward where they started (OptimizeConfig.colour_prior). `clipped` (the warped target's
+        flags, DeformationGrids.clipped): pixels with a clipped channel are left out of the fit
+        (OptimizeConfig.colour_skip_clipped)."""
         self._moments.zero_()
         self._scale.assign(np.asarray(log_scale, np.float32))
         threads = threads_per_view(self.pixels_per_view)
         wp.launch(kernels.colour_moments, dim=self.V * threads, device=self.device,
                   inputs=[warped, image, weight, log_variance, self._scale, int(bool(use_uncertainty)),
-                          self.pixels_per_view, threads], outputs=[self._moments])
+                          self.pixels_per_view, threads, self._no_clip if clipped is None else clipped,
+                          int(clipped is not None)], outputs=[self._moments])
         moments = self._moments.numpy().reshape(self.V, kernels.MOMENTS).astype(np.float64)
         fitted = select_transforms(untransform_moments(moments, self.current), self.shrinkage,
                                    self.cross_shrinkage, self.offset, self.min_cross_gain, prior, self.centre,

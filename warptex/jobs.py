@@ -327,7 +327,8 @@ def optimize_job(args) -> int:
                                       uncertainty_spread=getattr(args, "uncertainty_spread", None),
                                       texture_step_agreement=getattr(args, "step_agreement", None),
                                       texture_step_agreement_until=getattr(args, "step_agreement_until", None),
-                                      colour_init=getattr(args, "colour_init", None)).items()
+                                      colour_init=getattr(args, "colour_init", None),
+                                      colour_skip_clipped=getattr(args, "colour_skip_clipped", None)).items()
                  if v is not None}
     if getattr(args, "inlier_quantile", None) is not None:
         overrides.update(inlier_quantiles(args.inlier_quantile))

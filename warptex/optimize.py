@@ -171,6 +171,7 @@ class _ViewBatch:
         V, H, W = len(cameras), cameras.height, cameras.width
         self.P = V * H * W
         self.grids = DeformationGrids(target_images, target_masks, config.grid_nodes(H, W), device)
+        self.grids.censor = config.censor_clipped and config.grid_censor_clipped
         bad_target, bad_mask = (int(x) for x in self.grids.nonfinite.numpy())
         if bad_target:
             raise WarptexError(f"targets contain NaN or infinite values ({bad_target} of them)")
@@ -497,7 +498,8 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                                                        config.colour_robust_scale, None, config.colour_robust_quantile,
                                                        config.inlier_ceiling)
                         batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, scale,
-                                                 config.use_uncertainty, _colour_prior(config, step))
+                                                 config.use_uncertainty, _colour_prior(config, step),
+                                                 batch.grids.clipped if config.colour_skip_clipped else None)
                         batch.grids.mark_dirty()
                 image, batch.image = batch.image, None  # the step's baseline, dropped after it
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,
