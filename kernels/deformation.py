@@ -19,7 +19,7 @@ Conventions (shared by every kernel and func here and by warptex/reference/defor
 """
 import warp as wp
 
-from .colour import CLIP_LOW, censored_error, view_colour
+from .colour import CLIP_LOW, view_colour
 from .robust import robust_loss, weighted_sq_norm_grad
 
 wp.set_module_options({"enable_backward": False})
@@ -163,19 +163,6 @@ def warped_position(grids: wp.array(dtype=wp.vec2), p: int, g: int, height: int,
     return wp.vec2(float(x) + o[0], float(y) + o[1])
 
 
-@wp.func
-def clip_bits(rgb: wp.vec3, clip_high: float) -> int:
-    """Bit c: channel c of a sampled target at or below CLIP_LOW (clipped at black), bit 3 + c: at
-    or above clip_high (kernels/colour.censored_error reads them)."""
-    bits = int(0)
-    for c in range(3):
-        if rgb[c] <= CLIP_LOW:
-            bits = bits | (1 << c)
-        elif rgb[c] >= clip_high:
-            bits = bits | (8 << c)
-    return bits
-
-
 @wp.kernel(enable_backward=False)
 def warp_targets(
     target_rgb: wp.array(dtype=wp.vec3),  # [P] linear RGB
@@ -203,7 +190,13 @@ def warp_targets(
     sx = q[0]
     sy = q[1]
     rgb = sample_target_rgb(target_rgb, view, height, width, sx, sy)
-    clipped[p] = wp.uint8(clip_bits(rgb, clip_high))
+    bits = int(0)
+    for c in range(3):
+        if rgb[c] <= CLIP_LOW:
+            bits = bits | (1 << c)
+        elif rgb[c] >= clip_high:
+            bits = bits | (8 << c)
+    clipped[p] = wp.uint8(bits)
     if use_colour != 0:
         rgb = view_colour(transforms, view, rgb, 1)
     warped_rgb[p] = rgb
@@ -445,8 +438,6 @@ def pixel_normal_equations(
     delta: float,
     transforms: wp.array(dtype=float),
     use_colour: int,
-    clip_high: float,
-    censor: int,
 ) -> vec10:
     """The normal equations of pixel p (see grid_pixel_normal_equations); 0 without weight."""
     out = vec10()
@@ -462,22 +453,13 @@ def pixel_normal_equations(
     if weight <= 0.0:
         return out
     px = image[p]
-    raw = sample_target_rgb(target_rgb, view, height, width, sx, sy)
-    e = wp.vec3(px[0], px[1], px[2]) - raw
+    e = wp.vec3(px[0], px[1], px[2]) - sample_target_rgb(target_rgb, view, height, width, sx, sy)
     jx = (sample_target_rgb(target_rgb, view, height, width, sx + delta, sy) - sample_target_rgb(target_rgb, view, height, width, sx - delta, sy)) / (2.0 * delta)
     jy = (sample_target_rgb(target_rgb, view, height, width, sx, sy + delta) - sample_target_rgb(target_rgb, view, height, width, sx, sy - delta)) / (2.0 * delta)
     if use_colour != 0:
-        # (px - e, not raw: the same rounding as before the flags were read here)
         e = wp.vec3(px[0], px[1], px[2]) - view_colour(transforms, view, wp.vec3(px[0], px[1], px[2]) - e, 1)
         jx = view_colour(transforms, view, jx, 0)
         jy = view_colour(transforms, view, jy, 0)
-    # The target as compared (after its colour map): the gain direction below.
-    t = wp.vec3(px[0], px[1], px[2]) - e
-    if censor != 0:
-        # The texture loss's one-sided error at clipped channels (kernels/colour.censored_error),
-        # so that the grids fit the loss the texture does: a two-sided error counts a clipped
-        # channel the render rightly exceeds as residual no shift explains.
-        e = censored_error(e, clip_bits(raw, clip_high), transforms, view, use_colour)
     scale = weight
     if use_uncertainty != 0:
         scale = weight / (2.0 * wp.exp(log_variance[p]) + eps_stab)
@@ -487,6 +469,7 @@ def pixel_normal_equations(
     mjy = weighted_sq_norm_grad(jy, weights, ycocg) * 0.5
     # The gain direction: the target itself (rendering = a * target + shift), so that a node's
     # brightness difference is explained by a gain, not by a shift along a shading gradient.
+    t = wp.vec3(px[0], px[1], px[2]) - e
     mt = weighted_sq_norm_grad(t, weights, ycocg) * 0.5
     out = vec10(wp.dot(jx, me), wp.dot(jy, me), wp.dot(jx, mjx), wp.dot(jy, mjy), wp.dot(jx, mjy), wp.dot(e, me),
                 wp.dot(jx, mt), wp.dot(jy, mt), wp.dot(t, mt), wp.dot(e, mt))
@@ -510,8 +493,6 @@ def grid_pixel_normal_equations(
     delta: float,  # FD baseline of the target's Jacobian, target pixels
     transforms: wp.array(dtype=float),  # [V*12] per-view colour maps of the target (kernels/colour.py)
     use_colour: int,  # 1: the target is compared after its view's colour map
-    clip_high: float,  # a sampled channel at or above this is clipped high (warp_targets' flags)
-    censor: int,  # 1: the error is one-sided at the sampled target's clipped channels (censored_error)
     pixel_gradient: wp.array(dtype=wp.vec2),  # [P] out: b = J^T M e (the descent direction's numerator)
     pixel_hessian: wp.array(dtype=wp.vec2),  # [P] out: (J^T M J)_xx, (J^T M J)_yy
     pixel_cross: wp.array(dtype=wp.vec2),  # [P] out: ((J^T M J)_xy, e^T M e)
@@ -530,7 +511,7 @@ def grid_pixel_normal_equations(
     confidence weight as grid_pixel_gradient). The best shift of a node is H^-1 b."""
     p = wp.tid()
     q = pixel_normal_equations(p, image, target_rgb, target_mask, log_variance, grids, g, height, width, weights,
-                               ycocg, use_uncertainty, eps_stab, delta, transforms, use_colour, clip_high, censor)
+                               ycocg, use_uncertainty, eps_stab, delta, transforms, use_colour)
     pixel_gradient[p] = wp.vec2(q[0], q[1])
     pixel_hessian[p] = wp.vec2(q[2], q[3])
     pixel_cross[p] = wp.vec2(q[4], q[5])
@@ -567,8 +548,6 @@ def grid_row_normal_equations(
     delta: float,
     transforms: wp.array(dtype=float),
     use_colour: int,
-    clip_high: float,
-    censor: int,
     upper: wp.array(dtype=vec10),  # [V*g*W] out: per node row i and pixel column x, the sum over
     lower: wp.array(dtype=vec10),  # the rows of band i of (1 - f_y) q (upper) and f_y q (lower)
 ):
@@ -595,7 +574,7 @@ def grid_row_normal_equations(
         if n0 == i:
             q = pixel_normal_equations((view * height + y) * width + x, image, target_rgb, target_mask, log_variance,
                                        grids, g, height, width, weights, ycocg, use_uncertainty, eps_stab, delta,
-                                       transforms, use_colour, clip_high, censor)
+                                       transforms, use_colour)
             f = gy - float(n0)
             if wp.min(n0 + 1, g - 1) == n0:
                 up += q

@@ -30,28 +30,9 @@ def _scene(rng):
     return image, target, mask, grids, s, colour.astype(np.float32)
 
 
-def _clip(target):
-    """The scene's target with about half of its red at 0 and most of its blue at 1: a display
-    image whose channels clipped (CLIP_HIGH applies)."""
-    out = target.copy()
-    out[..., 0] = np.maximum(out[..., 0] - np.median(out[..., 0]), 0.0) * 2.0
-    out[..., 2] = np.minimum(out[..., 2] * 2.5, 1.0)
-    return out
-
-
-@pytest.mark.parametrize("ycocg,use_uncertainty,use_colour,censor", [(0, 0, 0, 0), (1, 1, 0, 0), (0, 1, 1, 0),
-                                                                      (0, 0, 0, 1), (0, 1, 1, 1)])
-def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, censor, device, rng):
-    """The per-pixel normal equations equal the reference's; with censor, those of the one-sided
-    error at the sampled target's clipped channels, which differ from the two-sided ones there."""
-    from warptex.deformation import CLIP_HIGH
-
+@pytest.mark.parametrize("ycocg,use_uncertainty,use_colour", [(0, 0, 0), (1, 1, 0), (0, 1, 1)])
+def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, device, rng):
     image, target, mask, grids, s, colour = _scene(rng)
-    if censor:
-        # Renders brighter than the clipped blue (HDR against a display image): where the
-        # identity's bound is crossed; the colour maps cross the others.
-        target = _clip(target)
-        image[..., 2] *= 2.5
     P = V * H * W
     arr = lambda a, dt: wp.array(np.ascontiguousarray(a).reshape(-1, *( (4,) if dt is wp.vec4 else (3,) if dt is wp.vec3 else (2,) if dt is wp.vec2 else ())), dtype=dt, device=device)  # noqa: E731
     out = [wp.zeros(P, dtype=wp.vec2, device=device) for _ in range(5)]
@@ -59,22 +40,14 @@ def test_normal_equations_match_reference(ycocg, use_uncertainty, use_colour, ce
     wp.launch(DK.grid_pixel_normal_equations, dim=P, device=device,
               inputs=[arr(image, wp.vec4), arr(target, wp.vec3), arr(mask, float), arr(s, float), arr(grids, wp.vec2),
                       G, H, W, wp.vec3(*weights), ycocg, use_uncertainty, 1e-6, 0.7,
-                      wp.array(colour.reshape(-1), dtype=float, device=device), use_colour, CLIP_HIGH, censor],
+                      wp.array(colour.reshape(-1), dtype=float, device=device), use_colour],
               outputs=out)
     ref = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, ycocg, use_uncertainty, 1e-6, 0.7,
-                                         colour if use_colour else None, CLIP_HIGH if censor else None)
+                                         colour if use_colour else None)
     assert len(ref) == len(out)
     for got, exp in zip(out, ref):
         exp = exp.reshape(-1, 2)
         np.testing.assert_allclose(got.numpy(), exp, rtol=2e-4, atol=2e-5 * np.abs(exp).max())
-    if censor:  # the one-sided error moved the gradient and the residual energy where channels clipped
-        two_sided = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, ycocg, use_uncertainty,
-                                                   1e-6, 0.7, colour if use_colour else None)
-        moved = lambda a, b: (np.abs(a - b) > 1e-3 * np.abs(b).max()).mean()  # noqa: E731
-        # The residual energy wherever a bound is crossed (most of the clipped blue); b = J^T M e
-        # only where the clipped target also has a gradient (the edges of the clipped patches).
-        assert moved(two_sided[2][..., 1], ref[2][..., 1]) > 0.3
-        assert moved(two_sided[0], ref[0]) > 0.02
 
 
 def test_gauss_newton_step_matches_reference(device, rng):
@@ -371,30 +344,21 @@ def test_linear_colour_maps_keep_a_misaligned_views_contrast(rng):
     assert kept[True] < 0.8 and kept[False] > 0.97, kept
 
 
-@pytest.mark.parametrize("g,gain,censor", [(G, 1, 0), (1, 0, 0), (2, 1, 0), (7, 0, 0), (G, 1, 1)])
-def test_fused_gauss_newton_step_matches_reference(g, gain, censor, device, rng):
+@pytest.mark.parametrize("g,gain", [(G, 1), (1, 0), (2, 1), (7, 0)])
+def test_fused_gauss_newton_step_matches_reference(g, gain, device, rng):
     """The optimizer's two-pass step (normal equations reduced per band of rows as they are
     computed, then per node with the step) equals the per-pixel normal equations averaged over
-    each node's support (grid_downsample's mean) and stepped (grid_gauss_newton_step); with
-    censor (DeformationGrids.censor), those of the one-sided error."""
-    from warptex.deformation import CLIP_HIGH
-
+    each node's support (grid_downsample's mean) and stepped (grid_gauss_newton_step)."""
     image, target, mask, _, s, colour = _scene(rng)
-    if censor:
-        target = _clip(target)
-        image[..., 2] *= 2.5
     grids = rng.normal(0, 0.7, (V, g, g, 2)).astype(np.float32)
     weights = (0.3, 1.0, 0.7)
-    b, h, c, gv, ge = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, 0, 1, 1e-6, 0.7, colour,
-                                                     CLIP_HIGH if censor else None)
+    b, h, c, gv, ge = RD.grid_pixel_normal_equations(image, target, mask, s, grids, weights, 0, 1, 1e-6, 0.7, colour)
     means = [RD.grid_downsample(a, g, True)[0] for a in (b, h, c, gv, ge)]
     curv = RD.smoothness_gradient(grids, 0.5)
     exp = RD.grid_gauss_newton_step(grids, *means[:3], curv, 0.5, 0.1, 0.2, 0.8, 0.01, 1e-7,
                                     *(means[3:] if gain else (None, None)))
     arr = lambda a, dt: wp.array(np.ascontiguousarray(a).reshape(-1, *( (4,) if dt is wp.vec4 else (3,) if dt is wp.vec3 else (2,) if dt is wp.vec2 else ())), dtype=dt, device=device)  # noqa: E731
     dg = DeformationGrids(target, mask, g, device)
-    dg.censor = bool(censor)
-    assert not censor or dg.clip_high == CLIP_HIGH  # a display image: clipped at white too
     dg.offsets.assign(arr(grids, wp.vec2))
     dg.colour = type("Colour", (), {"transforms": wp.array(colour.reshape(-1), dtype=float, device=device)})()
     dg.gauss_newton_step(arr(image, wp.vec4), arr(s, float), wp.vec3(*weights), 0, 1, 1e-6, 0.7, 0.5, 0.1, 0.2, 0.8,

@@ -247,13 +247,6 @@ class OptimizeConfig:
     (session 34, docs/method.md): hue casts in a third of the views, which clip 4-9% of the
     bundled asset's cast pixels at 0, cost it 0.22 dB instead of 0.53 (quick size, three draws)
     and 0.24 instead of 0.40 at 24 x 512^2; elsewhere within 0.02 dB."""
-    grid_censor_clipped: bool = False
-    """With `censor_clipped`, the grids' Gauss-Newton step compares the clipped channels
-    one-sidedly too (kernels/deformation.pixel_normal_equations), so that grids and texture fit
-    one loss. Opt-in: measured once (the vase's hue casts, 24 views of 256^2, a 512^2 map, draw 0,
-    2-core CPU): 39.268 -> 39.333 dB clipped, 40.264 -> 40.268 unclipped; with
-    `colour_skip_clipped` at 800 steps (quick size, draw 0) 0.5 dB below the skip alone (33.03
-    against 33.55). Not measured with 512^2 views or beyond."""
     colour_skip_clipped: bool = False
     """Leave the target's pixels with a clipped channel out of the colour maps' refits
     (kernels/colour.colour_moments): a clipped channel only bounds the true value, and a fit

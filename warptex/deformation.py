@@ -103,9 +103,6 @@ class DeformationGrids:
         # have no upper bound to be clipped at.
         self.clip_high = CLIP_HIGH if float(np.max(targets[..., :3], initial=0.0)) <= 1.0 else float(np.finfo(np.float32).max)
         self._no_colour = wp.zeros(12, dtype=float, device=device)
-        self.censor = False
-        """True (the optimizer's `censor_clipped`): the Gauss-Newton step compares clipped target
-        channels one-sidedly, as the texture loss does (kernels/colour.censored_error)."""
         self.colour = None  # ViewColourTransforms applied after the warp (warptex/colour.py), or None
         self._dirty = True
 
@@ -214,7 +211,7 @@ class DeformationGrids:
                   inputs=[image, target, mask, log_variance, self.offsets, self.g, self.H, self.W,
                           color_weights, int(ycocg), int(use_uncertainty), float(eps_stab), float(delta),
                           self.colour.transforms if self.colour is not None else self._no_colour,
-                          int(self.colour is not None), float(self.clip_high), int(self.censor)],
+                          int(self.colour is not None)],
                   outputs=[self._band_upper, self._band_lower])
         self._smooth_gradient.zero_()
         wp.launch(kernels.laplacian_smoothness, dim=n, device=self.device,

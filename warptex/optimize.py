@@ -171,7 +171,6 @@ class _ViewBatch:
         V, H, W = len(cameras), cameras.height, cameras.width
         self.P = V * H * W
         self.grids = DeformationGrids(target_images, target_masks, config.grid_nodes(H, W), device)
-        self.grids.censor = config.censor_clipped and config.grid_censor_clipped
         bad_target, bad_mask = (int(x) for x in self.grids.nonfinite.numpy())
         if bad_target:
             raise WarptexError(f"targets contain NaN or infinite values ({bad_target} of them)")

@@ -8,9 +8,6 @@ import numpy as np
 
 from .robust import robust_loss
 
-CLIP_LOW = 1e-4
-"""kernels/colour.CLIP_LOW: a sampled channel at or below it is clipped at black."""
-
 
 def _axis_weights(size, g):
     """Per pixel index along an axis: (lower node [size] int, upper node [size] int, fraction [size])."""
@@ -182,12 +179,10 @@ def _phi_matrix(weights, ycocg):
 
 
 def grid_pixel_normal_equations(image, target_rgb, target_mask, log_variance, grids, weights, ycocg,
-                                use_uncertainty, eps_stab, delta, colour=None, clip_high=None):
+                                use_uncertainty, eps_stab, delta, colour=None):
     """Reference of kernels/deformation.grid_pixel_normal_equations: -> (b [V,H,W,2], (Hxx, Hyy)
     [V,H,W,2], (Hxy, e^T M e) [V,H,W,2], (J_x^T M t, J_y^T M t) [V,H,W,2], (t^T M t, t^T M e)
-    [V,H,W,2], t the target as compared); colour: [V,3,4] per-view maps of the target or None;
-    clip_high: not None = censor (the kernel's censor = 1): e one-sided at the sampled target's
-    clipped channels (reference/colour.clipped_flags, censored_error), t the uncensored target."""
+    [V,H,W,2], t the target as compared); colour: [V,3,4] per-view maps of the target or None."""
     image = np.asarray(image, np.float64)
     V, H, W, _ = image.shape
     offsets = upsample_grid_dense(grids, H, W)
@@ -201,14 +196,6 @@ def grid_pixel_normal_equations(image, target_rgb, target_mask, log_variance, gr
         return rgb
 
     e = image[..., :3] - target_at(np.zeros(2))
-    t = image[..., :3] - e  # the target as compared (after its colour map)
-    if clip_high is not None:
-        from .colour import clipped_flags, censored_error
-
-        raw, _ = sample_target(target_rgb, ones, offsets)
-        bits = clipped_flags(raw.reshape(-1, 3), CLIP_LOW, clip_high)
-        maps = np.repeat(np.eye(3, 4)[None], V, 0) if colour is None else np.asarray(colour, np.float64)
-        e = censored_error(e.reshape(-1, 3), bits, maps, V, int(colour is not None)).reshape(e.shape)
     jx = (target_at(np.array([delta, 0.0])) - target_at(np.array([-delta, 0.0]))) / (2 * delta)
     jy = (target_at(np.array([0.0, delta])) - target_at(np.array([0.0, -delta]))) / (2 * delta)
     masks = [sample_target(target_rgb, target_mask, offsets + s)[1]
@@ -222,6 +209,7 @@ def grid_pixel_normal_equations(image, target_rgb, target_mask, log_variance, gr
     b = np.stack([dot(jx, e), dot(jy, e)], -1) * weight[..., None]
     h = np.stack([dot(jx, jx), dot(jy, jy)], -1) * weight[..., None]
     c = np.stack([dot(jx, jy), dot(e, e)], -1) * weight[..., None]
+    t = image[..., :3] - e  # the target as compared (after its colour map)
     gain = np.stack([dot(jx, t), dot(jy, t)], -1) * weight[..., None]
     gain_energy = np.stack([dot(t, t), dot(t, e)], -1) * weight[..., None]
     return b, h, c, gain, gain_energy
