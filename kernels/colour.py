@@ -74,12 +74,16 @@ def colour_moments(
     use_uncertainty: int,  # 1: and by 1 / sigma^2
     pixels_per_view: int,
     threads_per_view: int,
-    clipped: wp.array(dtype=wp.uint8),  # [P] the target's clipped channels (kernels/deformation.warp_targets), read if skip_clipped
-    skip_clipped: int,  # 1: pixels with a clipped channel are left out of the fit
+    clipped: wp.array(dtype=wp.uint8),  # [P] the target's clipped channels (kernels/deformation.warp_targets), read if split_clipped
+    split_clipped: int,  # 1: the pixels with a clipped channel are summed into clipped_moments too
     moments: wp.array(dtype=float),  # [V*23] out, accumulated: zero it first
+    clipped_moments: wp.array(dtype=float),  # [V*23] out if split_clipped: the part of moments from clipped pixels
 ):
     """dim = V * threads_per_view; thread j of view v sums pixels j, j + T, ... of its view, then
-    adds its 23 partial sums with one atomic each (few atomics per address, as loss.view_sums)."""
+    adds its 23 partial sums with one atomic each (few atomics per address, as loss.view_sums).
+    The clipped pixels' part is summed apart so that the caller can take it out of a view's fit
+    where it weighs too much (ViewColourTransforms.refit): the moments of all pixels are the same
+    sums, in the same order, whether or not it is asked for."""
     tid = wp.tid()
     v = tid // threads_per_view
     j = tid - v * threads_per_view
@@ -88,13 +92,13 @@ def colour_moments(
     xx = wp.mat44(0.0)
     xy = mat43()
     ii = float(0.0)
+    cxx = wp.mat44(0.0)
+    cxy = mat43()
+    cii = float(0.0)
     k = j
     while k < pixels_per_view:
         p = base + k
         w = weight[p]
-        if skip_clipped != 0:
-            if clipped[p] != wp.uint8(0):
-                w = 0.0
         if w > 0.0:
             if use_uncertainty != 0:
                 w = w * wp.exp(-log_variance[p])
@@ -106,14 +110,25 @@ def colour_moments(
             xx += wp.outer(x, x) * w
             xy += wp.outer(x, wp.vec3(i[0], i[1], i[2])) * w
             ii += (i[0] * i[0] + i[1] * i[1] + i[2] * i[2]) * w
+            if split_clipped != 0:
+                if clipped[p] != wp.uint8(0):
+                    cxx += wp.outer(x, x) * w
+                    cxy += wp.outer(x, wp.vec3(i[0], i[1], i[2])) * w
+                    cii += (i[0] * i[0] + i[1] * i[1] + i[2] * i[2]) * w
         k += threads_per_view
     o = v * 23
     n = int(0)
     for r in range(4):
         for c in range(r, 4):
             wp.atomic_add(moments, o + n, xx[r, c])
+            if split_clipped != 0:
+                wp.atomic_add(clipped_moments, o + n, cxx[r, c])
             n += 1
     for r in range(4):
         for c in range(3):
             wp.atomic_add(moments, o + 10 + r * 3 + c, xy[r, c])
+            if split_clipped != 0:
+                wp.atomic_add(clipped_moments, o + 10 + r * 3 + c, cxy[r, c])
     wp.atomic_add(moments, o + 22, ii)
+    if split_clipped != 0:
+        wp.atomic_add(clipped_moments, o + 22, cii)

@@ -170,18 +170,22 @@ def test_colour_kernels_match_reference(device, rng):
     s = rng.normal(-2, 0.5, P).astype(np.float32)
     s_ref = rng.normal(-2, 0.3, V).astype(np.float32)  # c_v^2 about the median squared residual
     clipped = np.where(rng.random(P) < 0.3, rng.integers(1, 64, P), 0).astype(np.uint8)
-    for use, skip in ((0, 0), (1, 0), (1, 1)):
+    for use, split in ((0, 0), (1, 0), (1, 1)):
         moments = wp.zeros(V * CK.MOMENTS, dtype=float, device=device)
+        part = wp.zeros(V * CK.MOMENTS, dtype=float, device=device)
         wp.launch(CK.colour_moments, dim=V * 3, device=device,
                   inputs=[wp.array(target, dtype=wp.vec3, device=device), wp.array(image, dtype=wp.vec4, device=device),
                           wp.array(weight, dtype=float, device=device), wp.array(s, dtype=float, device=device),
                           wp.array(s_ref, dtype=float, device=device), use, H * W, 3,
-                          wp.array(clipped, dtype=wp.uint8, device=device), skip],
-                  outputs=[moments])
-        expect = RC.colour_moments(target, image, weight, s, s_ref, use, V, clipped if skip else None)
-        np.testing.assert_allclose(moments.numpy().reshape(V, -1), expect, rtol=2e-4)
-        if skip:  # the clipped pixels were left out, and they counted
-            assert not np.allclose(expect, RC.colour_moments(target, image, weight, s, s_ref, use, V), rtol=1e-2)
+                          wp.array(clipped, dtype=wp.uint8, device=device), split],
+                  outputs=[moments, part])
+        expect = RC.colour_moments(target, image, weight, s, s_ref, use, V)
+        np.testing.assert_allclose(moments.numpy().reshape(V, -1), expect, rtol=2e-4)  # all pixels, split or not
+        if split:  # the clipped pixels' part, summed apart
+            np.testing.assert_allclose(part.numpy().reshape(V, -1),
+                                       RC.colour_moments(target, image, weight, s, s_ref, use, V, clipped != 0), rtol=2e-4)
+        else:
+            assert not part.numpy().any()
 
 
 def test_colour_fit_corrects_the_odd_view_and_keeps_the_majority():
@@ -301,13 +305,16 @@ def test_each_refit_fits_the_whole_map_again(device, rng):
 
 def test_a_refit_that_skips_clipped_pixels_undoes_a_clipping_cast(device, rng):
     """A view of saturated colours cast by a hue rotation and clipped at 0 (as 8-bit generated
-    views are): with its clipped pixels in the fit (the default) the refit's map is pulled off
-    the cast's inverse; with them left out (colour_skip_clipped) it lands on it."""
+    views are): with its clipped pixels in the fit the refit's map is pulled off the cast's
+    inverse; the default share gate (colour_clipped_share) leaves them out and the map lands on
+    it, while the uncast views, whose few black pixels stay under the gate, keep all theirs."""
+    from warptex.config import OptimizeConfig
     from warptex.reference.colour import clipped_flags
 
     views, pixels = 3, 600
     render = np.stack([rng.uniform(0.3, 0.6, (views, pixels)), rng.uniform(0.02, 0.2, (views, pixels)),
                        rng.uniform(0.0, 0.1, (views, pixels))], -1)  # reds and browns, like the vase
+    render[0, :3, 2] = 0.0  # 0.5% of an uncast view black in blue: the asset's own texels
     cast = hue_rotation(np.deg2rad(30.0))
     target = render.copy()
     target[1] = np.clip(target[1] @ cast.T, 0.0, None)
@@ -316,15 +323,17 @@ def test_a_refit_that_skips_clipped_pixels_undoes_a_clipping_cast(device, rng):
     image = wp.array(np.concatenate([render, np.ones((views, pixels, 1))], -1).reshape(-1, 4).astype(np.float32),
                      dtype=wp.vec4, device=device)
     warped = wp.array(target.reshape(-1, 3).astype(np.float32), dtype=wp.vec3, device=device)
+    flags = wp.array(bits, dtype=wp.uint8, device=device)
     ones = wp.array(np.ones(views * pixels, np.float32), dtype=float, device=device)
     zeros = wp.zeros(views * pixels, dtype=float, device=device)
-    errors = {}
-    for skip in (False, True):
+    errors, skipped, default = {}, {}, OptimizeConfig().colour_clipped_share
+    for share in (None, default, 0.0):
         maps = ViewColourTransforms(views, pixels, device, min_hue_gain=0.05)
-        maps.refit(warped, image, ones, zeros, np.full(views, 50.0), False,
-                   clipped=wp.array(bits, dtype=wp.uint8, device=device) if skip else None)
-        errors[skip] = np.abs(maps.numpy()[1][:, :3] - np.linalg.inv(cast)).max()
-    assert errors[True] < 0.02 and errors[False] > 0.1, errors
+        maps.refit(warped, image, ones, zeros, np.full(views, 50.0), False, clipped=flags, clipped_share=share)
+        errors[share] = np.abs(maps.numpy()[1][:, :3] - np.linalg.inv(cast)).max()
+        skipped[share] = maps.skipped.tolist()
+    assert errors[default] < 0.02 and errors[0.0] < 0.02 and errors[None] > 0.1, errors
+    assert skipped == {None: [False, False, False], default: [False, True, False], 0.0: [True, True, False]}
 
 
 def test_linear_colour_maps_keep_a_misaligned_views_contrast(rng):

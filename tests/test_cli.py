@@ -367,6 +367,24 @@ def test_usage_errors_exit_2(tmp_path, capsys):
     assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"),
                  "--step-agreement-until", "0"]) == 2
     assert "--step-agreement-until" in capsys.readouterr().err
+    assert main(["optimize", "default", "--cameras", "x.json", "--out", str(tmp_path / "o"),
+                 "--colour-clipped-share", "1.5"]) == 2
+    assert "--colour-clipped-share" in capsys.readouterr().err
+
+
+def test_colour_clipped_share_options_parse():
+    """--colour-clipped-share takes a share or none; --colour-skip-clipped (session 39) is share 0;
+    neither given leaves the config's default (None here)."""
+    from warptex.cli import build_parser
+
+    def share(*extra):
+        return build_parser().parse_args(["optimize", "default", "--cameras", "x.json", "--out", "o", *extra]
+                                         ).colour_clipped_share
+
+    assert share() is None
+    assert share("--colour-clipped-share", "0.2") == 0.2
+    assert share("--colour-clipped-share", "none") == "none"
+    assert share("--colour-skip-clipped") == 0.0
 
 
 # ----------------------------------------------------------------------------------------------
@@ -476,7 +494,8 @@ def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
     assert main(optimize_argv(dataset / "transforms.json", tmp_path / "out", "--inlier-quantile", "0.25",
                               "--reframe", "similarity", "--inlier-ceiling", "0.004", "--gradient-blur", "2.5",
                               "--step-agreement", "1.5", "--step-agreement-until", "1", "--colour-init", "identity",
-                              "--untrusted-fill", "0.3", "--lr-decay", "1", "--colour-skip-clipped", steps=1)) == 0
+                              "--untrusted-fill", "0.3", "--lr-decay", "1", "--colour-clipped-share", "none",
+                              steps=1)) == 0
     assert seen["config"].inlier_quantile == 0.25 and seen["config"].colour_robust_quantile == 0.25
     assert seen["config"].reframe_silhouettes == "similarity"
     assert seen["config"].inlier_ceiling == 0.004
@@ -486,4 +505,4 @@ def test_inlier_quantile_sets_both_robust_fits(dataset, tmp_path, monkeypatch):
     assert seen["config"].colour_init == "identity"  # the default is overlap
     assert seen["config"].untrusted_fill == 0.3  # the default is 0.25
     assert seen["config"].lr_decay == 1.0  # a constant rate; the default is 0.02
-    assert seen["config"].colour_skip_clipped  # off by default
+    assert seen["config"].colour_clipped_share is None  # never skip; the default is 0.01

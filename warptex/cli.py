@@ -81,6 +81,16 @@ def _nonnegative_float(text: str) -> float:
     return value
 
 
+def _share_or_none(text: str) -> float | str:
+    """A share in [0, 1], or "none" (kept as the string, so that it is told from "not given")."""
+    if text.strip().lower() == "none":
+        return "none"
+    value = _number(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1, or none, got {text}")
+    return value
+
+
 def _add_environment(p):
     p.add_argument("--env", default=None, metavar="FILE|studio|none",
                    help="image-based lighting: an equirectangular .exr / .hdr, the bundled studio, or none "
@@ -202,12 +212,14 @@ def _add_optimize(sub):
                         "exposure or colour cast do not pull the texture before the maps are first fitted; the refits "
                         "are then held near that start for the first quarter of the run, while the texture is still "
                         "far off; or identity (the default until session 23) (docs/results/quality.md, Per-view colour casts)")
-    p.add_argument("--colour-skip-clipped", action="store_const", const=True, default=None,
-                   help="leave target pixels with a clipped channel (at 0, or at 1 in targets within [0, 1]) out "
-                        "of the colour maps' refits. Opt-in: for views with strong colour casts on saturated "
-                        "colours, and for runs longer than the default 400 steps. With the vase's hue casts (12 "
-                        "views of 128^2, 800 steps) it ended 3.9 dB higher; at 400 steps 0.16 dB lower "
-                        "(docs/results/quality.md, Sessions 38-39)")
+    p.add_argument("--colour-clipped-share", type=_share_or_none, default=None, metavar="SHARE|none",
+                   help="leave a view's target pixels with a clipped channel (at 0, or at 1 in targets within "
+                        "[0, 1]) out of its colour map's refits where they carry more than this share of the fit's "
+                        "weight (default 0.01: views that a colour cast clipped, not the asset's own black "
+                        "texels); 0: in every view; none: never, as before session 40 (docs/results/quality.md, "
+                        "Session 40)")
+    p.add_argument("--colour-skip-clipped", dest="colour_clipped_share", action="store_const", const=0.0,
+                   help="the same as --colour-clipped-share 0 (session 39's opt-in)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),
                    help="before the fit, move each view whose target silhouette (alpha) is the rendered one "
                         "shifted (shift), or also zoomed and turned about the principal point where its outline "

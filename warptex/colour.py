@@ -246,24 +246,41 @@ class ViewColourTransforms:
         self.transforms = wp.array(self.current.reshape(-1).astype(np.float32), dtype=float, device=device)
         self._moments = wp.zeros(views * kernels.MOMENTS, dtype=float, device=device)
         self._scale = wp.zeros(views, dtype=float, device=device)  # log c_v^2 of the robust weights
-        self._no_clip = wp.zeros(1, dtype=wp.uint8, device=device)  # the kernel's unread flags without skip
+        self._no_clip = wp.zeros(1, dtype=wp.uint8, device=device)  # the kernel's unread inputs without a split
+        self._clipped_moments = None  # [V*23], allocated by the first refit that splits the clipped pixels off
+        self.skipped = np.zeros(views, bool)  # the views whose last refit left their clipped pixels out
 
     def refit(self, warped: wp.array, image: wp.array, weight: wp.array, log_variance: wp.array,
               log_scale: np.ndarray, use_uncertainty: bool, prior: float = 0.0,
-              clipped: wp.array | None = None) -> None:
+              clipped: wp.array | None = None, clipped_share: float | None = None) -> None:
         """Fit each view's whole map onto `image` again: the moments of the currently transformed
         targets, carried back through the current maps, then the gauge; `prior` pulls the maps
-        toward where they started (OptimizeConfig.colour_prior). `clipped` (the warped target's
-        flags, DeformationGrids.clipped): pixels with a clipped channel are left out of the fit
-        (OptimizeConfig.colour_skip_clipped)."""
+        toward where they started (OptimizeConfig.colour_prior). With `clipped` (the warped
+        target's flags, DeformationGrids.clipped) and `clipped_share`, a view whose pixels with a
+        clipped channel carry more than that share of its fit's weight is fitted without them
+        (OptimizeConfig.colour_clipped_share); `self.skipped` tells which views were."""
+        split = clipped is not None and clipped_share is not None
         self._moments.zero_()
+        if split:
+            if self._clipped_moments is None:
+                self._clipped_moments = wp.zeros(self.V * kernels.MOMENTS, dtype=float, device=self.device)
+            self._clipped_moments.zero_()
         self._scale.assign(np.asarray(log_scale, np.float32))
         threads = threads_per_view(self.pixels_per_view)
         wp.launch(kernels.colour_moments, dim=self.V * threads, device=self.device,
                   inputs=[warped, image, weight, log_variance, self._scale, int(bool(use_uncertainty)),
-                          self.pixels_per_view, threads, self._no_clip if clipped is None else clipped,
-                          int(clipped is not None)], outputs=[self._moments])
+                          self.pixels_per_view, threads, clipped if split else self._no_clip, int(split)],
+                  outputs=[self._moments, self._clipped_moments if split else self._moments])
         moments = self._moments.numpy().reshape(self.V, kernels.MOMENTS).astype(np.float64)
+        self.skipped[:] = False
+        if split:
+            # Slot 9 is X's (1, 1) entry, the sum of the weights. A clipped channel only bounds the
+            # true value; taken at face value it pulls the map off the cast's inverse. The share
+            # gate keeps the views whose few clipped pixels are the asset's own dark texels (under
+            # 0.11% in every uncast view of the five bench assets) fitted on all their pixels.
+            part = self._clipped_moments.numpy().reshape(self.V, kernels.MOMENTS).astype(np.float64)
+            self.skipped[:] = part[:, 9] > float(clipped_share) * np.maximum(moments[:, 9], 1e-30)
+            moments = np.where(self.skipped[:, None], moments - part, moments)
         fitted = select_transforms(untransform_moments(moments, self.current), self.shrinkage,
                                    self.cross_shrinkage, self.offset, self.min_cross_gain, prior, self.centre,
                                    self.min_hue_gain)

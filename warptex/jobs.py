@@ -328,8 +328,10 @@ def optimize_job(args) -> int:
                                       texture_step_agreement=getattr(args, "step_agreement", None),
                                       texture_step_agreement_until=getattr(args, "step_agreement_until", None),
                                       colour_init=getattr(args, "colour_init", None),
-                                      colour_skip_clipped=getattr(args, "colour_skip_clipped", None)).items()
+                                      colour_clipped_share=getattr(args, "colour_clipped_share", None)).items()
                  if v is not None}
+    if overrides.get("colour_clipped_share") == "none":
+        overrides["colour_clipped_share"] = None  # never skip (None above means "not given")
     if getattr(args, "inlier_quantile", None) is not None:
         overrides.update(inlier_quantiles(args.inlier_quantile))
     maps = _parse_maps(args.maps)

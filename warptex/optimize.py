@@ -498,7 +498,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
                                                        config.inlier_ceiling)
                         batch.grids.colour.refit(warped_now, batch.image, weight_now, batch.s, scale,
                                                  config.use_uncertainty, _colour_prior(config, step),
-                                                 batch.grids.clipped if config.colour_skip_clipped else None)
+                                                 batch.grids.clipped, config.colour_clipped_share)
                         batch.grids.mark_dirty()
                 image, batch.image = batch.image, None  # the step's baseline, dropped after it
                 step_loss = _step(step, phase, config, names, params, image, render, timed, batch.estimator,

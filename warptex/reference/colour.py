@@ -4,13 +4,13 @@ from __future__ import annotations
 import numpy as np
 
 
-def colour_moments(target, image, weight, log_variance, log_scale, use_uncertainty, views, clipped=None):
+def colour_moments(target, image, weight, log_variance, log_scale, use_uncertainty, views, only=None):
     """[V, 23] float64: X's upper triangle (10), Y (12), then sum w ||i||^2, as the kernel's layout; pixel weights
     w / (1 + ||t - i||^2 / c_v^2) with log c_v^2 = log_scale[v], and / sigma^2 with the uncertainty;
-    clipped: [P] flags (clipped_flags) whose nonzero pixels are left out (the kernel's skip_clipped)."""
+    only: [P] bools, the pixels summed (the kernel's clipped_moments: the clipped ones); None: all."""
     w = np.asarray(weight, np.float64)
-    if clipped is not None:
-        w = np.where(np.asarray(clipped) != 0, 0.0, w)
+    if only is not None:
+        w = np.where(np.asarray(only, bool), w, 0.0)
     if use_uncertainty:
         w = w * np.exp(-np.asarray(log_variance, np.float64))
     r2 = ((np.asarray(image, np.float64)[:, :3] - np.asarray(target, np.float64)) ** 2).sum(1)
