@@ -15,6 +15,8 @@ import warp as wp
 wp.set_module_options({"enable_backward": False})
 
 MOMENTS = 23
+CLIPPED_MOMENTS = 25
+"""colour_moments' clipped part: the 23 moments of the clipped pixels, then their pixel weights and all pixels'."""
 TRANSFORM = 12
 mat43 = wp.types.matrix(shape=(4, 3), dtype=float)
 CLIP_LOW = wp.constant(1e-4)
@@ -77,7 +79,7 @@ def colour_moments(
     clipped: wp.array(dtype=wp.uint8),  # [P] the target's clipped channels (kernels/deformation.warp_targets), read if split_clipped
     split_clipped: int,  # 1: the pixels with a clipped channel are summed into clipped_moments too
     moments: wp.array(dtype=float),  # [V*23] out, accumulated: zero it first
-    clipped_moments: wp.array(dtype=float),  # [V*23] out if split_clipped: the part of moments from clipped pixels
+    clipped_moments: wp.array(dtype=float),  # [V*25] out if split_clipped: the part of moments from clipped pixels, then the pixel weights (mask * coverage) of the clipped pixels and of all
 ):
     """dim = V * threads_per_view; thread j of view v sums pixels j, j + T, ... of its view, then
     adds its 23 partial sums with one atomic each (few atomics per address, as loss.view_sums).
@@ -95,11 +97,17 @@ def colour_moments(
     cxx = wp.mat44(0.0)
     cxy = mat43()
     cii = float(0.0)
+    cw = float(0.0)  # pixel weights before the uncertainty and the Cauchy factor: how much of the view is clipped
+    aw = float(0.0)
     k = j
     while k < pixels_per_view:
         p = base + k
         w = weight[p]
         if w > 0.0:
+            if split_clipped != 0:
+                aw += w
+                if clipped[p] != wp.uint8(0):
+                    cw += w
             if use_uncertainty != 0:
                 w = w * wp.exp(-log_variance[p])
             t = target[p]
@@ -122,13 +130,16 @@ def colour_moments(
         for c in range(r, 4):
             wp.atomic_add(moments, o + n, xx[r, c])
             if split_clipped != 0:
-                wp.atomic_add(clipped_moments, o + n, cxx[r, c])
+                wp.atomic_add(clipped_moments, v * 25 + n, cxx[r, c])
             n += 1
     for r in range(4):
         for c in range(3):
             wp.atomic_add(moments, o + 10 + r * 3 + c, xy[r, c])
             if split_clipped != 0:
-                wp.atomic_add(clipped_moments, o + 10 + r * 3 + c, cxy[r, c])
+                wp.atomic_add(clipped_moments, v * 25 + 10 + r * 3 + c, cxy[r, c])
     wp.atomic_add(moments, o + 22, ii)
     if split_clipped != 0:
-        wp.atomic_add(clipped_moments, o + 22, cii)
+        oc = v * 25
+        wp.atomic_add(clipped_moments, oc + 22, cii)
+        wp.atomic_add(clipped_moments, oc + 23, cw)
+        wp.atomic_add(clipped_moments, oc + 24, aw)

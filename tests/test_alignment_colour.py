@@ -172,7 +172,7 @@ def test_colour_kernels_match_reference(device, rng):
     clipped = np.where(rng.random(P) < 0.3, rng.integers(1, 64, P), 0).astype(np.uint8)
     for use, split in ((0, 0), (1, 0), (1, 1)):
         moments = wp.zeros(V * CK.MOMENTS, dtype=float, device=device)
-        part = wp.zeros(V * CK.MOMENTS, dtype=float, device=device)
+        part = wp.zeros(V * CK.CLIPPED_MOMENTS, dtype=float, device=device)
         wp.launch(CK.colour_moments, dim=V * 3, device=device,
                   inputs=[wp.array(target, dtype=wp.vec3, device=device), wp.array(image, dtype=wp.vec4, device=device),
                           wp.array(weight, dtype=float, device=device), wp.array(s, dtype=float, device=device),
@@ -181,9 +181,9 @@ def test_colour_kernels_match_reference(device, rng):
                   outputs=[moments, part])
         expect = RC.colour_moments(target, image, weight, s, s_ref, use, V)
         np.testing.assert_allclose(moments.numpy().reshape(V, -1), expect, rtol=2e-4)  # all pixels, split or not
-        if split:  # the clipped pixels' part, summed apart
+        if split:  # the clipped pixels' part, summed apart, and the pixel weights the gate reads
             np.testing.assert_allclose(part.numpy().reshape(V, -1),
-                                       RC.colour_moments(target, image, weight, s, s_ref, use, V, clipped != 0), rtol=2e-4)
+                                       RC.clipped_moments(target, image, weight, s, s_ref, use, V, clipped), rtol=2e-4)
         else:
             assert not part.numpy().any()
 

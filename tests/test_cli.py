@@ -206,6 +206,8 @@ def test_optimize_writes_every_output(dataset, tmp_path, capsys):
         assert npz["camera_shifts"].shape == (VIEWS, 2)
         assert npz["camera_zooms"].shape == (VIEWS,) and npz["camera_rolls"].shape == (VIEWS,)
         assert npz["matte_erosions"].shape == (VIEWS,)
+        assert npz["colour_maps"].shape == (VIEWS, 3, 4)
+        assert npz["colour_clipped_views"].shape == (VIEWS,) and npz["colour_clipped_views"].dtype == bool
     assert optimized.dtype == np.float32 and optimized.shape == (256, 256, 3)
     assert not np.array_equal(optimized, default_scene().materials[0].base_color)
     report = (out / "report.html").read_text()

@@ -290,3 +290,12 @@ def test_clipped_channels_do_not_pull_the_texture(monkeypatch):
     censored, two_sided = psnr(cast, inverse, True), psnr(cast, inverse, False)
     assert censored > uncast - 1.0, (censored, uncast)
     assert two_sided < censored - 5.0, (two_sided, censored)
+    # With refits (from half-way), they leave out the clipped pixels of the cast views alone
+    # (OptimizeConfig.colour_clipped_share), and of no view of the uncast targets.
+    views = []
+    for targets in (clean, cast):
+        monkeypatch.setattr(optimize_module, "overlap_maps", lambda *a, **k: identity.copy())
+        config = preset("multiphase", steps=20, maps=("base_color",), colour_start=0.5, texture_lr=3e-2)
+        views.append(optimize(renderer, case.train, targets, case.masks, config,
+                              textures=case.start_textures).colour_clipped_views)
+    assert not views[0].any() and (views[1] == (np.arange(12) % 3 == 1)).all(), views

@@ -113,6 +113,8 @@ def fit(case, method: str, targets=None, masks=None, start=None, displacement=No
         row["tint"] = texture_tint(case, result.textures)
     if result.colour_transforms is not None:
         row["colour_map_deviation"] = float(np.abs(result.colour_transforms - np.eye(3, 4)).max())
+    if result.colour_clipped_views is not None:
+        row["colour_clipped_views"] = int(result.colour_clipped_views.sum())
     if result.matte_erosions is not None and config.use_deformation:
         row["matte_erosion"] = float(np.median(result.matte_erosions))
     return row
@@ -332,7 +334,8 @@ def suite_colour(case, draws: int = 1, **_):
             config = preset(method, maps=("base_color",), **{**case.corruption["overrides"], **extra})
             result = optimize(case.renderer, case.train, tgt, case.masks, config, textures=case.start_textures)
             row = {"asset": case.corruption["asset"], "method": f"{label}, {kind}", **_metrics(case, result.textures),
-                   "tint": texture_tint(case, result.textures), "kind": kind}
+                   "tint": texture_tint(case, result.textures), "kind": kind,
+                   "colour_clipped_views": int(result.colour_clipped_views.sum())}
             rows.append(row)
     # The same casts on realistic targets (the standard corruption: elastic warp and boxes), where
     # the unshifted run is not at the clean targets' 80-100 dB and a 0.5 dB budget can be read.

@@ -244,11 +244,15 @@ class ViewColourTransforms:
         self.current = np.repeat(_IDENTITY[None], views, 0)
         self.centre = self.current.copy()  # where the maps started: what `prior` pulls toward
         self.transforms = wp.array(self.current.reshape(-1).astype(np.float32), dtype=float, device=device)
-        self._moments = wp.zeros(views * kernels.MOMENTS, dtype=float, device=device)
+        # One buffer for the moments and the clipped pixels' part, so that a refit reads both
+        # back with one copy (one sync) when it splits them.
+        self._sums = wp.zeros(views * (kernels.MOMENTS + kernels.CLIPPED_MOMENTS), dtype=float, device=device)
+        self._moments = self._sums[:views * kernels.MOMENTS]
+        self._clipped_moments = self._sums[views * kernels.MOMENTS:]
         self._scale = wp.zeros(views, dtype=float, device=device)  # log c_v^2 of the robust weights
         self._no_clip = wp.zeros(1, dtype=wp.uint8, device=device)  # the kernel's unread inputs without a split
-        self._clipped_moments = None  # [V*23], allocated by the first refit that splits the clipped pixels off
         self.skipped = np.zeros(views, bool)  # the views whose last refit left their clipped pixels out
+        self.clipped_share = np.zeros(views)  # per view, the share of the last split refit's pixels with a clipped channel
 
     def refit(self, warped: wp.array, image: wp.array, weight: wp.array, log_variance: wp.array,
               log_scale: np.ndarray, use_uncertainty: bool, prior: float = 0.0,
@@ -260,26 +264,26 @@ class ViewColourTransforms:
         clipped channel carry more than that share of its fit's weight is fitted without them
         (OptimizeConfig.colour_clipped_share); `self.skipped` tells which views were."""
         split = clipped is not None and clipped_share is not None
-        self._moments.zero_()
-        if split:
-            if self._clipped_moments is None:
-                self._clipped_moments = wp.zeros(self.V * kernels.MOMENTS, dtype=float, device=self.device)
-            self._clipped_moments.zero_()
+        (self._sums if split else self._moments).zero_()
         self._scale.assign(np.asarray(log_scale, np.float32))
         threads = threads_per_view(self.pixels_per_view)
         wp.launch(kernels.colour_moments, dim=self.V * threads, device=self.device,
                   inputs=[warped, image, weight, log_variance, self._scale, int(bool(use_uncertainty)),
                           self.pixels_per_view, threads, clipped if split else self._no_clip, int(split)],
                   outputs=[self._moments, self._clipped_moments if split else self._moments])
-        moments = self._moments.numpy().reshape(self.V, kernels.MOMENTS).astype(np.float64)
+        sums = (self._sums if split else self._moments).numpy().astype(np.float64)
+        moments = sums[:self.V * kernels.MOMENTS].reshape(self.V, kernels.MOMENTS)
         self.skipped[:] = False
         if split:
-            # Slot 9 is X's (1, 1) entry, the sum of the weights. A clipped channel only bounds the
-            # true value; taken at face value it pulls the map off the cast's inverse. The share
-            # gate keeps the views whose few clipped pixels are the asset's own dark texels (under
-            # 0.11% in every uncast view of the five bench assets) fitted on all their pixels.
-            part = self._clipped_moments.numpy().reshape(self.V, kernels.MOMENTS).astype(np.float64)
-            self.skipped[:] = part[:, 9] > float(clipped_share) * np.maximum(moments[:, 9], 1e-30)
+            # A clipped channel only bounds the true value; taken at face value it pulls the map
+            # off the cast's inverse. The gate reads the share of the view's pixels (by mask and
+            # coverage, not by the fit's robust weights, which move with the fit and weighed the
+            # clipped pixels of a hue cast 2-10x less than the rest in a test): the views whose few clipped pixels are the asset's own
+            # black texels (at most 0.75% of any uncast view of the five bench assets) keep all.
+            part = sums[self.V * kernels.MOMENTS:].reshape(self.V, kernels.CLIPPED_MOMENTS)
+            self.clipped_share = part[:, 23] / np.maximum(part[:, 24], 1e-30)
+            self.skipped[:] = self.clipped_share > float(clipped_share)
+            part = part[:, :kernels.MOMENTS]
             moments = np.where(self.skipped[:, None], moments - part, moments)
         fitted = select_transforms(untransform_moments(moments, self.current), self.shrinkage,
                                    self.cross_shrinkage, self.offset, self.min_cross_gain, prior, self.centre,

@@ -249,15 +249,16 @@ class OptimizeConfig:
     and 0.24 instead of 0.40 at 24 x 512^2; elsewhere within 0.02 dB."""
     colour_clipped_share: float | None = 0.01
     """Leave a view's pixels with a clipped channel out of its colour map's refits
-    (kernels/colour.colour_moments) when they carry more than this share of the fit's weight; 0:
-    in every view that has any; None: never (session 38's fit). A clipped channel only bounds the
-    true value: a fit that takes it at face value moves a cast view's map off the cast's inverse
-    (the vase's hue casts clip a channel of 22-74% of their views' pixels at 12 x 128^2, and
-    their maps ended up to 1.0 off at the largest entry) and, over a longer run, the other views' maps and the texture with it
-    (session 39: at 800 steps 4.80 dB of cost, 0.73 without the clipped pixels). The gate keeps
-    the fit of the views whose few clipped pixels are the asset's own black texels or background
-    at the outline: at most 0.1% of the pixels of any uncast view of the five bench assets
-    (session 40, docs/results/quality.md)."""
+    (kernels/colour.colour_moments) where they are more than this share of the view's pixels (by
+    mask and coverage); 0: in every view that has any; None: never (session 38's fit). A clipped
+    channel only bounds the true value: a fit that takes it at face value moves a cast view's
+    map off the cast's inverse (the vase's hue casts clip a channel of 22-74% of their views'
+    pixels at 12 x 128^2, and their maps ended up to 1.0 off at the largest entry) and, over a
+    longer run, the other views' maps and the texture with it (at 800 steps and 24 x 512^2 the
+    vase drifted to 29.0 dB with a tint, 39.3 with the gate). The gate keeps the fit of the views
+    whose few clipped pixels are the asset's own black texels: at most 0.75% of any view of the
+    five bench assets without a cast (Spot's eroded-matte targets; 0.19% under the standard
+    corruption). Session 40, docs/results/quality.md."""
     colour_start: float = 0.05
     """Fraction of `steps` after which the colour maps are fitted (the texture must carry the
     views' consensus first). With the inliers' ceiling every pixel of a cast view is an outlier

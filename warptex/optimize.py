@@ -55,6 +55,9 @@ class OptimizeResult:
     """Seconds spent per stage (render, loss, grid, scatter, adam), synchronized per stage."""
     colour_transforms: np.ndarray | None = None
     """[V,3,4] float32 per-view colour maps [A | c] of the targets (identity where off)."""
+    colour_clipped_views: np.ndarray | None = None
+    """[V] bool: the views whose last colour refit left their pixels with a clipped channel out
+    (OptimizeConfig.colour_clipped_share): views a colour cast clipped."""
     camera_shifts: np.ndarray | None = None
     """[V,2] float32 pixels (x right, y down) by which each target sat off its camera, as far as
     recentre_cameras moved it into the camera (Cameras.reframed's shift); `grids` include it."""
@@ -560,9 +563,11 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
             batch.move_cameras(engine, batch.caller_cameras, layouts, device, estimator=False)
     kept = [(batch.index, batch.s, batch.grids.offsets_flat, batch.grids.warp(batch.coverage)[0]) for batch in batches]
     colour = np.repeat(np.eye(3, 4, dtype=np.float32)[None], V, 0)
+    colour_clipped = np.zeros(V, bool)
     for batch in batches:
         if batch.grids.colour is not None:
             colour[batch.index] = batch.grids.colour.numpy()
+            colour_clipped[batch.index] = batch.grids.colour.skipped
 
     def device_state():
         arrays = {"uncertainty": np.zeros((V, H, W), np.float32), "grids": np.zeros((V, g, g, 2), np.float32),
@@ -581,6 +586,7 @@ def optimize(engine, cameras, targets, masks=None, config: OptimizeConfig | None
         interrupted=interrupted,
         timings=timings,
         colour_transforms=colour,
+        colour_clipped_views=colour_clipped,
         camera_shifts=camera_shifts,
         camera_zooms=camera_zooms,
         camera_rolls=camera_rolls,

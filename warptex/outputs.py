@@ -171,12 +171,16 @@ def write_outputs(out, scene, renderer, cameras, targets, result, before_texture
             zooms = result.camera_zooms if result.camera_zooms is not None else np.ones(V)
             rolls = result.camera_rolls if result.camera_rolls is not None else np.zeros(V)
             erosions = result.matte_erosions if result.matte_erosions is not None else np.zeros(V)
+            colour = result.colour_transforms if result.colour_transforms is not None else np.repeat(np.eye(3, 4)[None], V, 0)
+            clipped = result.colour_clipped_views if result.colour_clipped_views is not None else np.zeros(V, bool)
             np.savez_compressed(f, grids=np.asarray(result.grids, np.float32),
                                 uncertainty=np.asarray(result.uncertainty).astype(np.float16),
                                 camera_shifts=np.asarray(shifts, np.float32),
                                 camera_zooms=np.asarray(zooms, np.float32),
                                 camera_rolls=np.asarray(rolls, np.float32),
-                                matte_erosions=np.asarray(erosions, np.float32))
+                                matte_erosions=np.asarray(erosions, np.float32),
+                                colour_maps=np.asarray(colour, np.float32),
+                                colour_clipped_views=np.asarray(clipped, bool))
 
     atomic_write(out / "grids.npz", write_npz)
     write_json(out / "history.json", result.history)

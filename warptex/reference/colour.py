@@ -26,6 +26,17 @@ def colour_moments(target, image, weight, log_variance, log_scale, use_uncertain
     return np.concatenate([upper, xy.reshape(views, 12), ii], 1)
 
 
+def clipped_moments(target, image, weight, log_variance, log_scale, use_uncertainty, views, clipped):
+    """[V, 25] float64, the kernel's clipped_moments: colour_moments of the pixels with a clipped
+    channel, then the pixel weights (before the uncertainty and the Cauchy factor) of those and
+    of all pixels."""
+    only = np.asarray(clipped) != 0
+    w = np.asarray(weight, np.float64).reshape(views, -1)
+    weights = np.stack([(w * only.reshape(views, -1)).sum(1), w.sum(1)], 1)
+    return np.concatenate([colour_moments(target, image, weight, log_variance, log_scale, use_uncertainty, views, only),
+                           weights], 1)
+
+
 def apply_colour_transform(target, transforms, views):
     t = np.asarray(target, np.float64).reshape(views, -1, 3)
     m = np.asarray(transforms, np.float64).reshape(views, 3, 4)
