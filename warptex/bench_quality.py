@@ -113,11 +113,18 @@ def fit(case, method: str, targets=None, masks=None, start=None, displacement=No
         row["tint"] = texture_tint(case, result.textures)
     if result.colour_transforms is not None:
         row["colour_map_deviation"] = float(np.abs(result.colour_transforms - np.eye(3, 4)).max())
-    if result.colour_clipped_views is not None:
-        row["colour_clipped_views"] = int(result.colour_clipped_views.sum())
+    if _clipped_views(result) is not None:
+        row["colour_clipped_views"] = _clipped_views(result)
     if result.matte_erosions is not None and config.use_deformation:
         row["matte_erosion"] = float(np.median(result.matte_erosions))
     return row
+
+
+def _clipped_views(result) -> int | None:
+    """How many views the colour fits last fitted without their clipped pixels
+    (OptimizeResult.colour_clipped_views); None where the result does not say."""
+    views = getattr(result, "colour_clipped_views", None)
+    return None if views is None else int(np.sum(views))
 
 
 def _metrics(case, textures) -> dict:
@@ -335,7 +342,7 @@ def suite_colour(case, draws: int = 1, **_):
             result = optimize(case.renderer, case.train, tgt, case.masks, config, textures=case.start_textures)
             row = {"asset": case.corruption["asset"], "method": f"{label}, {kind}", **_metrics(case, result.textures),
                    "tint": texture_tint(case, result.textures), "kind": kind,
-                   "colour_clipped_views": int(result.colour_clipped_views.sum())}
+                   "colour_clipped_views": _clipped_views(result)}
             rows.append(row)
     # The same casts on realistic targets (the standard corruption: elastic warp and boxes), where
     # the unshifted run is not at the clean targets' 80-100 dB and a 0.5 dB budget can be read.
