@@ -261,8 +261,8 @@ class ViewColourTransforms:
         targets, carried back through the current maps, then the gauge; `prior` pulls the maps
         toward where they started (OptimizeConfig.colour_prior). With `clipped` (the warped
         target's flags, DeformationGrids.clipped) and `clipped_share`, a view whose pixels with a
-        clipped channel carry more than that share of its fit's weight is fitted without them
-        (OptimizeConfig.colour_clipped_share); `self.skipped` tells which views were."""
+        clipped channel are more than that share of its pixels (by mask and coverage) is fitted
+        without them (OptimizeConfig.colour_clipped_share); `self.skipped` tells which views were."""
         split = clipped is not None and clipped_share is not None
         (self._sums if split else self._moments).zero_()
         self._scale.assign(np.asarray(log_scale, np.float32))
@@ -277,9 +277,10 @@ class ViewColourTransforms:
         if split:
             # A clipped channel only bounds the true value; taken at face value it pulls the map
             # off the cast's inverse. The gate reads the share of the view's pixels (by mask and
-            # coverage, not by the fit's robust weights, which move with the fit and weighed the
-            # clipped pixels of a hue cast 2-10x less than the rest in a test): the views whose few clipped pixels are the asset's own
-            # black texels (at most 0.75% of any uncast view of the five bench assets) keep all.
+            # coverage), not of the fit's robust weights: those move with the fit, and weighed a
+            # hue cast's clipped pixels 2-10x less than the rest in a test. The views whose few
+            # clipped pixels are the asset's own black texels (at most 0.75% of any uncast view
+            # of the five bench assets) keep all their pixels.
             part = sums[self.V * kernels.MOMENTS:].reshape(self.V, kernels.CLIPPED_MOMENTS)
             self.clipped_share = part[:, 23] / np.maximum(part[:, 24], 1e-30)
             self.skipped[:] = self.clipped_share > float(clipped_share)
