@@ -178,6 +178,6 @@ def test_report_of_a_users_run_says_what_ran(round_trip):
     assert "Training views vs the targets: PSNR, object" in text
     run = text[text.index("<h2>Run</h2>"):text.index("<h2>Metrics</h2>")]
     assert "<dt>Command</dt><dd>" + shlex.join(["warptex", *argv]).replace('"', "&quot;").replace("'", "&#x27;") in run
-    for label in ("Asset", "Device", "Duration", "Texture size", "Engine"):
+    for label in ("Asset", "Device", "Duration", "Texture size", "Engine", "Colour maps"):
         assert f"<dt>{label}</dt>" in run, label
     assert "steps/s" in run and "base_color 32x32" in run and "supersample 1" in run

@@ -233,3 +233,23 @@ def test_report_renders_in_headless_chromium(tmp_path):
     checks = _selftest(exe, page)
     assert checks["loaded"] == f"{count - 36}/{count}" and "views/grid.png" in checks["broken"]
     assert checks["overflow"] != "none"
+
+
+def test_colour_maps_row_names_the_corrected_and_the_clipped_views():
+    """The report's "Colour maps" row counts the views whose map left the identity and names
+    those fitted without their clipped pixels; without colour maps there is no row."""
+    from types import SimpleNamespace
+
+    from warptex.config import preset
+    from warptex.report_views import _colour_maps_row
+
+    maps = np.repeat(np.eye(3, 4, dtype=np.float32)[None], 6, 0)
+    maps[1, 0, 0], maps[4, 2, 1] = 1.3, 0.01  # one correction, one too small to count
+    clipped = np.zeros(6, bool)
+    clipped[[1, 3]] = True
+    row = _colour_maps_row(SimpleNamespace(colour_transforms=maps, colour_clipped_views=clipped), preset("multiphase"))
+    assert row.startswith("1 of 6 views corrected by more than 0.02 (largest 0.30)"), row
+    assert row.endswith("views 1, 3"), row
+    assert "clipped" not in _colour_maps_row(SimpleNamespace(colour_transforms=maps, colour_clipped_views=None),
+                                             preset("multiphase"))
+    assert _colour_maps_row(SimpleNamespace(colour_transforms=maps), preset("plain")) is None

@@ -277,6 +277,28 @@ def _map_sizes(textures) -> str:
     return "; ".join(parts)
 
 
+COLOUR_CORRECTED = 0.02
+"""A view's colour map counts as a correction in the report when an entry of [A | c] is this far
+from the identity's."""
+
+
+def _colour_maps_row(result, config) -> str | None:
+    """The "Colour maps" row: how many views the per-view colour maps corrected, and which ones
+    the fits left their clipped pixels out of (OptimizeConfig.colour_clipped_share)."""
+    maps = getattr(result, "colour_transforms", None)
+    if not getattr(config, "colour_correction", False) or maps is None:
+        return None
+    off = np.abs(np.asarray(maps, np.float64) - np.eye(3, 4)).reshape(len(maps), -1).max(1)
+    text = (f"{int((off > COLOUR_CORRECTED).sum())} of {len(maps)} views corrected by more than "
+            f"{COLOUR_CORRECTED:g} (largest {off.max():.2f})")
+    clipped = getattr(result, "colour_clipped_views", None)
+    if clipped is not None and np.any(clipped):
+        views = [str(v) for v in np.flatnonzero(clipped)]
+        text += "; fitted without their clipped pixels (a colour cast clipped them): view" + (
+            "s " if len(views) > 1 else " ") + ", ".join(views[:16]) + (" ..." if len(views) > 16 else "")
+    return text
+
+
 def run_summary(scene, renderer, cameras, runs, command=None, asset=None) -> list[tuple[str, str]]:
     """(label, value) rows of the report's "Run" section: what ran, on what, how long."""
     first = runs[-1]  # the run whose maps are written
@@ -295,6 +317,9 @@ def run_summary(scene, renderer, cameras, runs, command=None, asset=None) -> lis
                               f"{config.uncertainty_lr:g}" + (f" (decaying to {decay:g}x)" if decay != 1.0 else "")))
         rows.append(("Maps optimized", ", ".join(config.maps)))
         rows.append(("Grid", f"{config.grid_size} x {config.grid_size} nodes per view"))
+        colour = _colour_maps_row(first.result, config)
+        if colour:
+            rows.append(("Colour maps", colour))
     rows.append(("Texture size", _map_sizes(first.textures)))
     rows.append(("Views", f"{len(cameras)} of {cameras.width} x {cameras.height}"))
     tonemap = {0: "none", 1: "ACES"}.get(getattr(renderer, "tonemap", 0), str(getattr(renderer, "tonemap", "")))
