@@ -104,10 +104,12 @@ def colour_moments(
         p = base + k
         w = weight[p]
         if w > 0.0:
+            split = int(0)  # 1: this pixel is summed into clipped_moments too
             if split_clipped != 0:
                 aw += w
                 if clipped[p] != wp.uint8(0):
                     cw += w
+                    split = 1
             if use_uncertainty != 0:
                 w = w * wp.exp(-log_variance[p])
             t = target[p]
@@ -118,11 +120,10 @@ def colour_moments(
             xx += wp.outer(x, x) * w
             xy += wp.outer(x, wp.vec3(i[0], i[1], i[2])) * w
             ii += (i[0] * i[0] + i[1] * i[1] + i[2] * i[2]) * w
-            if split_clipped != 0:
-                if clipped[p] != wp.uint8(0):
-                    cxx += wp.outer(x, x) * w
-                    cxy += wp.outer(x, wp.vec3(i[0], i[1], i[2])) * w
-                    cii += (i[0] * i[0] + i[1] * i[1] + i[2] * i[2]) * w
+            if split != 0:
+                cxx += wp.outer(x, x) * w
+                cxy += wp.outer(x, wp.vec3(i[0], i[1], i[2])) * w
+                cii += (i[0] * i[0] + i[1] * i[1] + i[2] * i[2]) * w
         k += threads_per_view
     o = v * 23
     n = int(0)

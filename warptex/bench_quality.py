@@ -113,8 +113,9 @@ def fit(case, method: str, targets=None, masks=None, start=None, displacement=No
         row["tint"] = texture_tint(case, result.textures)
     if result.colour_transforms is not None:
         row["colour_map_deviation"] = float(np.abs(result.colour_transforms - np.eye(3, 4)).max())
-    if _clipped_views(result) is not None:
-        row["colour_clipped_views"] = _clipped_views(result)
+    clipped = _clipped_views(result)
+    if clipped is not None:
+        row["colour_clipped_views"] = clipped
     if result.matte_erosions is not None and config.use_deformation:
         row["matte_erosion"] = float(np.median(result.matte_erosions))
     return row

@@ -214,10 +214,11 @@ def _add_optimize(sub):
                         "far off; or identity (the default until session 23) (docs/results/quality.md, Per-view colour casts)")
     p.add_argument("--colour-clipped-share", type=_share_or_none, default=None, metavar="SHARE|none",
                    help="leave a view's target pixels with a clipped channel (at 0, or at 1 in targets within "
-                        "[0, 1]) out of its colour map's refits where they carry more than this share of the fit's "
-                        "weight (default 0.01: views that a colour cast clipped, not the asset's own black "
-                        "texels); 0: in every view; none: never, as before session 40 (docs/results/quality.md, "
-                        "Session 40)")
+                        "[0, 1]) out of its colour map's refits where they are more than this share of the view's "
+                        "pixels (default 0.01: views that a colour cast clipped, not the asset's own black "
+                        "texels); 0: in every view; none: never, as before session 40. The vase's hue casts at 24 "
+                        "x 512^2 cost 1.42 dB instead of 1.71 and no longer drift over 800 steps; its mixed casts "
+                        "lose 0.27 dB (docs/results/quality.md, Session 40)")
     p.add_argument("--colour-skip-clipped", dest="colour_clipped_share", action="store_const", const=0.0,
                    help="the same as --colour-clipped-share 0 (session 39's opt-in)")
     p.add_argument("--reframe", default=None, choices=("shift", "similarity", "off"),

@@ -252,7 +252,6 @@ class ViewColourTransforms:
         self._scale = wp.zeros(views, dtype=float, device=device)  # log c_v^2 of the robust weights
         self._no_clip = wp.zeros(1, dtype=wp.uint8, device=device)  # the kernel's unread inputs without a split
         self.skipped = np.zeros(views, bool)  # the views whose last refit left their clipped pixels out
-        self.clipped_share = np.zeros(views)  # per view, the share of the last split refit's pixels with a clipped channel
 
     def refit(self, warped: wp.array, image: wp.array, weight: wp.array, log_variance: wp.array,
               log_scale: np.ndarray, use_uncertainty: bool, prior: float = 0.0,
@@ -282,8 +281,7 @@ class ViewColourTransforms:
             # clipped pixels are the asset's own black texels (at most 0.75% of any uncast view
             # of the five bench assets) keep all their pixels.
             part = sums[self.V * kernels.MOMENTS:].reshape(self.V, kernels.CLIPPED_MOMENTS)
-            self.clipped_share = part[:, 23] / np.maximum(part[:, 24], 1e-30)
-            self.skipped[:] = self.clipped_share > float(clipped_share)
+            self.skipped[:] = part[:, 23] > float(clipped_share) * np.maximum(part[:, 24], 1e-30)
             part = part[:, :kernels.MOMENTS]
             moments = np.where(self.skipped[:, None], moments - part, moments)
         fitted = select_transforms(untransform_moments(moments, self.current), self.shrinkage,
